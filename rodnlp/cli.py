@@ -1,0 +1,196 @@
+"""The ``rodnlp`` command: argument parsing and printing only; it calls the public API."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .collocation import Discretisation
+from .continuation import sweep
+from .errors import InputError, RodnlpError, SolveError
+from .scene import SPECIMENS, Scene, specimen
+from .solvers import METHODS, solve
+
+EXAMPLES = """examples:
+  rodnlp solve --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 30
+  rodnlp sweep --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 0.1 1000 --points 80 --out r3.csv
+  rodnlp sweep --specimen R3 --psi0 45 --speed 5 65 --points 61 --out r3_dim.csv --plot r3.png
+"""
+
+
+def _float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if math.isnan(v):
+        raise argparse.ArgumentTypeError("NaN is not allowed")
+    return v
+
+
+def _posint(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
+    return v
+
+
+def _scene_args(p: argparse.ArgumentParser, nvals: int) -> None:
+    g = p.add_argument_group("scene (dimensionless) or specimen (SI)")
+    g.add_argument("--specimen", metavar="NAME",
+                   help=f"built-in specimen ({', '.join(SPECIMENS)}); sets lam, eta, weight")
+    g.add_argument("--lam", type=_float, help="(EI)_y/(EI)_x in (0, 1] (default 1)")
+    g.add_argument("--eta", type=_float, help="(EI)_y/GJ > 0 (default 1)")
+    g.add_argument("--weight", type=_float, help="W = m g L^2/(EI)_y >= 0 (default 0)")
+    g.add_argument("--psi0", type=_float, default=0.0, help="angle of incidence, degrees (default 0)")
+    g.add_argument("--root-stiffness", type=_float, default=math.inf,
+                   help="k_s L/(EI)_y (dimensionless; default inf = rigid clamp)")
+    many = "LO HI" if nvals == 2 else "VALUE"
+    g.add_argument("--cauchy", type=_float, nargs=nvals, metavar=many.split() if nvals == 2 else None,
+                   help="Cauchy number C_Y" + (" range" if nvals == 2 else ""))
+    g.add_argument("--speed", type=_float, nargs=nvals, metavar=many.split() if nvals == 2 else None,
+                   help="flow speed U in m/s (with --specimen)" + (" range" if nvals == 2 else ""))
+    d = p.add_argument_group("numerics")
+    d.add_argument("--degree", type=_posint, default=Discretisation.degree, help="collocation degree")
+    d.add_argument("--intervals", type=_posint, default=Discretisation.intervals, help="mesh intervals")
+    d.add_argument("--grading", type=_float, default=Discretisation.grading, help="mesh grading >= 1")
+    d.add_argument("--method", choices=METHODS, default="auto", help="solver (default auto)")
+    d.add_argument("--no-error-estimate", action="store_true",
+                   help="skip the degree d+1 solve that estimates the error")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rodnlp", epilog=EXAMPLES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 description="Equilibria of an anisotropic rod bending and twisting in a flow.")
+    ap.add_argument("--version", action="version", version=f"rodnlp {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    ps = sub.add_parser("solve", help="one equilibrium, printed as a summary",
+                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES)
+    _scene_args(ps, 1)
+    ps.add_argument("--profile", metavar="CSV", help="also write the profile along s to this CSV")
+    pw = sub.add_parser("sweep", help="continuation in C_Y or U, written to CSV",
+                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES)
+    _scene_args(pw, 2)
+    pw.add_argument("--points", type=_posint, default=40, help="number of points (default 40)")
+    pw.add_argument("--spacing", choices=("log", "linear"),
+                    help="point spacing (default: log for --cauchy, linear for --speed)")
+    pw.add_argument("--out", metavar="CSV", help="CSV written row by row as points are solved")
+    pw.add_argument("--plot", metavar="PNG", help="figure: R vs C_Y and tip positions")
+    pw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                    help="progress bar (default: on a terminal)")
+    return ap
+
+
+def _target(args: argparse.Namespace, ap: argparse.ArgumentParser):
+    """(specimen or None, base scene kwargs) from the scene arguments."""
+    if args.specimen is not None:
+        clash = [n for n in ("lam", "eta", "weight") if getattr(args, n) is not None]
+        if clash:
+            ap.error(f"--specimen sets {', '.join(clash)}; do not also give --{clash[0]}")
+        if args.root_stiffness != math.inf:
+            ap.error("--root-stiffness is dimensionless; not available with --specimen")
+        if args.cauchy is None and args.speed is None:
+            ap.error("with --specimen give --speed (m/s) or --cauchy")
+        if args.cauchy is not None and args.speed is not None:
+            ap.error("give only one of --speed and --cauchy")
+        return specimen(args.specimen)
+    if args.speed is not None:
+        ap.error("--speed needs --specimen (a real rod); for a dimensionless scene give --cauchy")
+    if args.cauchy is None:
+        ap.error("the argument --cauchy is required (or --specimen with --speed)")
+    return None
+
+
+def _scene_kwargs(args: argparse.Namespace) -> dict:
+    return {"lam": 1.0 if args.lam is None else args.lam, "eta": 1.0 if args.eta is None else args.eta,
+            "weight": 0.0 if args.weight is None else args.weight, "psi0": args.psi0,
+            "root_stiffness": args.root_stiffness}
+
+
+def _cmd_solve(args, ap) -> int:
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    if spec is not None:
+        sc = (spec.scene(U=args.speed[0], psi0=args.psi0) if args.speed is not None
+              else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
+    else:
+        sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
+    eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
+    print(eq.summary())
+    if spec is not None:
+        U = spec.speed(sc.cauchy)
+        print(f"  specimen {spec.name} at U = {U:.4g} m/s: drag {spec.drag(eq.R, U):.6g} N, "
+              f"root torque {spec.torque(eq.root_torque):.6g} N m, tip "
+              f"({spec.length_mm(eq.x_tip):.3f}, {spec.length_mm(eq.y_tip):.3f}, "
+              f"{spec.length_mm(eq.z_tip):.3f}) mm")
+    if args.profile:
+        eq.profile().to_csv(args.profile, index=False)
+        print(f"profile written to {args.profile}")
+    return 0
+
+
+def _cmd_sweep(args, ap) -> int:
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    lo, hi = args.speed if args.speed is not None else args.cauchy
+    spacing = args.spacing or ("linear" if args.speed is not None else "log")
+    if spacing == "log" and (lo <= 0 or hi <= 0):
+        ap.error("log spacing needs a range above 0; use --spacing linear to start at 0")
+    pts = np.geomspace(lo, hi, args.points) if spacing == "log" else np.linspace(lo, hi, args.points)
+    t0 = time.perf_counter()
+    common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
+                  progress=args.progress, out=args.out)
+    if spec is not None:
+        key = "speed" if args.speed is not None else "cauchy"
+        df = sweep(spec, psi0=args.psi0, **{key: pts}, **common)
+        title = f"{spec.name}, psi0 = {args.psi0:g} deg"
+    else:
+        df = sweep(Scene(**_scene_kwargs(args)), cauchy=pts, **common)
+        title = f"lam = {df['lam'][0]:g}, eta = {df['eta'][0]:g}, W = {df['weight'][0]:g}, psi0 = {args.psi0:g} deg"
+    cols = ["U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"] if spec is not None else []
+    show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols]
+    step = max(1, len(df) // 10)
+    print(show.iloc[list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])]
+          .to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    err = df.filter(like="err_").to_numpy()
+    est = f", largest estimated error {np.nanmax(err):.1e}" if err.size else ""
+    print(f"{len(df)} points in {time.perf_counter() - t0:.2f} s (model {df['model'][0]}{est})")
+    if args.out:
+        print(f"table written to {args.out}")
+    if args.plot:
+        from .plots import plot_sweep
+        plot_sweep(df, args.plot, title=title)
+        print(f"figure written to {args.plot}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = _parser()
+    args = ap.parse_args(argv)
+    try:
+        return {"solve": _cmd_solve, "sweep": _cmd_sweep}[args.command](args, ap)
+    except InputError as e:
+        print(f"rodnlp: error: {e}", file=sys.stderr)
+        return 2
+    except SolveError as e:
+        print(f"rodnlp: solve failed: {e}", file=sys.stderr)
+        return 1
+    except RodnlpError as e:  # pragma: no cover - every error is one of the above
+        print(f"rodnlp: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("rodnlp: interrupted; rows already written to --out are kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,262 @@
+"""Discretisation settings and the transcription of a model variant to an NLP.
+
+Gauss-Legendre direct collocation.  On each mesh interval [s_k, s_k + h_k] the state is
+the polynomial of degree d through the interval's start value X_k and its values
+X_kj at the d Gauss points s_k + tau_j h_k; the ODE holds at the Gauss points,
+continuity joins intervals, and the boundary conditions close the system:
+
+    sum_r C[r, j] X_kr - h_k f(X_kj, p) = 0      (d n equations per interval)
+    X_{k+1} - sum_r D[r] X_kr = 0                (n equations per interval)
+    root conditions at s = 0, free-end conditions at s = 1, spring equation.
+
+This is square (as many equations as unknowns).  The unknowns are ordered interval
+by interval (X_0, X_01..X_0d, X_1, ...), so the Jacobian is block-banded.  All six
+physical parameters enter as the CasADi parameter vector p (order
+:data:`rodnlp.model.PARAMS`), so one built transcription serves a whole sweep.
+
+Gauss collocation of degree d converges at order 2d at the mesh nodes (and for the
+quadrature outputs R and the tip), order d + 1 in between.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import model as M
+from .errors import InputError
+
+__all__ = ["Discretisation", "Transcription", "transcription"]
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Collocation settings.
+
+    The default (degree 5, 24 intervals, grading 3) was chosen from the measurements
+    in ``studies/accuracy_default.py``: it keeps the relative error of R and the tip
+    below 1e-8 over the documented range (C_Y to 1e4, lam to 0.01, eta to 100, W to
+    10).  The hardest corner, eta = 100 at C_Y = 1e4, has a twist boundary layer at
+    the root: grading 2 left 2e-8 there, grading 3 leaves 6e-10.
+    """
+
+    degree: int = 5
+    """Collocation degree d (number of Gauss points per interval), 1..9; order 2d."""
+    intervals: int = 24
+    """Number of mesh intervals N, >= 1."""
+    grading: float = 3.0
+    """Mesh nodes s_k = (k/N)^grading; > 1 crowds intervals toward the root, 1 is uniform."""
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("degree", 1, 9), ("intervals", 1, 4000)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+                raise InputError(f"`{name}` must be an integer in [{lo}, {hi}], got {v!r}.")
+            object.__setattr__(self, name, int(v))
+        g = self.grading
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not (1.0 <= float(g) <= 4.0):
+            raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.")
+        object.__setattr__(self, "grading", float(g))
+
+    def mesh(self) -> np.ndarray:
+        """Mesh nodes, shape (intervals + 1,), from 0 to 1."""
+        k = np.arange(self.intervals + 1) / self.intervals
+        return k ** self.grading
+
+    @property
+    def order(self) -> int:
+        """Convergence order of the nodal values and the quadrature outputs, 2d."""
+        return 2 * self.degree
+
+    def refined(self) -> "Discretisation":
+        """The discretisation used for the error estimate: one degree higher."""
+        return Discretisation(self.degree + 1, self.intervals, self.grading)
+
+
+def gauss_coefficients(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss-Legendre collocation points and coefficients on [0, 1].
+
+    Returns ``tau`` (d,), ``C`` (d+1, d), ``D`` (d+1,), ``B`` (d,) with the meaning of
+    ``casadi.collocation_coeff``: on the nodes [0, tau_1..tau_d], the derivative at
+    tau_j of the interpolant of values X_r is sum_r C[r, j] X_r (per unit interval),
+    its value at 1 is sum_r D[r] X_r, and B are the quadrature weights.
+
+    The points are ``casadi.collocation_points(d, "legendre")``.  The coefficients are
+    computed here with the barycentric formulas (differentiation matrix with the
+    negative-sum diagonal, weights from ``numpy.polynomial.legendre.leggauss``):
+    ``casadi.collocation_coeff`` 3.8.2 loses digits as d grows (sum of B off by 3e-14
+    at d = 5, column sums of C off by 1e-12 at d = 6), which showed up as 1e-11
+    errors in R.  Here they are exact to a few ulps (tests/test_collocation.py).
+    """
+    tau = np.array(ca.collocation_points(degree, "legendre"), dtype=float)
+    x, wq = np.polynomial.legendre.leggauss(degree)
+    if not np.allclose((x + 1) / 2, tau, rtol=0, atol=1e-14):  # same points, or stop
+        raise RuntimeError("casadi.collocation_points disagrees with Gauss-Legendre nodes")
+    nodes = np.concatenate(([0.0], tau))
+    diff = nodes[:, None] - nodes[None, :]
+    np.fill_diagonal(diff, 1.0)
+    bw = 1.0 / np.prod(diff, axis=1)                      # barycentric weights
+    Dm = (bw[None, :] / bw[:, None]) / diff               # Dm[j, r] = l_r'(x_j), j != r
+    np.fill_diagonal(Dm, 0.0)
+    np.fill_diagonal(Dm, -Dm.sum(axis=1))
+    C = Dm[1:, :].T                                       # C[r, j] = l_r'(tau_j)
+    t1 = bw / (1.0 - nodes)
+    D = t1 / t1.sum()                                     # l_r(1)
+    return tau, C, D, wq / 2.0
+
+
+OUTPUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "alpha_s")
+
+
+class Transcription:
+    """The collocation NLP of one (variant, discretisation) pair, built once.
+
+    Attributes
+    ----------
+    G : casadi.Function
+        ``G(w, p) -> g``, the square residual, shapes (n_w,), (6,) -> (n_w,).
+    outputs : casadi.Function
+        ``outputs(w, p) -> [R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s]``.
+    """
+
+    def __init__(self, variant: M.Variant, disc: Discretisation) -> None:
+        self.variant = variant
+        self.disc = disc
+        d, N, n = disc.degree, disc.intervals, variant.n_state
+        self.tau, self.C, self.D, self.B = gauss_coefficients(d)
+        self.mesh = disc.mesh()
+        self.h = np.diff(self.mesh)
+        self.n_w = (N * (d + 1) + 1) * n + (1 if variant.spring else 0)
+        w = ca.SX.sym("w", self.n_w)
+        p = ca.SX.sym("p", len(M.PARAMS))
+        xs = ca.SX.sym("x", n)
+        f = ca.Function("rhs", [xs, p], [M.rhs(variant, xs, p)], ["x", "p"], ["dxds"])
+
+        alpha = w[-1] if variant.spring else 0
+        X = self._blocks(w)
+        g = [M.root_bc(variant, X[0][0], alpha, p)]
+        R = 0
+        pos = [0, 0, 0]
+        for k in range(N):
+            hk = float(self.h[k])
+            for j in range(1, d + 1):
+                dx = sum(float(self.C[r, j - 1]) * X[k][r] for r in range(d + 1))
+                g.append(dx - hk * f(X[k][j], p))
+                q = M.physical(variant, X[k][j])
+                wq = hk * float(self.B[j - 1])
+                R += wq * M.sin_theta(q) ** 3
+                pos = [pos[i] + wq * q[c] for i, c in enumerate(("c31", "c32", "c33"))]
+            g.append(X[k + 1][0] - sum(float(self.D[r]) * X[k][r] for r in range(d + 1)))
+        g.append(M.tip_bc(variant, X[N][0]))
+        if variant.spring:
+            g.append(M.root_alpha_residual(variant, X[0][0], alpha, p))
+        g = ca.vertcat(*g)
+        assert g.numel() == self.n_w, (g.numel(), self.n_w)  # internal invariant, not user input
+        if variant.positions:
+            k0 = len(variant.core_states)
+            tip = X[N][0]
+            pos = [tip[k0], tip[k0 + 1], tip[k0 + 2]] if variant.spatial else \
+                [tip[k0], 0, tip[k0 + 1]]
+        x0 = X[0][0]
+        outs = [R, pos[0], pos[1], pos[2],
+                M.moment_about(variant, x0, p, axis=2),
+                M.physical(variant, x0)["tau"], alpha]
+        self.G = ca.Function("collocation_residual", [w, p], [g], ["w", "p"], ["g"])
+        self.outputs = ca.Function("outputs", [w, p], [ca.vertcat(*[ca.SX(o) if isinstance(o, (int, float)) else o for o in outs])],
+                                   ["w", "p"], ["y"])
+        self._w, self._p, self._g = w, p, g
+        self._rootfinder: ca.Function | None = None
+        self._ipopt: ca.Function | None = None
+
+    # -- layout -------------------------------------------------------------
+    def _blocks(self, w):
+        """X[k][r]: state at interval k, point r (r = 0 start, 1..d Gauss); X[N][0] = tip."""
+        d, N, n = self.disc.degree, self.disc.intervals, self.variant.n_state
+        X = []
+        for k in range(N):
+            base = k * (d + 1) * n
+            X.append([w[base + r * n: base + (r + 1) * n] for r in range(d + 1)])
+        X.append([w[N * (d + 1) * n: (N * (d + 1) + 1) * n]])
+        return X
+
+    def points(self) -> np.ndarray:
+        """Arclength of every state block of w, in storage order, shape (N (d+1) + 1,)."""
+        s = [self.mesh[k] + np.concatenate(([0.0], self.tau)) * self.h[k]
+             for k in range(self.disc.intervals)]
+        return np.concatenate(s + [[1.0]])
+
+    def states(self, w: np.ndarray) -> np.ndarray:
+        """The state blocks of ``w`` as an array of shape (N (d+1) + 1, n_state)."""
+        n = self.variant.n_state
+        m = self.disc.intervals * (self.disc.degree + 1) + 1
+        return np.asarray(w[: m * n]).reshape(m, n)
+
+    def pack(self, states: np.ndarray, alpha: float = 0.0) -> np.ndarray:
+        """Inverse of :meth:`states`: build w from state blocks (and alpha_s)."""
+        w = np.asarray(states, dtype=float).ravel()
+        return np.concatenate([w, [alpha]]) if self.variant.spring else w
+
+    # -- solvers ------------------------------------------------------------
+    def rootfinder(self) -> ca.Function:
+        """Newton's method on G(w, p) = 0 (CasADi ``newton`` with line search), built lazily."""
+        if self._rootfinder is None:
+            opts = {"abstol": 1e-13, "abstolStep": 1e-13, "max_iter": 40,
+                    "error_on_fail": False, "line_search": True}
+            self._rootfinder = ca.rootfinder("newton_" + self.variant.name.replace("+", "_"), "newton",
+                                             self.G, opts)
+        return self._rootfinder
+
+    def ipopt(self) -> ca.Function:
+        """IPOPT (MUMPS) on the same equations, zero objective, built lazily."""
+        if self._ipopt is None:
+            nlp = {"x": self._w, "p": self._p, "f": 0, "g": self._g}
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                    "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-11,
+                    "ipopt.max_iter": 200, "ipopt.mumps_permuting_scaling": 0,
+                    "ipopt.mumps_scaling": 0, "error_on_fail": False}
+            self._ipopt = ca.nlpsol("ipopt_" + self.variant.name.replace("+", "_"), "ipopt", nlp, opts)
+        return self._ipopt
+
+    # -- dense evaluation ---------------------------------------------------
+    @functools.cached_property
+    def _basis(self):
+        """Lagrange bases on [0, tau_1..tau_d] (states) and on tau_1..tau_d (derivatives)."""
+        Poly = np.polynomial.Polynomial
+
+        def lagrange(pts: np.ndarray, i: int) -> np.polynomial.Polynomial:
+            others = np.delete(pts, i)
+            P = Poly.fromroots(others) if others.size else Poly([1.0])
+            return P / P(pts[i])
+
+        nodes = np.concatenate(([0.0], self.tau))
+        full = [lagrange(nodes, r) for r in range(len(nodes))]
+        inner = [lagrange(self.tau, j) for j in range(len(self.tau))]
+        return full, [P.integ() for P in inner]
+
+    def locate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Interval index and local coordinate t in [0, 1] of each arclength in ``s``."""
+        s = np.asarray(s, dtype=float)
+        k = np.clip(np.searchsorted(self.mesh, s, side="right") - 1, 0, self.disc.intervals - 1)
+        return k, (s - self.mesh[k]) / self.h[k]
+
+
+
+@functools.lru_cache(maxsize=64)
+def _build(variant: M.Variant, disc: Discretisation) -> Transcription:
+    return Transcription(variant, disc)
+
+
+def transcription(variant: M.Variant, disc: Discretisation) -> Transcription:
+    """The transcription of (variant, discretisation), built once and cached."""
+    return _build(variant, disc)
+
+
+def param_vector(scene) -> np.ndarray:
+    """The NLP parameter vector of a scene, ordered as :data:`rodnlp.model.PARAMS`."""
+    comp = 0.0 if math.isinf(scene.root_stiffness) else 1.0 / scene.root_stiffness
+    return np.array([scene.cauchy, scene.lam, scene.eta, scene.weight,
+                     math.radians(scene.psi0), comp])

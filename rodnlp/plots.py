@@ -1,0 +1,50 @@
+"""Figures from result tables (no solving in here)."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; no display is needed or assumed
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+__all__ = ["plot_sweep"]
+
+
+def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = None) -> None:
+    """R against C_Y (log-log, with the rigid bar and the -1/3 slope) and tip positions.
+
+    For a dimensional sweep (column ``U``) the tip positions are in mm against U.
+    """
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    c, R = df["cauchy"].to_numpy(), df["R"].to_numpy()
+    a.loglog(c, R, "o-", ms=3, label="rodnlp")
+    a.axhline(1.0, color="0.5", lw=0.8, ls="--", label="rigid bar")
+    big = c >= max(c.max() / 30, c.min())
+    if big.sum() >= 2:
+        c0, r0 = c[big][0], R[big][0]
+        a.loglog(c[big], r0 * (c[big] / c0) ** (-1 / 3), "k:", lw=1, label="slope -1/3")
+    a.set_xlabel("Cauchy number $C_Y$")
+    a.set_ylabel("reconfiguration number $\\mathcal{R}$")
+    a.grid(True, which="both", alpha=0.3)
+    a.legend()
+    if "U" in df:
+        x = df["U"].to_numpy()
+        for k in ("x", "y", "z"):
+            b.plot(x, df[f"{k}_tip_mm"], "o-", ms=3, label=f"{k}_tip")
+        b.set_xlabel("flow speed U (m/s)")
+        b.set_ylabel("tip position (mm)")
+    else:
+        for k in ("x", "y", "z"):
+            b.semilogx(c, df[f"{k}_tip"], "o-", ms=3, label=f"{k}_tip")
+        b.set_xlabel("Cauchy number $C_Y$")
+        b.set_ylabel("tip position / L")
+    b.grid(True, alpha=0.3)
+    b.legend()
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,243 @@
+"""Scenes (dimensionless) and specimens (dimensional), with validation.
+
+A :class:`Scene` is one loading case of the dimensionless problem of the paper
+(Eqs. 24-29): Cauchy number, stiffness ratios, weight, angle of incidence and
+root stiffness.  A :class:`Specimen` is a real rod (SI units) in a flow of given
+density and drag coefficient; it converts a flow speed to a scene and
+dimensionless outputs back to SI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from .errors import InputError
+
+__all__ = ["Scene", "Specimen", "SPECIMENS", "specimen"]
+
+G_ACCEL = 9.81
+"""Gravitational acceleration used for the weight number W = m g L^2 / (EI)_y, in m/s^2."""
+
+
+def _real(name: str, value: object) -> float:
+    """Return ``value`` as a float, or raise InputError naming ``name``."""
+    if isinstance(value, bool):
+        raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.")
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"`{name}` must be a real number, got {value!r}.") from None
+    if math.isnan(out):
+        raise InputError(f"`{name}` must be a number, got NaN.")
+    return out
+
+
+def _check(name: str, value: object, *, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False, hi_open: bool = False, finite: bool = True,
+           what: str = "") -> float:
+    """Validate one real argument against an interval; return it as a float."""
+    v = _real(name, value)
+    if finite and math.isinf(v):
+        raise InputError(f"`{name}` must be finite, got {v!r}.")
+    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
+    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
+    if bad_lo or bad_hi:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        extra = f" ({what})" if what else ""
+        raise InputError(f"`{name}` must lie in {left}{lo_s}, {hi_s}{right}{extra}, got {v!r}.")
+    return v
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One dimensionless loading case of the rod (paper Eqs. 19-29).
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> sc = rodnlp.Scene(cauchy=30.0, lam=0.21, eta=1.2, weight=3.716, psi0=45.0)
+    >>> sc.replace(cauchy=100.0).cauchy
+    100.0
+    """
+
+    cauchy: float = 1.0
+    """Cauchy number C_Y = C_D rho U^2 L^3 d / (2 (EI)_y) (Eq. 19), >= 0."""
+    lam: float = 1.0
+    """Bending rigidity ratio lambda = (EI)_y / (EI)_x (Eq. 22), in (0, 1]."""
+    eta: float = 1.0
+    """Twist-to-bend ratio eta = (EI)_y / GJ (Eq. 23), > 0."""
+    weight: float = 0.0
+    """Weight number W = m g L^2 / (EI)_y (m the total mass), >= 0; gravity along +Z."""
+    psi0: float = 0.0
+    """Angle of incidence of the soft direction e_x(0) to the flow at the root, degrees, in [0, 90]."""
+    root_stiffness: float = math.inf
+    """Dimensionless root spring stiffness k_s L / (EI)_y (Eq. 3), > 0; infinity is a rigid clamp."""
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "cauchy", _check("cauchy", self.cauchy, lo=0.0, hi=1e7,
+                                    what="the Cauchy number C_Y"))
+        set_(self, "lam", _check("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
+                                 what="lambda = (EI)_y/(EI)_x; swap the axes if it is above 1"))
+        set_(self, "eta", _check("eta", self.eta, lo=0.0, lo_open=True, hi=1e6,
+                                 what="eta = (EI)_y/GJ"))
+        set_(self, "weight", _check("weight", self.weight, lo=0.0, hi=1e4,
+                                    what="the weight number W"))
+        set_(self, "psi0", _check("psi0", self.psi0, lo=0.0, hi=90.0,
+                                  what="degrees; other angles follow by symmetry"))
+        ks = _real("root_stiffness", self.root_stiffness)
+        if not ks > 0.0:
+            raise InputError("`root_stiffness` must be > 0 (k_s L/(EI)_y; use math.inf for a rigid "
+                             f"clamp), got {ks!r}.")
+        set_(self, "root_stiffness", ks)
+
+    @property
+    def rigid_root(self) -> bool:
+        """True when the root is a rigid clamp (``root_stiffness`` is infinite)."""
+        return math.isinf(self.root_stiffness)
+
+    @property
+    def planar(self) -> bool:
+        """True when the exact solution stays in the X-Z plane with no twist.
+
+        That is the case for psi0 = 0 (soft direction facing the flow) or lam = 1
+        (isotropic section).  At psi0 = 90 with lam < 1 the planar state is only the
+        symmetric branch, which loses stability at the pitchfork, so it is not planar here.
+        """
+        return self.psi0 == 0.0 or self.lam == 1.0
+
+    def replace(self, **changes: float) -> "Scene":
+        """Return a copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        """The six fields as a plain dict."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Specimen:
+    """A real rod in a flow, in SI units, with its conversion to and from scenes.
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> r3 = rodnlp.specimen("R3")
+    >>> sc = r3.scene(U=20.0, psi0=45.0)
+    >>> round(r3.speed(sc.cauchy), 12)
+    20.0
+    """
+
+    name: str
+    """Label used in tables and plots."""
+    L: float
+    """Length of the rod, m."""
+    d: float
+    """Diameter of the rod, m."""
+    EI_y: float
+    """Soft bending rigidity (EI)_y, N m^2."""
+    eta: float
+    """Twist-to-bend ratio (EI)_y / GJ."""
+    lam: float
+    """Bending rigidity ratio (EI)_y / (EI)_x, in (0, 1]."""
+    mass: float
+    """Total mass of the rod, kg."""
+    rho: float = 1.2
+    """Fluid density, kg/m^3 (air of the lab, NOTES.md)."""
+    C_D: float = 0.95
+    """Drag coefficient of the rigid cylinder (Sec. 2.2)."""
+    root_stiffness: float = math.inf
+    """Root spring stiffness k_s, N m/rad (Eq. 3); infinity is a rigid clamp."""
+    g: float = G_ACCEL
+    """Gravitational acceleration, m/s^2."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError(f"`name` must be a non-empty string, got {self.name!r}.")
+        set_ = object.__setattr__
+        for fname in ("L", "d", "EI_y", "eta", "rho", "C_D", "g"):
+            set_(self, fname, _check(fname, getattr(self, fname), lo=0.0, lo_open=True))
+        set_(self, "lam", _check("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
+                                 what="(EI)_y/(EI)_x"))
+        set_(self, "mass", _check("mass", self.mass, lo=0.0))
+        ks = _real("root_stiffness", self.root_stiffness)
+        if not ks > 0.0:
+            raise InputError(f"`root_stiffness` must be > 0 N m/rad (math.inf: rigid clamp), got {ks!r}.")
+        set_(self, "root_stiffness", ks)
+
+    # -- derived rigidities -------------------------------------------------
+    @property
+    def EI_x(self) -> float:
+        """Stiff bending rigidity (EI)_x = (EI)_y / lam, N m^2."""
+        return self.EI_y / self.lam
+
+    @property
+    def GJ(self) -> float:
+        """Torsional rigidity GJ = (EI)_y / eta, N m^2."""
+        return self.EI_y / self.eta
+
+    @property
+    def weight(self) -> float:
+        """Weight number W = m g L^2 / (EI)_y."""
+        return self.mass * self.g * self.L ** 2 / self.EI_y
+
+    @property
+    def drag_scale(self) -> float:
+        """Drag of the rigid bar per U^2: (1/2) rho C_D d L, N s^2/m^2 (Eq. 20)."""
+        return 0.5 * self.rho * self.C_D * self.d * self.L
+
+    # -- conversions --------------------------------------------------------
+    def cauchy(self, U: float) -> float:
+        """Cauchy number for flow speed ``U`` (m/s), Eq. 19."""
+        u = _check("U", U, lo=0.0, what="flow speed in m/s")
+        return self.C_D * self.rho * u ** 2 * self.L ** 3 * self.d / (2.0 * self.EI_y)
+
+    def speed(self, cauchy: float) -> float:
+        """Flow speed (m/s) for Cauchy number ``cauchy``; the inverse of :meth:`cauchy`."""
+        c = _check("cauchy", cauchy, lo=0.0)
+        return math.sqrt(2.0 * self.EI_y * c / (self.C_D * self.rho * self.L ** 3 * self.d))
+
+    def scene(self, U: float | None = None, psi0: float = 0.0, *, cauchy: float | None = None) -> Scene:
+        """The dimensionless scene of this specimen at speed ``U`` (or at ``cauchy``)."""
+        if (U is None) == (cauchy is None):
+            raise InputError("give exactly one of `U` (m/s) and `cauchy`.")
+        cy = self.cauchy(U) if U is not None else _check("cauchy", cauchy, lo=0.0)
+        ks = self.root_stiffness * self.L / self.EI_y
+        return Scene(cauchy=cy, lam=self.lam, eta=self.eta, weight=self.weight,
+                     psi0=psi0, root_stiffness=ks)
+
+    def drag(self, R: float, U: float) -> float:
+        """Drag in N from the reconfiguration number ``R`` at speed ``U`` (Eq. 20)."""
+        return R * self.drag_scale * U ** 2
+
+    def torque(self, root_torque: float) -> float:
+        """Root torque M_Z in N m from its dimensionless value (units (EI)_y / L)."""
+        return root_torque * self.EI_y / self.L
+
+    def length_mm(self, value: float) -> float:
+        """A length in units of L, converted to mm."""
+        return value * self.L * 1e3
+
+
+# Table 2 of the paper.  W follows from mass, g, L and (EI)_y (R3: W = 3.716).
+SPECIMENS: dict[str, Specimen] = {
+    "R1": Specimen("R1", L=0.30, d=0.0317, EI_y=0.0563, eta=1.00, lam=0.41, mass=0.120),
+    "R2": Specimen("R2", L=0.28, d=0.0254, EI_y=0.0262, eta=1.26, lam=0.24, mass=0.065),
+    "R3": Specimen("R3", L=0.25, d=0.0158, EI_y=0.0033, eta=1.20, lam=0.21, mass=0.020),
+}
+"""The paper's specimens R1, R2, R3 (Table 2), rigid clamp, rho = 1.2, C_D = 0.95."""
+
+
+def specimen(name: str, **changes: float) -> Specimen:
+    """A built-in specimen by name ("R1", "R2", "R3"), optionally with fields changed."""
+    key = str(name).strip().upper()
+    if key not in SPECIMENS:
+        raise InputError(f"unknown specimen {name!r}; built-in specimens are "
+                         f"{', '.join(sorted(SPECIMENS))}.")
+    sp = SPECIMENS[key]
+    return dataclasses.replace(sp, **changes) if changes else sp

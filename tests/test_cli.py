@@ -1,0 +1,75 @@
+"""The rodnlp command line."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from rodnlp.cli import main
+
+
+def test_solve_prints_summary(capsys):
+    assert main(["solve", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
+                 "--cauchy", "30"]) == 0
+    out = capsys.readouterr().out
+    assert "R            =  0.4364333258" in out and "est. error" in out and "newton" in out
+
+
+def test_solve_specimen_prints_si(capsys):
+    assert main(["solve", "--specimen", "R3", "--speed", "20", "--psi0", "45"]) == 0
+    out = capsys.readouterr().out
+    assert "specimen R3 at U = 20 m/s" in out and " N, root torque" in out
+
+
+def test_sweep_writes_csv_and_plot(tmp_path, capsys):
+    csv, png = tmp_path / "r3.csv", tmp_path / "r3.png"
+    assert main(["sweep", "--specimen", "R3", "--psi0", "45", "--speed", "5", "65", "--points", "7",
+                 "--out", str(csv), "--plot", str(png)]) == 0
+    df = pd.read_csv(csv)
+    assert len(df) == 7 and {"U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"} <= set(df)
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    assert "7 points in" in capsys.readouterr().out
+
+
+def test_sweep_dimensionless(tmp_path):
+    csv = tmp_path / "w.csv"
+    assert main(["sweep", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
+                 "--cauchy", "0.1", "1000", "--points", "9", "--out", str(csv)]) == 0
+    df = pd.read_csv(csv)
+    assert df["cauchy"].iloc[0] == pytest.approx(0.1) and df["cauchy"].iloc[-1] == pytest.approx(1000)
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["solve", "--lam", "2", "--cauchy", "1"], "`lam` must lie in (0, 1]"),
+    (["solve", "--specimen", "R9", "--speed", "3"], "unknown specimen 'R9'"),
+    (["solve", "--cauchy", "-1"], "`cauchy` must lie in"),
+    (["solve", "--psi0", "120", "--cauchy", "1"], "`psi0` must lie in [0, 90]"),
+])
+def test_bad_values_exit_2_with_message(argv, msg, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["solve", "--lam", "x", "--cauchy", "1"], "argument --lam: expected a number, got 'x'"),
+    (["solve", "--lam", "0.5"], "--cauchy is required"),
+    (["solve", "--speed", "20", "--lam", "0.5"], "--speed needs --specimen"),
+    (["solve", "--specimen", "R3", "--lam", "0.3", "--speed", "3"], "--specimen sets lam"),
+    (["sweep", "--cauchy", "1"], "expected 2 arguments"),
+    (["sweep", "--cauchy", "0", "10"], "log spacing needs a range above 0"),
+    (["sweep", "--cauchy", "1", "10", "--points", "0"], "expected a whole number >= 1"),
+    (["solve", "--cauchy", "nan"], "NaN is not allowed"),
+    (["solve", "--cauchy", "1", "--method", "bvp4c"], "invalid choice: 'bvp4c'"),
+])
+def test_malformed_arguments(argv, msg, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    assert msg in capsys.readouterr().err
+
+
+def test_console_script_runs():
+    r = subprocess.run([sys.executable, "-m", "rodnlp.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("rodnlp ")

@@ -1,0 +1,111 @@
+"""Reduced models against the full model; Newton against IPOPT; solve_bvp cross-check."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodnlp
+from rodnlp.model import Variant
+from rodnlp.reference import sweep_bvp
+
+from conftest import R3
+
+OUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "alpha_s")
+
+
+def _max_diff(a, b):
+    return max(abs(a.values[k] - b.values[k]) for k in OUTS)
+
+
+@pytest.mark.parametrize("scene, expect", [
+    (dict(cauchy=30.0, psi0=0.0, **R3), Variant(spatial=False, weight=True)),
+    (dict(cauchy=300.0, lam=1.0, eta=2.0, weight=0.0, psi0=40.0), Variant(spatial=False, weight=False)),
+    (dict(cauchy=30.0, lam=0.21, eta=1.2, weight=0.0, psi0=45.0), Variant(spatial=True, weight=False)),
+    (dict(cauchy=30.0, psi0=45.0, root_stiffness=1.5, **R3), Variant(spatial=True, weight=True, spring=True)),
+    (dict(cauchy=20.0, psi0=0.0, root_stiffness=0.8, weight=0.0), Variant(spatial=False, weight=False, spring=True)),
+    (dict(cauchy=10.0, lam=0.21, eta=1.2, weight=0.0, psi0=90.0), Variant(spatial=True, weight=False)),
+])
+def test_reduced_model_matches_full(scene, expect):
+    """The smallest exact model gives the full model's numbers (full: 3-D, weight terms, positions
+    as states) to 1e-10.  psi0 = 90 with lam < 1 is never reduced to the planar model."""
+    sc = rodnlp.Scene(**scene)
+    small = rodnlp.solve(sc)
+    full = rodnlp.solve(sc, full_model=True, disc=small.disc)
+    assert small.variant == expect
+    assert full.variant == Variant(spatial=True, weight=True, spring=not sc.rigid_root, positions=True)
+    assert _max_diff(small, full) < 1e-10
+
+
+def test_positions_by_quadrature_equal_position_states():
+    sc = rodnlp.Scene(cauchy=100.0, psi0=45.0, **R3)
+    a = rodnlp.solve(sc)
+    b = rodnlp.solve(sc, positions=True)
+    assert _max_diff(a, b) < 1e-13
+    pa, pb = a.profile(np.linspace(0, 1, 37)), b.profile(np.linspace(0, 1, 37))
+    assert np.abs(pa[["x", "y", "z"]].to_numpy() - pb[["x", "y", "z"]].to_numpy()).max() < 1e-13
+
+
+@pytest.mark.parametrize("scene", [
+    dict(cauchy=50.0, psi0=45.0, **R3),
+    dict(cauchy=200.0, psi0=0.0, **R3),
+    dict(cauchy=20.0, lam=0.5, eta=3.0, psi0=30.0, root_stiffness=2.0),
+])
+def test_newton_and_ipopt_identical(scene):
+    sc = rodnlp.Scene(**scene)
+    a = rodnlp.solve(sc, method="newton", error_estimate=False)
+    b = rodnlp.solve(sc, method="ipopt", guess=a, error_estimate=False)
+    c = rodnlp.solve(sc, method="ipopt", error_estimate=False)
+    assert a.stats["method"] == "newton" and b.stats["method"] == c.stats["method"] == "ipopt"
+    assert _max_diff(a, b) < 1e-11
+    assert _max_diff(a, c) < 1e-11
+
+
+@pytest.mark.parametrize("scene", [
+    rodnlp.Scene(psi0=45.0, **R3),
+    rodnlp.Scene(lam=0.5, eta=3.0, psi0=30.0, root_stiffness=2.0),
+    rodnlp.Scene(lam=0.1, eta=10.0, weight=1.0, psi0=70.0),
+])
+def test_against_scipy_solve_bvp(scene):
+    """An independent solver (scipy's solve_bvp, tol 1e-6, own model code and the printed
+    sqrt(1 - c31^2)) agrees on every output.  solve_bvp's tol bounds its residual, not its
+    error; measured agreement is 1e-9 or better, so 1e-7 leaves room."""
+    pts = np.geomspace(0.1, 40.0, 8)
+    ref = sweep_bvp(scene, pts, tol=1e-6)
+    ours = rodnlp.sweep(scene, cauchy=pts)
+    for i in (3, 5, 7):
+        for k in OUTS:
+            assert ours[k][i] == pytest.approx(getattr(ref[i], k), abs=1e-7, rel=1e-7), (pts[i], k)
+    assert np.abs(ours["y_tip"]).max() > 1e-2  # a genuinely 3-D case
+
+
+def test_root_frame_is_orthonormal_with_spring():
+    """The root frame R_Y(alpha) R_Z(psi0) of NOTES.md (not the printed c12, c13)."""
+    eq = rodnlp.solve(rodnlp.Scene(cauchy=40.0, lam=0.3, eta=1.0, psi0=50.0, root_stiffness=0.7))
+    p = eq.profile([0.0]).iloc[0]
+    a, psi = eq.alpha_s, math.radians(50.0)
+    assert abs(a) > 0.3
+    assert np.allclose([p.c11, p.c12, p.c13], [math.cos(a) * math.cos(psi), math.sin(psi),
+                                               -math.sin(a) * math.cos(psi)], atol=1e-14)
+    assert np.allclose([p.c31, p.c32, p.c33], [math.sin(a), 0, math.cos(a)], atol=1e-14)
+    frame = np.array([[p.c11, p.c12, p.c13], [p.c21, p.c22, p.c23], [p.c31, p.c32, p.c33]])
+    assert np.abs(frame @ frame.T - np.eye(3)).max() < 1e-14
+    # spring law: alpha = M_Y(0) / k_s with M_Y = (kx/lam) c12 + ky c22 + (tau/eta) c32
+    my = p.kappa_x / 0.3 * p.c12 + p.kappa_y * p.c22 + p.tau / 1.0 * p.c32
+    assert a == pytest.approx(my / 0.7, rel=1e-12)
+
+
+def test_profile_is_consistent_with_outputs():
+    eq = rodnlp.solve(rodnlp.Scene(cauchy=80.0, psi0=30.0, **R3))
+    prof = eq.profile(401)
+    tip, root = prof.iloc[-1], prof.iloc[0]
+    assert (tip.x, tip.y, tip.z) == pytest.approx((eq.x_tip, eq.y_tip, eq.z_tip), abs=1e-13)
+    assert root.tau == pytest.approx(eq.root_twist, abs=1e-12)
+    assert root.M_Z == pytest.approx(eq.root_torque, abs=1e-12)
+    # free end
+    assert np.abs(tip[["N_x", "N_y", "T", "kappa_x", "kappa_y", "tau"]].to_numpy(float)).max() < 1e-10
+    # R is the integral of sin^3 (Simpson on 401 points: error ~ 1e-9 here)
+    s, st = prof.s.to_numpy(), prof.sin_theta.to_numpy()
+    h = s[1] - s[0]
+    simpson = h / 3 * (st[0] ** 3 + st[-1] ** 3 + 4 * np.sum(st[1:-1:2] ** 3) + 2 * np.sum(st[2:-1:2] ** 3))
+    assert simpson == pytest.approx(eq.R, abs=1e-7)
