@@ -170,6 +170,7 @@ class Transcription:
                                    ["w", "p"], ["y"])
         self._w, self._p, self._g = w, p, g
         self._rootfinder: ca.Function | None = None
+        self._newton = None
         self._ipopt: ca.Function | None = None
 
     # -- layout -------------------------------------------------------------
@@ -209,6 +210,13 @@ class Transcription:
             self._rootfinder = ca.rootfinder("newton_" + self.variant.name.replace("+", "_"), "newton",
                                              self.G, opts)
         return self._rootfinder
+
+    def newton(self):
+        """Newton's method with the stage unknowns condensed out (rodnlp.newton), built lazily."""
+        if self._newton is None:
+            from .newton import CondensedNewton
+            self._newton = CondensedNewton(self)
+        return self._newton
 
     def ipopt(self) -> ca.Function:
         """IPOPT (MUMPS) on the same equations, zero objective, built lazily."""

@@ -148,9 +148,11 @@ def ramp(tr: Transcription, scene: Scene, method: str,
     m = _Marcher(tr, scene, method, refine)
     m.start(c0, w)
     n = max(2, int(math.ceil(math.log(scene.cauchy / c0) / math.log(RAMP_FACTOR))))
+    iters, cpu = stats["iterations"], stats["cpu_s"]
     for c in np.geomspace(c0, scene.cauchy, n + 1)[1:]:
         w, stats = m.advance(float(c))
-    return m.tr, w, stats
+        iters, cpu = iters + stats["iterations"], cpu + stats["cpu_s"]
+    return m.tr, w, dict(stats, iterations=iters, cpu_s=cpu, ramp_steps=n + m.halvings)
 
 
 def _points(name: str, values: Iterable[float] | None) -> np.ndarray:

@@ -23,8 +23,14 @@ from .scene import Scene
 
 __all__ = ["Equilibrium", "solve", "METHODS", "AccuracyWarning"]
 
-METHODS = ("auto", "newton", "ipopt")
-"""``auto``: Newton, then IPOPT from the same start if Newton fails."""
+METHODS = ("auto", "newton", "rootfinder", "ipopt")
+"""Solvers of the square collocation system.
+
+``newton``: Newton's method with the collocation stages condensed out per interval
+(:mod:`rodnlp.newton`), the fastest for the 3-D model; ``rootfinder``: CasADi's
+``rootfinder('newton')`` with a sparse LU of the whole system; ``ipopt``: IPOPT (MUMPS)
+with a zero objective; ``auto``: ``newton``, then IPOPT from the same start if it fails.
+All solve the same equations to the same answer (tests/test_models.py)."""
 
 RESIDUAL_TOL = 1e-9
 """Largest accepted collocation residual, relative to 1 + max |state|."""
@@ -82,6 +88,9 @@ def _residual(tr: Transcription, w: np.ndarray, p: np.ndarray) -> float:
 
 def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Attempt:
     if method == "newton":
+        r = tr.newton()(w0, p)
+        w, it, status = r.w, r.iterations, r.status
+    elif method == "rootfinder":
         rf = tr.rootfinder()
         w = rf(w0, p).full().ravel()
         st = rf.stats()
@@ -339,8 +348,10 @@ def _fail_message(scene: Scene, tries: list[_Attempt]) -> str:
 def solve_w(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> tuple[np.ndarray, dict]:
     """Solve from w0 and verify; return (w, stats) or raise SolveError."""
     p = param_vector(scene)
-    if method != "ipopt":
-        tr.rootfinder()  # built once per transcription; not part of the solve time
+    if method in ("auto", "newton"):
+        tr.newton()  # built once per transcription; not part of the solve time
+    elif method == "rootfinder":
+        tr.rootfinder()
     t0 = time.process_time()
     tries = _attempt(tr, w0, p, method)
     a = tries[-1]
@@ -452,10 +463,11 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         The loading case.
     disc : Discretisation, optional
         Collocation settings (default ``Discretisation()``: degree 5, 24 intervals graded toward the root).
-    method : {"auto", "newton", "ipopt"}
-        ``newton``: CasADi's Newton rootfinder on the square collocation system;
+    method : {"auto", "newton", "rootfinder", "ipopt"}
+        ``newton``: Newton's method on the square collocation system with the stage
+        unknowns condensed out; ``rootfinder``: CasADi's Newton rootfinder on it;
         ``ipopt``: IPOPT with a zero objective on the same equations; ``auto``
-        (default): Newton, then IPOPT from the same start if Newton fails.
+        (default): ``newton``, then IPOPT from the same start if Newton fails.
     guess : Equilibrium, optional
         Warm start (same model variant and discretisation, or it is resampled).
         Without one, the straight rod is the start for C_Y <= 1; above that the load is

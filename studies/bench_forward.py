@@ -56,13 +56,14 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
     t0 = time.process_time()
     for disc in (rodnlp.Discretisation(), rodnlp.Discretisation().refined()):
         tr = transcription(variant_for(sc), disc)
-        tr.rootfinder()
+        tr.newton()
     build = time.process_time() - t0
 
     rows = []
     configs = [
         ("rodnlp newton, error estimate + tol 1e-8 (default)", dict()),
         ("rodnlp newton, no estimate", dict(error_estimate=False, tol=None)),
+        ("rodnlp casadi rootfinder, no estimate", dict(error_estimate=False, tol=None, method="rootfinder")),
         ("rodnlp ipopt, no estimate", dict(error_estimate=False, tol=None, method="ipopt")),
     ]
     for name, kw in configs:
@@ -75,8 +76,10 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
                      max_rel_error=max_rel_err(res, ref), nodes_or_unknowns=max(r.nodes for r in res)))
     print(f"{rows[-1]['solver']:55s} {1e3 * t / points:8.2f} ms/pt  err {rows[-1]['max_rel_error']:.1e}")
     # the reference checked against an independent solver on a few points
-    check = sweep_bvp(sc, cs[::10], tol=1e-10)
-    ref_err = max_rel_err(check, ref.iloc[::10].reset_index(drop=True))
+    sub = np.geomspace(0.1, 30.0, 12)
+    check = sweep_bvp(sc, sub, tol=1e-10)
+    ref_sub = rodnlp.sweep(sc, cauchy=sub, disc=ref_disc, error_estimate=False, tol=None)
+    ref_err = max_rel_err(check, ref_sub)
 
     table = pd.DataFrame(rows)
     bvp_t = table["cpu_ms_per_point"].iloc[-1]
@@ -86,7 +89,8 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
     print()
     print(f"R3 psi0 = 45, {points} points C_Y 0.1-1000, median of {repeats} repeats (CPU time); "
           f"build of the default solvers {build:.2f} s CPU (once per session)")
-    print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10: {ref_err:.1e}")
+    print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10 (C_Y 0.1-30, where it "
+          f"stays under its node limit): {ref_err:.1e}")
     print()
     print("| solver | CPU ms / point | max rel. error (R, tips) | speed-up vs solve_bvp |")
     print("|---|---|---|---|")

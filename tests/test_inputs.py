@@ -85,6 +85,6 @@ def test_failed_solve_raises_with_advice():
     sc = rodnlp.Scene(cauchy=1e5, psi0=45.0, lam=0.01, eta=100.0)
     far = rodnlp.solve(sc.replace(cauchy=0.01))
     with pytest.raises(rodnlp.SolveError, match="did not converge at C_Y = 100000.*newton: "
-                       "max_iteration_reached.*ipopt: .*Try a sweep") as info:
+                       "[a-z_]+ after.*ipopt: Maximum_Iterations_Exceeded.*Try a sweep") as info:
         rodnlp.solve(sc, guess=far)
     assert info.value.stage == "ipopt"

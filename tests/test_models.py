@@ -51,14 +51,35 @@ def test_positions_by_quadrature_equal_position_states():
     dict(cauchy=200.0, psi0=0.0, **R3),
     dict(cauchy=20.0, lam=0.5, eta=3.0, psi0=30.0, root_stiffness=2.0),
 ])
-def test_newton_and_ipopt_identical(scene):
+def test_newton_rootfinder_and_ipopt_identical(scene):
+    """The condensed Newton, CasADi's rootfinder and IPOPT solve the same equations: from the
+    same cold start they reach the same solution to rounding (1e-11 on outputs of size 1-10)."""
     sc = rodnlp.Scene(**scene)
     a = rodnlp.solve(sc, method="newton", error_estimate=False)
     b = rodnlp.solve(sc, method="ipopt", guess=a, error_estimate=False)
     c = rodnlp.solve(sc, method="ipopt", error_estimate=False)
+    d = rodnlp.solve(sc, method="rootfinder", error_estimate=False)
     assert a.stats["method"] == "newton" and b.stats["method"] == c.stats["method"] == "ipopt"
+    assert d.stats["method"] == "rootfinder"
     assert _max_diff(a, b) < 1e-11
     assert _max_diff(a, c) < 1e-11
+    assert _max_diff(a, d) < 1e-11
+    assert np.abs(a.w - d.w).max() < 1e-9 * (1 + np.abs(a.w).max())
+
+
+def test_condensed_newton_step_equals_full_newton_step():
+    """One condensed step is the full-system Newton step: J dw = -G(w), J from CasADi."""
+    import casadi as ca
+    from rodnlp.collocation import param_vector
+    for scene in (dict(cauchy=60.0, psi0=40.0, **R3), dict(cauchy=20.0, psi0=30.0, lam=0.4, root_stiffness=1.5)):
+        sc = rodnlp.Scene(**scene)
+        eq = rodnlp.solve(sc, error_estimate=False)
+        tr, p = eq.transcription, param_vector(sc)
+        w = eq.w * (1 + 1e-3 * np.sin(np.arange(eq.w.size)))
+        J = ca.Function("J", [tr._w, tr._p], [ca.jacobian(tr._g, tr._w)])(w, p).full()
+        full = np.linalg.solve(J, -tr.G(w, p).full().ravel())
+        cond = tr.newton().step(w, p)
+        assert np.abs(cond - full).max() < 1e-10 * np.abs(full).max()
 
 
 @pytest.mark.parametrize("scene", [

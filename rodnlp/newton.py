@@ -1,0 +1,222 @@
+"""Newton's method on the collocation system with the stage unknowns condensed out.
+
+The square system of :mod:`rodnlp.collocation` has, per interval k, the node state X_k
+(n unknowns) and the stage values Z_k at the d Gauss points (d n unknowns), joined by
+the collocation equations R_k(X_k, Z_k) = 0 (d n) and continuity
+X_{k+1} = D_0 X_k + sum_j D_j Z_kj (n).  Linearised, each interval's stage correction
+follows from its own node correction,
+
+    dZ_k = a_k + A_k dX_k,    [a_k | A_k] = -J_Z,k^{-1} [R_k | J_X,k]   (d n x d n solves),
+
+so continuity becomes dX_{k+1} = Phi_k dX_k + phi_k, and with the boundary conditions
+only the (N + 1) n node corrections remain: a block-banded system solved by LAPACK's
+banded LU with partial pivoting (stable, unlike shooting through the Phi_k products).
+The d n x d n solves of all intervals are one batched numpy call.  This is the same
+Newton step as on the full system (same equations, same Jacobian), at a fraction of the
+cost of a general sparse LU of the whole system.  A backtracking line search on the
+max-norm of the residual guards the first iterations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.linalg import solve_banded
+
+from . import model as M
+
+__all__ = ["CondensedNewton", "NewtonResult", "FastFunction"]
+
+
+class FastFunction:
+    """Evaluate a CasADi Function into preallocated numpy arrays (no DM round trip).
+
+    Converting DM outputs with ``.full()`` cost more than the whole Newton step here
+    (6 ms of 10 at N = 24, d = 5); the Function buffer API writes straight into numpy
+    memory.  Outputs are densified; each result array has the transposed (C-order) shape
+    of the column-major CasADi matrix, i.e. ``(ncol, nrow)``.
+    """
+
+    def __init__(self, f: ca.Function) -> None:
+        ins = f.mx_in()
+        outs = [ca.densify(o) for o in f.call(ins)]
+        self.f = ca.Function(f.name() + "_dense", ins, outs)
+        self.buf, self.trigger = self.f.buffer()
+        self.args = [np.zeros(self.f.size_in(i)[::-1]) for i in range(self.f.n_in())]
+        self.res = [np.zeros(self.f.size_out(i)[::-1]) for i in range(self.f.n_out())]
+        for i, a in enumerate(self.args):
+            self.buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self.buf.set_res(i, memoryview(r))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for dst, a in zip(self.args, args):
+            dst[...] = np.reshape(a, dst.shape)
+        self.trigger()
+        return self.res
+
+
+@dataclass
+class NewtonResult:
+    w: np.ndarray
+    iterations: int
+    success: bool
+    status: str
+    residual: float
+
+
+class CondensedNewton:
+    """Newton solver for one Transcription; built once, called with (w0, p)."""
+
+    def __init__(self, tr, *, abstol: float = 1e-13, steptol: float = 1e-13,
+                 max_iter: int = 40) -> None:
+        self.tr = tr
+        v, d, N, n = tr.variant, tr.disc.degree, tr.disc.intervals, tr.variant.n_state
+        self.d, self.N, self.n = d, N, n
+        self.abstol, self.steptol, self.max_iter = abstol, steptol, max_iter
+        x = ca.SX.sym("x", n)
+        z = ca.SX.sym("z", d * n)
+        h = ca.SX.sym("h")
+        p = ca.SX.sym("p", len(M.PARAMS))
+        a = ca.SX.sym("a")
+        f = ca.Function("rhs", [x, p], [M.rhs(v, x, p)])
+        X = [x] + [z[j * n:(j + 1) * n] for j in range(d)]
+        R = ca.vertcat(*[sum(float(tr.C[r, j]) * X[r] for r in range(d + 1)) - h * f(X[j + 1], p)
+                         for j in range(d)])
+        interval = ca.Function("interval", [x, z, h, p],
+                               [R, ca.jacobian(R, x), ca.jacobian(R, z)])
+        self.intervals = FastFunction(interval.map(N, "serial"))
+        self.G = FastFunction(tr.G)
+        alpha = a if v.spring else 0
+        root = M.root_bc(v, x, alpha, p)
+        outs = [root, ca.jacobian(root, x), ca.jacobian(root, a)]
+        if v.spring:
+            spr = M.root_alpha_residual(v, x, a, p)
+            outs += [spr, ca.jacobian(spr, x), ca.jacobian(spr, a)]
+        self.root = FastFunction(ca.Function("root", [x, a, p], outs))
+        self.m0 = int(root.numel()) + (1 if v.spring else 0)      # rows at s = 0
+        self.m1 = n + (1 if v.spring else 0) - self.m0            # rows at s = 1
+        self.Dz = np.asarray(tr.D[1:])
+        self.D0 = float(tr.D[0])
+        self.h = tr.h.reshape(1, N)
+        # layout of the condensed unknowns: [alpha?] + X_0 .. X_N
+        self.off = 1 if v.spring else 0
+        self.size = self.off + (N + 1) * n
+        self.kl = self.ku = 2 * n + self.off
+        # banded positions of the continuity blocks: rows i0 + k n + m, columns off + k n + c
+        i0 = self.m0
+        k, m, c = np.meshgrid(np.arange(N), np.arange(n), np.arange(n), indexing="ij")
+        self._phi_rows = (i0 + k * n + m).ravel()
+        self._phi_cols = (self.off + k * n + c).ravel()
+        kk, mm = np.meshgrid(np.arange(N), np.arange(n), indexing="ij")
+        self._eye_rows = (i0 + kk * n + mm).ravel()
+        self._eye_cols = (self.off + (kk + 1) * n + mm).ravel()
+
+    # -- helpers ------------------------------------------------------------
+    def _split(self, w: np.ndarray):
+        d, N, n = self.d, self.N, self.n
+        S = self.tr.states(w)                                   # (N (d+1) + 1, n)
+        blocks = S[: N * (d + 1)].reshape(N, d + 1, n)
+        Xn = np.vstack([blocks[:, 0, :], S[-1:]])               # (N + 1, n) node states
+        Z = blocks[:, 1:, :]                                    # (N, d, n)
+        alpha = float(w[-1]) if self.off else 0.0
+        return Xn, Z, alpha
+
+    def _join(self, Xn, Z, alpha):
+        N, d, n = self.N, self.d, self.n
+        blocks = np.concatenate([Xn[:N, None, :], Z], axis=1).reshape(N * (d + 1), n)
+        return self.tr.pack(np.vstack([blocks, Xn[-1:]]), alpha)
+
+    def _residual_norm(self, w, p) -> float:
+        g = self.G(w, p)[0]
+        return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
+
+    # -- one Newton step ----------------------------------------------------
+    def step(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The full Newton correction of w (same as solving J dw = -G on the whole system)."""
+        d, N, n, off = self.d, self.N, self.n, self.off
+        Xn, Z, alpha = self._split(w)
+        P = np.tile(np.asarray(p, float).reshape(-1, 1), (1, N))
+        R, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P.T)
+        # column-major CasADi blocks -> (N, rows, cols)
+        JX = JX.reshape(N, n, d * n).transpose(0, 2, 1)
+        JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1)
+        sol = np.linalg.solve(JZ, -np.concatenate([R[:, :, None], JX], axis=2))
+        a_k, A_k = sol[:, :, 0], sol[:, :, 1:]                    # (N, dn), (N, dn, n)
+        Dz = self.Dz
+        Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", Dz, A_k.reshape(N, d, n, n))
+        cont = Xn[1:] - self.D0 * Xn[:N] - np.einsum("j,kjn->kn", Dz, Z)      # (N, n)
+        phi = np.einsum("j,kjn->kn", Dz, a_k.reshape(N, d, n)) - cont
+
+        # banded condensed system, unknowns u = [dalpha?, dX_0, ..., dX_N]
+        size, kl, ku = self.size, self.kl, self.ku
+        ab = np.zeros((kl + ku + 1, size))
+        rhs = np.zeros(size)
+
+        def put(row: int, col: int, val) -> None:
+            ab[ku + row - col, col] = val
+
+        outs = self.root(Xn[0], alpha, p)
+        # root outputs: residual (1, m), Jacobian wrt X_0 stored (n, m), wrt alpha (1, m)
+        blocks = [(outs[0].ravel(), outs[1].T, outs[2].ravel())]
+        if off:
+            blocks.append((outs[3].ravel(), outs[4].T, outs[5].ravel()))
+        i = 0
+        for res, jx, ja in blocks:
+            for q in range(res.size):
+                for c in np.flatnonzero(jx[q]):
+                    put(i, off + c, jx[q, c])
+                if off:
+                    put(i, 0, ja[q])
+                rhs[i] = -res[q]
+                i += 1
+        # continuity rows: dX_{k+1} - Phi_k dX_k = phi_k
+        ab[ku + self._phi_rows - self._phi_cols, self._phi_cols] = -Phi.ravel()
+        ab[ku + self._eye_rows - self._eye_cols, self._eye_cols] = 1.0
+        rhs[i: i + N * n] = phi.ravel()
+        i += N * n
+        # tip rows: the first m1 states of X_N vanish
+        for q in range(self.m1):
+            put(i + q, off + N * n + q, 1.0)
+            rhs[i + q] = -Xn[N, q]
+        u = solve_banded((kl, ku), ab, rhs, overwrite_ab=True, overwrite_b=True, check_finite=False)
+        dalpha = u[0] if off else 0.0
+        dX = u[off:].reshape(N + 1, n)
+        dZ = (a_k + np.einsum("kmn,kn->km", A_k, dX[:N])).reshape(N, d, n)
+        return self._join(dX, dZ, dalpha)
+
+    def __call__(self, w0: np.ndarray, p: np.ndarray) -> NewtonResult:
+        w = np.array(w0, dtype=float)
+        p = np.asarray(p, dtype=float)
+        res = self._residual_norm(w, p)
+        for it in range(1, self.max_iter + 1):
+            if res <= self.abstol:
+                return NewtonResult(w, it - 1, True, "success", res)
+            try:
+                dw = self.step(w, p)
+            except (np.linalg.LinAlgError, ValueError):
+                return NewtonResult(w, it, False, "singular_jacobian", res)
+            if not np.all(np.isfinite(dw)):
+                return NewtonResult(w, it, False, "singular_jacobian", res)
+            t = 1.0
+            while True:
+                w_new = w + t * dw
+                res_new = self._residual_norm(w_new, p)
+                if res_new < (1.0 - 1e-4 * t) * res or t < 1e-3 or \
+                        np.max(np.abs(t * dw)) <= self.steptol * (1.0 + np.max(np.abs(w))):
+                    break
+                t *= 0.5
+            w, res_old, res = w_new, res, res_new
+            scale = 1.0 + np.max(np.abs(w))
+            small = np.max(np.abs(t * dw))
+            if small <= self.steptol * scale:
+                return NewtonResult(w, it, True, "step_small", res)
+            # A full step this small leaves an error of order |dw|^2 (quadratic
+            # convergence): accept it without one more Jacobian if the residual agrees.
+            if t == 1.0 and small <= 1e-8 * scale and res <= 1e-11 * scale:
+                return NewtonResult(w, it, True, "converged", res)
+            if t < 1e-3 and res_new >= res_old:
+                return NewtonResult(w, it, False, "line_search_failed", res)
+        return NewtonResult(w, self.max_iter, False, "max_iteration_reached", res)
