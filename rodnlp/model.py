@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 __all__ = ["Variant", "PARAMS", "SPATIAL_STATES", "PLANAR_STATES", "variant_for"]
 
@@ -105,10 +106,12 @@ def physical(variant: Variant, x):
     else:
         phi = x[3]
         zero = 0 * phi
+        symbolic = isinstance(phi, (ca.SX, ca.MX, ca.DM))
+        cos, sin = (ca.cos, ca.sin) if symbolic else (np.cos, np.sin)
         q.update(N_x=x[0], N_y=zero, T=x[1], kappa_x=zero, kappa_y=x[2], tau=zero,
-                 c11=ca.cos(phi), c12=zero, c13=-ca.sin(phi),
+                 c11=cos(phi), c12=zero, c13=-sin(phi),
                  c21=zero, c22=zero + 1, c23=zero,
-                 c31=ca.sin(phi), c32=zero, c33=ca.cos(phi))
+                 c31=sin(phi), c32=zero, c33=cos(phi))
     return q
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.linalg import solve_banded
+from scipy.linalg import lapack
 
 from . import model as M
 
@@ -105,6 +105,14 @@ class CondensedNewton:
         self.off = 1 if v.spring else 0
         self.size = self.off + (N + 1) * n
         self.kl = self.ku = 2 * n + self.off
+        # rows of G: root conditions, per interval (d n collocation, n continuity), tip, spring
+        nr = int(root.numel())
+        base = nr + np.arange(N)[:, None] * (d + 1) * n
+        self._rows_root = np.arange(nr)
+        self._rows_colloc = base + np.arange(d * n)[None, :]
+        self._rows_cont = base + d * n + np.arange(n)[None, :]
+        self._rows_tip = nr + N * (d + 1) * n + np.arange(self.m1)
+        self._rows_spring = np.array([tr.n_w - 1]) if v.spring else np.array([], int)
         # banded positions of the continuity blocks: rows i0 + k n + m, columns off + k n + c
         i0 = self.m0
         k, m, c = np.meshgrid(np.arange(N), np.arange(n), np.arange(n), indexing="ij")
@@ -131,61 +139,107 @@ class CondensedNewton:
 
     def _residual_norm(self, w, p) -> float:
         g = self.G(w, p)[0]
+        self._g_last = g.ravel().copy()
         return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
 
     # -- one Newton step ----------------------------------------------------
-    def step(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """The full Newton correction of w (same as solving J dw = -G on the whole system)."""
+    def step(self, w: np.ndarray, p: np.ndarray, g: np.ndarray | None = None) -> np.ndarray:
+        """The full Newton correction of w: the solution of J dw = -G(w) on the whole system."""
+        if g is None:
+            g = self.G(w, p)[0].ravel()
+        return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1))[:, 0]
+
+    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, rcond: bool = False):
+        """Solve J(w, p) X = rhs for the collocation Jacobian J = dG/dw, by condensation.
+
+        ``rhs`` has shape (n_w, m), rows in the order of G; the result (n_w, m) is in the
+        order of w.  One batched factorisation serves all m columns (sensitivities use this
+        with the m = 6 columns of -dG/dp).  With ``rcond`` it returns (X, rcond), rcond the
+        LAPACK 1-norm reciprocal condition estimate of the condensed matrix, equilibrated
+        by rows and columns: it vanishes
+        where J is singular (folds, branch points), because the condensed matrix is the
+        Schur complement of J for the well-conditioned stage blocks.
+        """
         d, N, n, off = self.d, self.N, self.n, self.off
+        m = rhs.shape[1]
         Xn, Z, alpha = self._split(w)
         P = np.tile(np.asarray(p, float).reshape(-1, 1), (1, N))
-        R, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P.T)
+        _, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P.T)
         # column-major CasADi blocks -> (N, rows, cols)
         JX = JX.reshape(N, n, d * n).transpose(0, 2, 1)
         JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1)
-        sol = np.linalg.solve(JZ, -np.concatenate([R[:, :, None], JX], axis=2))
-        a_k, A_k = sol[:, :, 0], sol[:, :, 1:]                    # (N, dn), (N, dn, n)
+        rc = rhs[self._rows_colloc]                                    # (N, dn, m)
+        sol = np.linalg.solve(JZ, np.concatenate([rc, -JX], axis=2))
+        a_k, A_k = sol[:, :, :m], sol[:, :, m:]                        # (N, dn, m), (N, dn, n)
         Dz = self.Dz
         Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", Dz, A_k.reshape(N, d, n, n))
-        cont = Xn[1:] - self.D0 * Xn[:N] - np.einsum("j,kjn->kn", Dz, Z)      # (N, n)
-        phi = np.einsum("j,kjn->kn", Dz, a_k.reshape(N, d, n)) - cont
+        phi = np.einsum("j,kjnc->knc", Dz, a_k.reshape(N, d, n, m)) + rhs[self._rows_cont]
 
         # banded condensed system, unknowns u = [dalpha?, dX_0, ..., dX_N]
         size, kl, ku = self.size, self.kl, self.ku
-        ab = np.zeros((kl + ku + 1, size))
-        rhs = np.zeros(size)
+        # LAPACK band storage with kl spare rows on top for the LU fill-in
+        ab = np.zeros((2 * kl + ku + 1, size))
+        b = np.zeros((size, m))
+        top = kl + ku
 
         def put(row: int, col: int, val) -> None:
-            ab[ku + row - col, col] = val
+            ab[top + row - col, col] = val
 
         outs = self.root(Xn[0], alpha, p)
-        # root outputs: residual (1, m), Jacobian wrt X_0 stored (n, m), wrt alpha (1, m)
-        blocks = [(outs[0].ravel(), outs[1].T, outs[2].ravel())]
+        # root outputs: residual (1, r), Jacobian wrt X_0 stored (n, r), wrt alpha (1, r)
+        blocks = [(outs[1].T, outs[2].ravel(), self._rows_root)]
         if off:
-            blocks.append((outs[3].ravel(), outs[4].T, outs[5].ravel()))
+            blocks.append((outs[4].T, outs[5].ravel(), self._rows_spring))
         i = 0
-        for res, jx, ja in blocks:
-            for q in range(res.size):
+        for jx, ja, rows in blocks:
+            for q in range(jx.shape[0]):
                 for c in np.flatnonzero(jx[q]):
                     put(i, off + c, jx[q, c])
                 if off:
                     put(i, 0, ja[q])
-                rhs[i] = -res[q]
+                b[i] = rhs[rows[q]]
                 i += 1
         # continuity rows: dX_{k+1} - Phi_k dX_k = phi_k
-        ab[ku + self._phi_rows - self._phi_cols, self._phi_cols] = -Phi.ravel()
-        ab[ku + self._eye_rows - self._eye_cols, self._eye_cols] = 1.0
-        rhs[i: i + N * n] = phi.ravel()
+        ab[top + self._phi_rows - self._phi_cols, self._phi_cols] = -Phi.ravel()
+        ab[top + self._eye_rows - self._eye_cols, self._eye_cols] = 1.0
+        b[i: i + N * n] = phi.reshape(N * n, m)
         i += N * n
         # tip rows: the first m1 states of X_N vanish
         for q in range(self.m1):
             put(i + q, off + N * n + q, 1.0)
-            rhs[i + q] = -Xn[N, q]
-        u = solve_banded((kl, ku), ab, rhs, overwrite_ab=True, overwrite_b=True, check_finite=False)
-        dalpha = u[0] if off else 0.0
-        dX = u[off:].reshape(N + 1, n)
-        dZ = (a_k + np.einsum("kmn,kn->km", A_k, dX[:N])).reshape(N, d, n)
-        return self._join(dX, dZ, dalpha)
+            b[i + q] = rhs[self._rows_tip[q]]
+        if rcond:
+            # Equilibrate rows and columns first, so that the condition estimate measures
+            # nearness to singularity, not the spread of the state magnitudes (forces grow
+            # like C_Y).  The solution is unscaled afterwards.
+            bi, j = np.nonzero(ab)
+            i = bi - top + j
+            mag = np.abs(ab[bi, j])
+            rs = np.zeros(size)
+            np.maximum.at(rs, i, mag)
+            rs = 1.0 / np.where(rs > 0, rs, 1.0)
+            cs = np.zeros(size)
+            np.maximum.at(cs, j, mag * rs[i])
+            cs = 1.0 / np.where(cs > 0, cs, 1.0)
+            ab[bi, j] *= rs[i] * cs[j]
+            b *= rs[:, None]
+            anorm = float(np.abs(ab).sum(axis=0).max())
+        lu, piv, info = lapack.dgbtrf(ab, kl, ku, overwrite_ab=True)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular condensed Jacobian (dgbtrf info {info})")
+        u, info = lapack.dgbtrs(lu, kl, ku, b, piv, overwrite_b=True)
+        if rcond:
+            u = u * cs[:, None]
+        dalpha = u[0] if off else np.zeros(m)
+        dX = u[off:].reshape(N + 1, n, m)
+        dZ = (a_k + np.einsum("kmn,knc->kmc", A_k, dX[:N])).reshape(N, d, n, m)
+        blocks_w = np.concatenate([dX[:N, None], dZ], axis=1).reshape(N * (d + 1), n, m)
+        out = np.concatenate([blocks_w, dX[N:]], axis=0).reshape(-1, m)
+        out = np.vstack([out, dalpha.reshape(1, m)]) if off else out
+        if not rcond:
+            return out
+        rc, _ = lapack.dgbcon(kl, ku, lu, piv, anorm)
+        return out, float(rc)
 
     def __call__(self, w0: np.ndarray, p: np.ndarray) -> NewtonResult:
         w = np.array(w0, dtype=float)
@@ -195,7 +249,7 @@ class CondensedNewton:
             if res <= self.abstol:
                 return NewtonResult(w, it - 1, True, "success", res)
             try:
-                dw = self.step(w, p)
+                dw = self.step(w, p, self._g_last)
             except (np.linalg.LinAlgError, ValueError):
                 return NewtonResult(w, it, False, "singular_jacobian", res)
             if not np.all(np.isfinite(dw)):

@@ -75,22 +75,24 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
     rows.append(dict(solver="scipy solve_bvp tol 1e-8", cpu_ms_per_point=1e3 * t / points,
                      max_rel_error=max_rel_err(res, ref), nodes_or_unknowns=max(r.nodes for r in res)))
     print(f"{rows[-1]['solver']:55s} {1e3 * t / points:8.2f} ms/pt  err {rows[-1]['max_rel_error']:.1e}")
-    # the reference checked against an independent solver on a few points
-    sub = np.geomspace(0.1, 30.0, 12)
-    check = sweep_bvp(sc, sub, tol=1e-10)
-    ref_sub = rodnlp.sweep(sc, cauchy=sub, disc=ref_disc, error_estimate=False, tol=None)
-    ref_err = max_rel_err(check, ref_sub)
-
     table = pd.DataFrame(rows)
     bvp_t = table["cpu_ms_per_point"].iloc[-1]
     table["speedup_vs_solve_bvp"] = bvp_t / table["cpu_ms_per_point"]
     os.makedirs(outdir, exist_ok=True)
     table.to_csv(os.path.join(outdir, "bench_forward.csv"), index=False)
+    # the reference checked against the independent solver where it can go (tol 1e-10
+    # exceeds solve_bvp's node limit near C_Y = 30)
+    sub = np.geomspace(0.1, 10.0, 8)
+    try:
+        check = sweep_bvp(sc, sub, tol=1e-10)
+        ref_sub = rodnlp.sweep(sc, cauchy=sub, disc=ref_disc, error_estimate=False, tol=None)
+        ref_err = f"{max_rel_err(check, ref_sub):.1e}"
+    except rodnlp.SolveError as e:
+        ref_err = f"not available ({e})"
     print()
     print(f"R3 psi0 = 45, {points} points C_Y 0.1-1000, median of {repeats} repeats (CPU time); "
           f"build of the default solvers {build:.2f} s CPU (once per session)")
-    print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10 (C_Y 0.1-30, where it "
-          f"stays under its node limit): {ref_err:.1e}")
+    print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10 on C_Y 0.1-10: {ref_err}")
     print()
     print("| solver | CPU ms / point | max rel. error (R, tips) | speed-up vs solve_bvp |")
     print("|---|---|---|---|")

@@ -1,0 +1,317 @@
+"""Exact sensitivities of the outputs by the implicit-function theorem.
+
+At a verified solution w of G(w, p) = 0 the derivatives of the outputs y(w, p) are
+
+    dy/dp = y_p - y_w J^{-1} G_p,     J = G_w,
+
+computed with one condensed factorisation of J (:meth:`rodnlp.newton.CondensedNewton.solve_linear`)
+and six back-substitutions, one per parameter.  The derivatives are taken on the 3-D
+model with weight terms, whatever model the solution was found with, so that directions
+a reduced model cannot move in (psi0 and lam out of the plane, W from zero) are exact
+too; a planar or weightless solution is first lifted to it (one or two Newton steps).
+
+Also: the local Vogel exponent theta = 2 d ln R / d ln C_Y, the equivalent quantities
+of Sec. 3.2 (zeta, (EI)_eq with beta = 1/2, C_Y*, the torsion length), the chain rule
+to a specimen's physical inputs, and a condition estimate that flags singular points.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+
+from . import model as M
+from .collocation import OUTPUTS, Transcription, param_vector, transcription
+from .errors import InputError
+from .scene import Scene, Specimen
+from .solvers import Equilibrium, dense_states, solve_w
+
+__all__ = ["sensitivities", "Sensitivity", "equivalent", "SCENE_INPUTS", "SPECIMEN_INPUTS",
+           "SINGULAR_RCOND"]
+
+SCENE_INPUTS = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
+"""Dimensionless inputs (psi0 in degrees, root_stiffness = k_s L/(EI)_y)."""
+SPECIMEN_INPUTS = ("U", "L", "d", "EI_y", "EI_x", "GJ", "mass", "rho", "C_D", "psi0")
+"""Physical inputs of a specimen (SI; psi0 in degrees)."""
+SI_OUTPUTS = {"drag_N": "R", "torque_Nm": "root_torque", "x_tip_mm": "x_tip",
+              "y_tip_mm": "y_tip", "z_tip_mm": "z_tip"}
+SINGULAR_RCOND = 1e-7
+"""Below this reciprocal condition estimate of the condensed Jacobian a point is
+reported as singular (fold or branch point) and its derivatives are withheld (NaN).
+Calibration: regular points of R3 have rcond 1e-5 to 3e-3; at psi0 = 90 it falls
+linearly to zero at the pitchfork (C_Y = 32.55), below 1e-7 within about 0.02 of it."""
+
+
+# ---------------------------------------------------------------------------
+# Jacobians of the transcription, built once per transcription
+# ---------------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
+def _jacobians(tr: Transcription):
+    from .newton import FastFunction
+    w, p = tr._w, tr._p
+    y = tr.outputs(w, p)
+    f = ca.Function("sens_jac", [w, p], [ca.jacobian(tr._g, p), ca.jacobian(y, w),
+                                         ca.jacobian(y, p)])
+    return FastFunction(f)
+
+
+def sensitivity_variant(v: M.Variant) -> M.Variant:
+    return M.Variant(spatial=True, weight=True, spring=v.spring, positions=v.positions)
+
+
+def lift(eq: Equilibrium) -> tuple[Transcription, np.ndarray]:
+    """The solution on the 3-D model with weight terms (same mesh), re-solved there."""
+    target = sensitivity_variant(eq.variant)
+    if eq.variant == target:
+        return eq.transcription, eq.w
+    src, dst = eq.transcription, transcription(target, eq.disc)
+    X = dense_states(src, eq.w, dst.points())
+    q = M.physical(eq.variant, X.T)
+    cols = [np.broadcast_to(np.asarray(q[k], float), (X.shape[0],)) for k in M.SPATIAL_STATES]
+    S = np.stack(cols, axis=1)
+    if target.positions:  # keep the position states as they were (planar: y = 0)
+        k0 = len(eq.variant.core_states)
+        pos = X[:, k0:] if eq.variant.spatial else np.stack(
+            [X[:, k0], np.zeros(X.shape[0]), X[:, k0 + 1]], axis=1)
+        S = np.hstack([S, pos])
+    w0 = dst.pack(S, eq.alpha_s)
+    w, _ = solve_w(dst, eq.scene, w0, "auto")
+    return dst, w
+
+
+def equivalent(scene: Scene) -> dict:
+    """Equivalent quantities of Sec. 3.2 for a scene (no solve needed).
+
+    zeta = eta (1 - lam) / lam (Eq. 35); EI_eq / (EI)_y = 1 + (1/lam - 1) sin^2 psi0 /
+    (1 + zeta^(1/2)) (Eq. 36, beta = 1/2); C_Y* = C_Y (EI)_y / (EI)_eq (Eq. 41).
+    """
+    lam, eta = scene.lam, scene.eta
+    zeta = eta * (1.0 - lam) / lam
+    s2 = math.sin(math.radians(scene.psi0)) ** 2
+    ratio = 1.0 + (1.0 / lam - 1.0) * s2 / (1.0 + math.sqrt(zeta))
+    return {"zeta": zeta, "EI_eq_ratio": ratio, "cauchy_eq": scene.cauchy / ratio}
+
+
+def torsion_length(scene: Scene, root_torque: float) -> float:
+    """Torsion length l = GJ psi0 / (M_z L) (Eq. 42) = psi0 / (eta |root_torque|); inf if no torque."""
+    t = abs(root_torque)
+    psi = math.radians(scene.psi0)
+    return psi / (scene.eta * t) if t > 0 else math.inf
+
+
+class Sensitivity:
+    """Derivatives of every output with respect to every input at one equilibrium.
+
+    Attributes
+    ----------
+    eq : Equilibrium
+    values : dict
+        Output values (dimensionless; SI ones too for a specimen).
+    jacobian : DataFrame
+        d(output)/d(input), outputs as rows (OUTPUTS), inputs as columns (SCENE_INPUTS).
+    rcond : float
+        Reciprocal condition estimate (1-norm) of the condensed collocation Jacobian.
+    singular : bool
+        rcond < SINGULAR_RCOND: a fold or branch point; the derivatives are not meaningful.
+    """
+
+    def __init__(self, eq: Equilibrium, jac: np.ndarray, rcond: float,
+                 specimen: Specimen | None = None) -> None:
+        self.eq, self.rcond, self.specimen = eq, rcond, specimen
+        self.singular = bool(rcond < SINGULAR_RCOND)
+        self.values = dict(eq.values)
+        self.jacobian = pd.DataFrame(jac, index=list(OUTPUTS), columns=list(SCENE_INPUTS))
+        self.vogel = 2.0 * eq.scene.cauchy / eq.R * jac[0, 0] if eq.R > 0 else math.nan
+        if specimen is not None:
+            self._chain_rule(specimen)
+
+    # -- specimen inputs ----------------------------------------------------
+    def _chain_rule(self, sp: Specimen) -> None:
+        sc, J = self.eq.scene, self.jacobian
+        U = sp.speed(sc.cauchy)
+        # d ln(scene parameter) / d ln(physical input)
+        dln = {
+            "cauchy": {"U": 2, "L": 3, "d": 1, "EI_y": -1, "rho": 1, "C_D": 1},
+            "lam": {"EI_y": 1, "EI_x": -1},
+            "eta": {"EI_y": 1, "GJ": -1},
+            "weight": {"mass": 1, "L": 2, "EI_y": -1},
+            "root_stiffness": {"L": 1, "EI_y": -1},
+        }
+        phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "EI_x": sp.EI_x, "GJ": sp.GJ,
+                "mass": sp.mass, "rho": sp.rho, "C_D": sp.C_D, "psi0": sc.psi0}
+        scene_val = {"cauchy": sc.cauchy, "lam": sc.lam, "eta": sc.eta, "weight": sc.weight,
+                     "root_stiffness": sc.root_stiffness}
+        # d y / d ln x = sum_q (dy/dq) q (d ln q / d ln x)
+        dy_dlnx = {}
+        for out in OUTPUTS:
+            row = {}
+            for x in SPECIMEN_INPUTS:
+                if x == "psi0":
+                    row[x] = J.loc[out, "psi0"] * sc.psi0
+                    continue
+                tot = 0.0
+                for q, m in dln.items():
+                    if x in m and not (q == "root_stiffness" and math.isinf(scene_val[q])):
+                        tot += J.loc[out, q] * scene_val[q] * m[x]
+                row[x] = tot
+            dy_dlnx[out] = row
+        # SI outputs: drag = R rho C_D d L U^2 / 2, torque = t EI_y / L, tips = tip L 1e3
+        explicit = {"drag_N": {"rho": 1, "C_D": 1, "d": 1, "L": 1, "U": 2},
+                    "torque_Nm": {"EI_y": 1, "L": -1},
+                    "x_tip_mm": {"L": 1}, "y_tip_mm": {"L": 1}, "z_tip_mm": {"L": 1}}
+        factor = {"drag_N": sp.drag_scale * U ** 2, "torque_Nm": sp.EI_y / sp.L,
+                  "x_tip_mm": sp.L * 1e3, "y_tip_mm": sp.L * 1e3, "z_tip_mm": sp.L * 1e3}
+        for si, base in SI_OUTPUTS.items():
+            val = self.values[base] * factor[si]
+            self.values[si] = val
+            dy_dlnx[si] = {x: factor[si] * dy_dlnx[base][x] + val * explicit[si].get(x, 0.0)
+                           for x in SPECIMEN_INPUTS}
+        self.physical = pd.DataFrame(
+            {x: {o: (dy_dlnx[o][x] / phys[x] if phys[x] != 0 else math.nan) for o in dy_dlnx}
+             for x in SPECIMEN_INPUTS})
+        self._dlnx = pd.DataFrame(dy_dlnx).T[list(SPECIMEN_INPUTS)]
+        self.inputs_physical = phys
+
+    # -- tables -------------------------------------------------------------
+    def table(self) -> pd.DataFrame:
+        """Tidy table: one row per (output, input) with value, derivative and elasticity.
+
+        Elasticity = d ln(output) / d ln(input) (NaN where the output or input is zero,
+        or the input is infinite).  For a specimen the inputs are the physical ones and
+        the SI outputs are included; otherwise the dimensionless scene inputs.
+        """
+        rows = []
+        if self.specimen is None:
+            sc = self.eq.scene.as_dict()
+            for out in OUTPUTS:
+                v = self.values[out]
+                for x in SCENE_INPUTS:
+                    d = float(self.jacobian.loc[out, x])
+                    xv = sc[x]
+                    el = d * xv / v if (v != 0 and xv != 0 and math.isfinite(xv)) else math.nan
+                    rows.append(dict(output=out, input=x, value=v, input_value=xv,
+                                     derivative=d, elasticity=el))
+        else:
+            for out in self._dlnx.index:
+                v = self.values[out]
+                for x in SPECIMEN_INPUTS:
+                    xv = self.inputs_physical[x]
+                    dl = float(self._dlnx.loc[out, x])
+                    d = dl / xv if xv != 0 else math.nan
+                    el = dl / v if v != 0 and xv != 0 else math.nan
+                    rows.append(dict(output=out, input=x, value=v, input_value=xv,
+                                     derivative=d, elasticity=el))
+        df = pd.DataFrame(rows)
+        df.attrs.update(rcond=self.rcond, singular=self.singular, vogel=self.vogel)
+        return df
+
+
+def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
+                  table: bool = True) -> pd.DataFrame | Sensitivity:
+    """Exact derivatives of every output of ``eq`` with respect to every input.
+
+    Parameters
+    ----------
+    eq : Equilibrium
+        A solution from :func:`rodnlp.solve` or a sweep.
+    specimen : Specimen, optional
+        Chain-rule the derivatives to the specimen's physical inputs (U, L, d, EI_y, EI_x,
+        GJ, mass, rho, C_D, psi0) and add the SI outputs (drag_N, torque_Nm, *_tip_mm).
+    table : bool
+        Return the tidy DataFrame (columns output, input, value, input_value, derivative,
+        elasticity; ``attrs`` carry rcond, singular, vogel); False returns the
+        :class:`Sensitivity` object.
+
+    Notes
+    -----
+    psi0 derivatives are per degree; root_stiffness is k_s L/(EI)_y (its derivative is 0
+    for a rigid clamp, the limit k_s -> inf).  A point whose condensed Jacobian has a
+    reciprocal condition estimate below ``SINGULAR_RCOND`` is marked singular (a fold or
+    branch point), and its table is filled with NaN instead of large meaningless numbers.
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> eq = rodnlp.solve(rodnlp.Scene(cauchy=0.001))
+    >>> s = rodnlp.sensitivities(eq, table=False)
+    >>> round(s.jacobian.loc["x_tip", "cauchy"], 6)   # 1/8 at small load
+    0.125
+    """
+    if not isinstance(eq, Equilibrium):
+        raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.")
+    if specimen is not None and not isinstance(specimen, Specimen):
+        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.")
+    tr, w = lift(eq)
+    p = param_vector(eq.scene)
+    Gp, yw, yp = (a.T.copy() for a in _jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)
+    dwdp, rcond = tr.newton().solve_linear(w, p, -Gp, rcond=True)
+    jac = yp + yw @ dwdp                                      # (7, 6) wrt PARAMS
+    jac[:, 4] *= math.pi / 180.0                              # per degree of psi0
+    c = p[5]
+    jac[:, 5] = -c * c * jac[:, 5]                            # d/dk_s = -c^2 d/dc
+    s = Sensitivity(eq, jac, rcond, specimen)
+    if s.singular:
+        s.jacobian.loc[:, :] = math.nan
+        s.vogel = math.nan
+        if specimen is not None:
+            s._dlnx.loc[:, :] = math.nan
+    return s.table() if table else s
+
+
+def _sweep_row(s: Sensitivity) -> dict:
+    """Per-point columns: derivatives d_<out>_d_<in>, elasticities e_<out>_<in>, vogel,
+    equivalent quantities, condition estimate."""
+    eq = s.eq
+    row = {}
+    tab = s.table()
+    for r in tab.itertuples():
+        row[f"d_{r.output}_d_{r.input}"] = r.derivative
+        row[f"e_{r.output}_{r.input}"] = r.elasticity
+    row.update(equivalent(eq.scene))
+    row.update(vogel=s.vogel, torsion_length=torsion_length(eq.scene, eq.root_torque),
+               rcond=s.rcond, singular=s.singular)
+    return row
+
+
+def sensitivity_sweep(target, cauchy=None, *, speed=None, psi0=None, **kwargs) -> pd.DataFrame:
+    """A sweep (:func:`rodnlp.sweep`, same arguments) with the sensitivities of every point.
+
+    Adds the columns ``d_<output>_d_<input>`` (derivatives), ``e_<output>_<input>``
+    (elasticities), ``vogel`` (the exact local Vogel exponent 2 d ln R / d ln C_Y), ``zeta``,
+    ``EI_eq_ratio``, ``cauchy_eq`` (C_Y*, Eq. 41), ``torsion_length`` (Eq. 42), ``rcond``
+    and ``singular``.  For a Specimen the inputs are the physical ones.
+    """
+    from .continuation import sweep
+    spec = target if isinstance(target, Specimen) else None
+    extra: list[dict] = []
+    user_cb = kwargs.pop("callback", None)
+
+    def cb(eq: Equilibrium) -> None:
+        extra.append(_sweep_row(sensitivities(eq, spec, table=False)))
+        if user_cb is not None:
+            user_cb(eq)
+
+    if spec is not None:
+        df = sweep(target, cauchy, speed=speed, psi0=psi0, callback=cb, **kwargs)
+    else:
+        df = sweep(target, cauchy, callback=cb, **kwargs)
+    return pd.concat([df, pd.DataFrame(extra)], axis=1)
+
+
+def loglog_vogel(df: pd.DataFrame, lo: float, hi: float) -> dict:
+    """Vogel exponent over lo <= C_Y <= hi: twice the least-squares log-log slope of R
+    (as in Table 3), and the average of the exact local exponent over ln C_Y."""
+    sel = df[(df["cauchy"] >= lo * (1 - 1e-12)) & (df["cauchy"] <= hi * (1 + 1e-12))]
+    if len(sel) < 2:
+        raise InputError(f"the sweep has fewer than 2 points in [{lo:g}, {hi:g}].")
+    x, y = np.log(sel["cauchy"].to_numpy()), np.log(sel["R"].to_numpy())
+    fit = 2.0 * np.polyfit(x, y, 1)[0]
+    out = {"range": f"{lo:g}-{hi:g}", "fit": fit, "points": len(sel)}
+    if "vogel" in sel:
+        v = sel["vogel"].to_numpy()
+        out["mean_local"] = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(x)) / (x[-1] - x[0]))
+    return out
