@@ -14,11 +14,13 @@ from .continuation import sweep
 from .errors import InputError, RodnlpError, SolveError
 from .model import Variant
 from .scene import SPECIMENS, Scene, Specimen, specimen
+from .sensitivity import sensitivities, sensitivity_sweep
 from .solvers import AccuracyWarning, Equilibrium, solve
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AccuracyWarning", "Discretisation", "Equilibrium", "InputError", "RodnlpError", "SPECIMENS", "Scene",
-    "SolveError", "Specimen", "Variant", "__version__", "solve", "specimen", "sweep",
+    "SolveError", "Specimen", "Variant", "__version__", "sensitivities", "sensitivity_sweep",
+    "solve", "specimen", "sweep",
 ]

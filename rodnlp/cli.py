@@ -23,6 +23,12 @@ EXAMPLES = """examples:
 """
 
 
+SENS_EXAMPLES = """examples:
+  rodnlp sensitivity --specimen R3 --speed 20 --psi0 45 --out out/sens/
+  rodnlp sensitivity --lam 0.21 --eta 1.2 --psi0 45 --cauchy 0.1 1000 --points 60 --out out/sens_sweep/
+"""
+
+
 def _float(text: str) -> float:
     try:
         v = float(text)
@@ -43,7 +49,7 @@ def _posint(text: str) -> int:
     return v
 
 
-def _scene_args(p: argparse.ArgumentParser, nvals: int) -> None:
+def _scene_args(p: argparse.ArgumentParser, nvals) -> None:
     g = p.add_argument_group("scene (dimensionless) or specimen (SI)")
     g.add_argument("--specimen", metavar="NAME",
                    help=f"built-in specimen ({', '.join(SPECIMENS)}); sets lam, eta, weight")
@@ -53,11 +59,11 @@ def _scene_args(p: argparse.ArgumentParser, nvals: int) -> None:
     g.add_argument("--psi0", type=_float, default=0.0, help="angle of incidence, degrees (default 0)")
     g.add_argument("--root-stiffness", type=_float, default=math.inf,
                    help="k_s L/(EI)_y (dimensionless; default inf = rigid clamp)")
-    many = "LO HI" if nvals == 2 else "VALUE"
-    g.add_argument("--cauchy", type=_float, nargs=nvals, metavar=many.split() if nvals == 2 else None,
-                   help="Cauchy number C_Y" + (" range" if nvals == 2 else ""))
-    g.add_argument("--speed", type=_float, nargs=nvals, metavar=many.split() if nvals == 2 else None,
-                   help="flow speed U in m/s (with --specimen)" + (" range" if nvals == 2 else ""))
+    meta = {1: None, 2: ("LO", "HI"), "+": "VALUE"}[nvals]
+    rng = {1: "", 2: " range", "+": ": one value, or LO HI for a sweep"}[nvals]
+    g.add_argument("--cauchy", type=_float, nargs=nvals, metavar=meta, help="Cauchy number C_Y" + rng)
+    g.add_argument("--speed", type=_float, nargs=nvals, metavar=meta,
+                   help="flow speed U in m/s (with --specimen)" + rng)
     d = p.add_argument_group("numerics")
     d.add_argument("--degree", type=_posint, default=Discretisation.degree, help="collocation degree")
     d.add_argument("--intervals", type=_posint, default=Discretisation.intervals, help="mesh intervals")
@@ -86,6 +92,15 @@ def _parser() -> argparse.ArgumentParser:
     pw.add_argument("--out", metavar="CSV", help="CSV written row by row as points are solved")
     pw.add_argument("--plot", metavar="PNG", help="figure: R vs C_Y and tip positions")
     pw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                    help="progress bar (default: on a terminal)")
+    pz = sub.add_parser("sensitivity", help="exact derivatives and elasticities of every output",
+                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=SENS_EXAMPLES)
+    _scene_args(pz, "+")
+    pz.add_argument("--points", type=_posint, default=40, help="points of a sweep (default 40)")
+    pz.add_argument("--spacing", choices=("log", "linear"),
+                    help="point spacing of a sweep (default: log for --cauchy, linear for --speed)")
+    pz.add_argument("--out", metavar="DIR", required=True, help="folder for the CSV, report.md and plot")
+    pz.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                     help="progress bar (default: on a terminal)")
     return ap
 
@@ -138,14 +153,45 @@ def _cmd_solve(args, ap) -> int:
     return 0
 
 
-def _cmd_sweep(args, ap) -> int:
-    disc = Discretisation(args.degree, args.intervals, args.grading)
-    spec = _target(args, ap)
+def _sweep_points(args, ap) -> np.ndarray:
     lo, hi = args.speed if args.speed is not None else args.cauchy
     spacing = args.spacing or ("linear" if args.speed is not None else "log")
     if spacing == "log" and (lo <= 0 or hi <= 0):
         ap.error("log spacing needs a range above 0; use --spacing linear to start at 0")
-    pts = np.geomspace(lo, hi, args.points) if spacing == "log" else np.linspace(lo, hi, args.points)
+    return np.geomspace(lo, hi, args.points) if spacing == "log" else np.linspace(lo, hi, args.points)
+
+
+def _cmd_sensitivity(args, ap) -> int:
+    import os
+
+    from .report import sensitivity_report, sensitivity_sweep_report
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    vals = args.speed if args.speed is not None else args.cauchy
+    if len(vals) > 2:
+        ap.error("give one value (a point) or two, LO HI (a sweep)")
+    os.makedirs(args.out, exist_ok=True)
+    common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
+    if len(vals) == 1:
+        if spec is not None:
+            sc = (spec.scene(U=vals[0], psi0=args.psi0) if args.speed is not None
+                  else spec.scene(cauchy=vals[0], psi0=args.psi0))
+        else:
+            sc = Scene(cauchy=vals[0], **_scene_kwargs(args))
+        eq = solve(sc, **common)
+        print(sensitivity_report(eq, spec, args.out))
+    else:
+        pts = _sweep_points(args, ap)
+        print(sensitivity_sweep_report(spec, Scene(**_scene_kwargs(args)) if spec is None else None,
+                                       pts, "speed" if args.speed is not None else "cauchy",
+                                       args.psi0, args.out, progress=args.progress, **common))
+    return 0
+
+
+def _cmd_sweep(args, ap) -> int:
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    pts = _sweep_points(args, ap)
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
                   progress=args.progress, out=args.out)
@@ -177,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
     try:
-        return {"solve": _cmd_solve, "sweep": _cmd_sweep}[args.command](args, ap)
+        cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity}
+        return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)
         return 2

@@ -185,9 +185,10 @@ class Sensitivity:
         the SI outputs are included; otherwise the dimensionless scene inputs.
         """
         rows = []
+        skip = {"alpha_s"} if self.eq.scene.rigid_root else set()
         if self.specimen is None:
             sc = self.eq.scene.as_dict()
-            for out in OUTPUTS:
+            for out in (o for o in OUTPUTS if o not in skip):
                 v = self.values[out]
                 for x in SCENE_INPUTS:
                     d = float(self.jacobian.loc[out, x])
@@ -196,7 +197,7 @@ class Sensitivity:
                     rows.append(dict(output=out, input=x, value=v, input_value=xv,
                                      derivative=d, elasticity=el))
         else:
-            for out in self._dlnx.index:
+            for out in (o for o in self._dlnx.index if o not in skip):
                 v = self.values[out]
                 for x in SPECIMEN_INPUTS:
                     xv = self.inputs_physical[x]

@@ -73,3 +73,31 @@ def test_malformed_arguments(argv, msg, capsys):
 def test_console_script_runs():
     r = subprocess.run([sys.executable, "-m", "rodnlp.cli", "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("rodnlp ")
+
+
+def test_sensitivity_point_report(tmp_path, capsys):
+    out = tmp_path / "sens"
+    assert main(["sensitivity", "--specimen", "R3", "--speed", "20", "--psi0", "45", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "elasticities d ln(output) / d ln(input)" in text and "local Vogel exponent" in text
+    tab = pd.read_csv(out / "sensitivity.csv")
+    assert {"output", "input", "value", "derivative", "elasticity"} <= set(tab)
+    assert {"U", "L", "d", "EI_y", "EI_x", "GJ", "mass", "rho", "C_D"} <= set(tab["input"])
+    assert "drag_N" in set(tab["output"])
+    assert (out / "report.md").read_text().startswith("# Sensitivity report")
+
+
+def test_sensitivity_sweep_report(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main(["sensitivity", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
+                 "--cauchy", "50", "1000", "--points", "12", "--out", str(out)]) == 0
+    df = pd.read_csv(out / "sensitivity_sweep.csv")
+    assert len(df) == 12 and {"vogel", "zeta", "cauchy_eq", "torsion_length", "e_R_cauchy"} <= set(df)
+    assert (out / "sensitivity.png").stat().st_size > 10_000
+    assert "Vogel exponent over the Table 3 ranges" in capsys.readouterr().out
+
+
+def test_sensitivity_needs_out(capsys):
+    with pytest.raises(SystemExit):
+        main(["sensitivity", "--cauchy", "10"])
+    assert "--out" in capsys.readouterr().err

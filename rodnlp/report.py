@@ -1,0 +1,133 @@
+"""Sensitivity reports: readable tables, CSV, Markdown and figures (used by the CLI)."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+import pandas as pd
+
+from .scene import Scene, Specimen
+from .sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
+from .solvers import Equilibrium
+
+__all__ = ["sensitivity_report", "sensitivity_sweep_report"]
+
+_FMT = "{: .4g}".format
+
+
+def _markdown(df: pd.DataFrame, index: bool = True) -> str:
+    """A DataFrame as a GitHub Markdown table (numbers to 6 significant digits)."""
+    def cell(v) -> str:
+        return f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
+    cols = ([df.index.name or ""] if index else []) + [str(c) for c in df.columns]
+    rows = [([cell(i)] if index else []) + [cell(v) for v in r] for i, r in zip(df.index, df.to_numpy())]
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    return "\n".join(out + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def _pivot(tab: pd.DataFrame, col: str) -> pd.DataFrame:
+    out = tab.pivot(index="output", columns="input", values=col)
+    return out.loc[list(dict.fromkeys(tab["output"])), list(dict.fromkeys(tab["input"]))]
+
+
+def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) -> str:
+    """Tables of values, derivatives and elasticities at one point; writes
+    ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
+    tab = sensitivities(eq, specimen)
+    tab.to_csv(os.path.join(outdir, "sensitivity.csv"), index=False)
+    sc = eq.scene
+    where = (f"specimen {specimen.name} at U = {specimen.speed(sc.cauchy):.4g} m/s, psi0 = "
+             f"{sc.psi0:g} deg (C_Y = {sc.cauchy:.6g}, W = {sc.weight:.4g})" if specimen is not None
+             else f"C_Y = {sc.cauchy:g}, lam = {sc.lam:g}, eta = {sc.eta:g}, W = {sc.weight:g}, "
+                  f"psi0 = {sc.psi0:g} deg, k_s L/(EI)_y = {sc.root_stiffness:g}")
+    values = tab.drop_duplicates("output").set_index("output")["value"]
+    der, ela = _pivot(tab, "derivative"), _pivot(tab, "elasticity")
+    cond = (f"condition: rcond = {tab.attrs['rcond']:.2e}"
+            + ("  ** SINGULAR (fold or branch point): derivatives withheld **"
+               if tab.attrs["singular"] else f" (singular below {SINGULAR_RCOND:g})"))
+    units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
+             "outputs dimensionless (NOTES.md) or SI (drag_N, torque_Nm, *_mm)"
+             if specimen is not None else "psi0 in degrees; outputs dimensionless (NOTES.md)")
+    text = [f"rodnlp sensitivities at {where}", f"  local Vogel exponent theta = 2 dlnR/dlnC_Y = "
+            f"{tab.attrs['vogel']:.6g};  {cond}", f"  {units}", "",
+            "values:", values.to_frame().T.to_string(float_format=_FMT, index=False), "",
+            "elasticities d ln(output) / d ln(input):", ela.to_string(float_format=_FMT), "",
+            "derivatives d output / d input:", der.to_string(float_format=_FMT)]
+    md = [f"# Sensitivity report\n", f"{where}\n", f"- local Vogel exponent: {tab.attrs['vogel']:.6g}",
+          f"- {cond}", f"- {units}", "- method: implicit-function theorem on the collocation "
+          "equations (exact derivatives of the discrete solution)\n",
+          "## Values\n", _markdown(values.to_frame().T, index=False),
+          "\n## Elasticities d ln(output) / d ln(input)\n", _markdown(ela),
+          "\n## Derivatives d output / d input\n", _markdown(der), ""]
+    with open(os.path.join(outdir, "report.md"), "w") as fh:
+        fh.write("\n".join(md))
+    text += ["", f"written {os.path.join(outdir, 'sensitivity.csv')} and "
+             f"{os.path.join(outdir, 'report.md')}"]
+    return "\n".join(text)
+
+
+def sensitivity_sweep_report(specimen: Specimen | None, scene: Scene | None, pts: np.ndarray,
+                             kind: str, psi0: float, outdir: str, *, progress=None, **kw) -> str:
+    """Per-point derivatives along a sweep: ``sensitivity_sweep.csv`` (written row by row as
+    ``sweep.csv`` while it runs), ``sensitivity.png`` and ``report.md``."""
+    t0 = time.perf_counter()
+    path = os.path.join(outdir, "sweep.csv")
+    if specimen is not None:
+        df = sensitivity_sweep(specimen, **{kind: pts}, psi0=psi0, out=path, progress=progress, **kw)
+    else:
+        df = sensitivity_sweep(scene.replace(psi0=psi0), pts, out=path, progress=progress, **kw)
+    df.to_csv(os.path.join(outdir, "sensitivity_sweep.csv"), index=False)
+    _plot(df, specimen, os.path.join(outdir, "sensitivity.png"))
+    fits = []
+    for lo, hi in ((100, 300), (300, 500), (500, 1000)):
+        try:
+            fits.append(loglog_vogel(df, lo, hi))
+        except ValueError:
+            continue
+    ins = "U" if specimen is not None else "cauchy"
+    show = df[["cauchy"] + (["U"] if specimen is not None else []) +
+              ["R", "vogel", "cauchy_eq", "torsion_length", f"e_R_{ins}", "rcond"]]
+    step = max(1, len(df) // 12)
+    lines = [f"rodnlp sensitivity sweep: {len(df)} points in {time.perf_counter() - t0:.1f} s",
+             show.iloc[::step].to_string(index=False, float_format=_FMT)]
+    if fits:
+        lines += ["", "Vogel exponent over the Table 3 ranges (log-log fit / mean of the exact local one):"]
+        lines += [f"  C_Y {f['range']:>9s}: {f['fit']: .4f} / {f.get('mean_local', math.nan): .4f}"
+                  f"  ({f['points']} points)" for f in fits]
+    n_sing = int(df["singular"].sum())
+    if n_sing:
+        lines.append(f"{n_sing} point(s) singular (fold or branch point): derivatives withheld")
+    md = ["# Sensitivity sweep\n", "```\n" + "\n".join(lines) + "\n```\n",
+          "![elasticities and Vogel exponent](sensitivity.png)\n"]
+    with open(os.path.join(outdir, "report.md"), "w") as fh:
+        fh.write("\n".join(md))
+    lines.append(f"written {outdir}/sensitivity_sweep.csv, sensitivity.png, report.md")
+    return "\n".join(lines)
+
+
+def _plot(df: pd.DataFrame, specimen: Specimen | None, path: str) -> None:
+    from .plots import plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    c = df["cauchy"].to_numpy()
+    ins = ["U", "L", "EI_y", "EI_x", "GJ", "mass"] if specimen is not None else \
+        ["cauchy", "lam", "eta", "weight", "psi0"]
+    for x in ins:
+        col = f"e_R_{x}"
+        if col in df and np.any(np.isfinite(df[col])) and np.nanmax(np.abs(df[col])) > 0:
+            a.semilogx(c, df[col], label=x)
+    a.set_xlabel("Cauchy number $C_Y$")
+    a.set_ylabel("elasticity of $\\mathcal{R}$, d ln R / d ln input")
+    a.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=8)
+    b.semilogx(c, df["vogel"], "o-", ms=3, label="exact local $\\vartheta$")
+    b.axhline(-2 / 3, color="k", ls=":", lw=1, label="-2/3")
+    b.set_xlabel("Cauchy number $C_Y$")
+    b.set_ylabel("Vogel exponent $\\vartheta = 2\\,d\\ln R/d\\ln C_Y$")
+    b.grid(True, which="both", alpha=0.3)
+    b.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
