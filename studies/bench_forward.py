@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import time
 
 import numpy as np
 import pandas as pd
 
 import rodnlp
+
+from _timing import cpu  # studies/ is the script folder
 from rodnlp.collocation import transcription
 from rodnlp.model import variant_for
 from rodnlp.reference import sweep_bvp
@@ -35,14 +36,6 @@ def max_rel_err(values: pd.DataFrame | list, ref: pd.DataFrame) -> float:
     return float(max(errs))
 
 
-def cpu(fn, repeats: int):
-    """Median CPU time of fn() over repeats, and its last result."""
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.process_time()
-        out = fn()
-        times.append(time.process_time() - t0)
-    return statistics.median(times), out
 
 
 def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.DataFrame:

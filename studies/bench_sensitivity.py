@@ -14,24 +14,17 @@ Richardson-extrapolated with the 5e-4 step (error O(h^4), about 1e-12).
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 
 import rodnlp
 
+from _timing import cpu  # studies/ is the script folder
+
 PARAMS = ("cauchy", "lam", "eta", "weight", "psi0")
 OUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist")
 
 
-def cpu(fn, repeats):
-    ts, out = [], None
-    for _ in range(repeats):
-        t0 = time.process_time()
-        out = fn()
-        ts.append(time.process_time() - t0)
-    return statistics.median(ts), out
 
 
 def fd(sc, eq, h):
