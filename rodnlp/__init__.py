@@ -14,13 +14,14 @@ from .continuation import sweep
 from .errors import InputError, RodnlpError, SolveError
 from .model import Variant
 from .scene import SPECIMENS, Scene, Specimen, specimen
+from .design import DesignResult, design
 from .sensitivity import sensitivities, sensitivity_sweep
 from .solvers import AccuracyWarning, Equilibrium, solve
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AccuracyWarning", "Discretisation", "Equilibrium", "InputError", "RodnlpError", "SPECIMENS", "Scene",
-    "SolveError", "Specimen", "Variant", "__version__", "sensitivities", "sensitivity_sweep",
+    "AccuracyWarning", "DesignResult", "Discretisation", "Equilibrium", "InputError", "RodnlpError", "SPECIMENS", "Scene",
+    "SolveError", "Specimen", "Variant", "__version__", "design", "sensitivities", "sensitivity_sweep",
     "solve", "specimen", "sweep",
 ]
