@@ -102,6 +102,12 @@ def _parser() -> argparse.ArgumentParser:
     pz.add_argument("--out", metavar="DIR", required=True, help="folder for the CSV, report.md and plot")
     pz.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                     help="progress bar (default: on a terminal)")
+    pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
+                         formatter_class=argparse.RawDescriptionHelpFormatter,
+                         epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
+                                "the file format is documented in rodnlp/config.py and the README")
+    pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
+    pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
     return ap
 
 
@@ -188,6 +194,36 @@ def _cmd_sensitivity(args, ap) -> int:
     return 0
 
 
+def _cmd_design(args, ap) -> int:
+    import json
+    import os
+
+    from .config import load_design_config
+    from .design import design
+    cfg = load_design_config(args.config)
+    cfg.pop("_text")
+    scene = cfg.pop("scene")
+    t0 = time.perf_counter()
+    res = design(scene, **cfg)
+    os.makedirs(args.out, exist_ok=True)
+    print(res.summary())
+    rows = []
+    for i, eq in enumerate(res.equilibria):
+        r = eq.row()
+        r["point"] = i
+        rows.append(r)
+    import pandas as pd
+    pd.DataFrame(rows).to_csv(os.path.join(args.out, "equilibria.csv"), index=False)
+    res.constraints.to_csv(os.path.join(args.out, "constraints.csv"), index=False)
+    res.bounds.to_csv(os.path.join(args.out, "bounds.csv"), index=False)
+    with open(os.path.join(args.out, "design.json"), "w") as fh:
+        json.dump({"design": res.design, "objective": res.objective,
+                   "stats": {k: v for k, v in res.stats.items()}}, fh, indent=2)
+    print(f"done in {time.perf_counter() - t0:.1f} s; written design.json, equilibria.csv, "
+          f"constraints.csv, bounds.csv to {args.out}")
+    return 0
+
+
 def _cmd_sweep(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec = _target(args, ap)
@@ -223,7 +259,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
     try:
-        cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity}
+        cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
+                "design": _cmd_design}
         return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)
