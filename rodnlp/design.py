@@ -272,73 +272,38 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         spring=("root_stiffness" in vary) or any(not s.rigid_root for s in ops))
     tr = transcription(variant, disc)
 
-    # symbols
     names = list(vary)
-    xd = ca.SX.sym("design", len(names))
-    dvals = {k: _unscale(k, xd[i]) for i, k in enumerate(names)}
-    W = [ca.SX.sym(f"w{i}", tr.n_w) for i in range(K)]
-    g, lbg, ubg, tags = [], [], [], []
-    outs = []
-    for i, sc in enumerate(ops):
-        p = ca.DM(param_vector(sc))
-        p = ca.vertcat(*[_param_entry(j, p, dvals) for j in range(len(M.PARAMS))])
-        g.append(tr.G(W[i], p))
-        lbg += [0.0] * tr.n_w
-        ubg += [0.0] * tr.n_w
-        tags += [None] * tr.n_w
-        y = tr.outputs(W[i], p)
-        o = {k: y[j] for j, k in enumerate(OUTPUTS)}
-        if specimen is not None:
-            U = specimen.speed(sc.cauchy)
-            o["drag"] = o["R"] * specimen.drag_scale * U ** 2
-        outs.append(o)
-
-    allowed = set(names) | set(_OBJECTIVE_OUTPUTS) if specimen is not None else \
-        set(names) | set(OUTPUTS)
-
-    def env(name, i):
-        if name in dvals:
-            return dvals[name]
-        if i is None:
-            raise InputError("internal: output without point")  # pragma: no cover
-        if not 0 <= i < K:
-            raise InputError(f"operating point index {i} out of range (there are {K}).")
-        if name not in outs[i]:
-            raise InputError(f"{name!r} is not available (drag needs a specimen).")
-        return outs[i][name]
-
-    for c in cons:
-        f = _compile(c.lhs, allowed, "constraint")
-        uses, idx = _uses_outputs(c.lhs)
-        pts = sorted(idx) if idx else (range(K) if uses else [None])
-        for i in pts:
-            expr = f(env, i)
-            g.append(expr)
-            lo, hi = (-ca.inf, c.bound) if c.sense == "<=" else (c.bound, ca.inf)
-            lbg.append(lo)
-            ubg.append(hi)
-            tags.append((c.text, i))
-    # objective
-    fi = [outs[i][out_name] for i in range(K)]
-    t = ca.SX.sym("t")
-    if kind == "max":
-        obj = t
-        for i in range(K):
-            g.append(t - fi[i])
+    key = (variant, disc, K, tuple(names), tuple((c.lhs, c.sense) for c in cons), kind, out_name,
+           specimen is not None, tol)
+    nlp = _NLP_CACHE.get(key)
+    if nlp is None:
+        nlp = _build_nlp(tr, K, names, cons, kind, out_name, specimen is not None, tol)
+        if len(_NLP_CACHE) >= 16:
+            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
+        _NLP_CACHE[key] = nlp
+    solver, tags, xs_n = nlp["solver"], nlp["tags"], nlp["n_x"]
+    lbg, ubg = [], []
+    for tag, sense_row in zip(tags, nlp["rows"]):
+        if sense_row is None:            # equality (collocation) or epigraph rows
             lbg.append(0.0)
-            ubg.append(ca.inf)
-            tags.append(None)
-        xs = ca.vertcat(xd, *W, t)
-    else:
-        obj = sum(wts[i] * fi[i] for i in range(K))
-        xs = ca.vertcat(xd, *W)
-    nlp = {"x": xs, "f": obj, "g": ca.vertcat(*g)}
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
-            "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
-            "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "error_on_fail": False}
-    solver = ca.nlpsol("design", "ipopt", nlp, opts)
-    lbx = np.full(xs.numel(), -np.inf)
-    ubx = np.full(xs.numel(), np.inf)
+            ubg.append(0.0 if tag == "eq" else ca.inf)
+            continue
+        c = cons[sense_row]
+        lbg.append(-ca.inf if c.sense == "<=" else c.bound)
+        ubg.append(c.bound if c.sense == "<=" else ca.inf)
+    # the cached NLP may have been built for other bounds: label rows with today's texts
+    tags = [(cons[r].text, t[1]) if r is not None else None for t, r in zip(tags, nlp["rows"])]
+    # parameters: the six scene parameters of each point, its drag factor, the weights
+    P = []
+    for sc in ops:
+        P += list(param_vector(sc))
+    P += [specimen.drag_scale * specimen.speed(sc.cauchy) ** 2 if specimen is not None else 0.0
+          for sc in ops]
+    P += wts
+    P = np.array(P, float)
+
+    lbx = np.full(xs_n, -np.inf)
+    ubx = np.full(xs_n, np.inf)
     for i, k in enumerate(names):
         lo, hi = vary[k]
         lbx[i], ubx[i] = _scale(k, lo), _scale(k, hi)
@@ -352,7 +317,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
             continue
         if kind == "max":
             x0 = np.concatenate([x0, [0.0]])
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.array(lbg, float), ubg=np.array(ubg, float))
+        sol = solver(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=np.array(lbg, float), ubg=np.array(ubg, float))
         st = solver.stats()
         results.append((st, sol))
     cpu = time.process_time() - t0
@@ -381,7 +346,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         if tag is None:
             continue
         text, i = tag
-        c = next(c for c in cons if c.text == text)
+        c = cons[nlp["rows"][j]]
         slack = (c.bound - gv[j]) if c.sense == "<=" else (gv[j] - c.bound)
         rows.append(dict(constraint=text, point=i, value=gv[j], bound=c.bound, slack=slack,
                          active=bool(slack < 1e-7), multiplier=-lam_g[j]))
@@ -405,6 +370,73 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
                                   for r, s in results],
              "variant": variant.name}
     return DesignResult(dsol, float(sol["f"]), eqs, cdf, pd.DataFrame(brows), stats)
+
+
+_NLP_CACHE: dict = {}
+"""Built design NLPs by structure (model, mesh, points, variables, constraint shapes,
+objective): bounds, scene values and weights are runtime inputs, so a Pareto study or
+a repeated design reuses the built solver."""
+
+
+def _build_nlp(tr, K, names, cons, kind, out_name, has_specimen, tol) -> dict:
+    """The simultaneous NLP: x = [design, w_0..w_{K-1}(, t)], p = [p_0..p_{K-1}, drag, weights]."""
+    npar = len(M.PARAMS)
+    xd = ca.SX.sym("design", len(names))
+    Pp = ca.SX.sym("p", K * npar + 2 * K)
+    dvals = {k: _unscale(k, xd[i]) for i, k in enumerate(names)}
+    W = [ca.SX.sym(f"w{i}", tr.n_w) for i in range(K)]
+    g, tags, rows = [], [], []
+    outs = []
+    for i in range(K):
+        pi = Pp[i * npar:(i + 1) * npar]
+        p = ca.vertcat(*[_param_entry(j, pi, dvals) for j in range(npar)])
+        g.append(tr.G(W[i], p))
+        tags += ["eq"] * tr.n_w
+        rows += [None] * tr.n_w
+        y = tr.outputs(W[i], p)
+        o = {k: y[j] for j, k in enumerate(OUTPUTS)}
+        if has_specimen:
+            o["drag"] = o["R"] * Pp[K * npar + i]
+        outs.append(o)
+    allowed = set(names) | (set(_OBJECTIVE_OUTPUTS) if has_specimen else set(OUTPUTS))
+
+    def env(name, i):
+        if name in dvals:
+            return dvals[name]
+        if not 0 <= i < K:
+            raise InputError(f"operating point index {i} out of range (there are {K}).")
+        if name not in outs[i]:
+            raise InputError(f"{name!r} is not available (drag needs a specimen).")
+        return outs[i][name]
+
+    for ci, c in enumerate(cons):
+        f = _compile(c.lhs, allowed, "constraint")
+        uses, idx = _uses_outputs(c.lhs)
+        for i in (sorted(idx) if idx else (range(K) if uses else [None])):
+            g.append(f(env, i))
+            tags.append((c.text, i))
+            rows.append(ci)
+    fi = [outs[i][out_name] for i in range(K)]
+    wts = Pp[K * npar + K:]
+    if kind == "max":
+        t = ca.SX.sym("t")
+        obj = t
+        for i in range(K):
+            g.append(t - fi[i])
+            tags.append("epi")
+            rows.append(None)
+        xs = ca.vertcat(xd, *W, t)
+    else:
+        obj = sum(wts[i] * fi[i] for i in range(K))
+        xs = ca.vertcat(xd, *W)
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
+            "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
+            "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
+            # AMF ordering: 1.5x faster than MUMPS's automatic choice on these KKT systems,
+            # whose design columns couple every collocation block (studies/bench_design.py)
+            "ipopt.mumps_pivot_order": 2, "error_on_fail": False}
+    solver = ca.nlpsol("design", "ipopt", {"x": xs, "p": Pp, "f": obj, "g": ca.vertcat(*g)}, opts)
+    return {"solver": solver, "tags": tags, "rows": rows, "n_x": int(xs.numel())}
 
 
 def _param_entry(j: int, p, dvals: dict):

@@ -1,0 +1,92 @@
+"""Benchmark: the simultaneous design NLP (rodnlp.design) against a nested approach on the
+same problem, in one run: CPU time and the optimum found.
+
+Problem: R3-like rod (W = 3.716, psi0 = 45), design (lam, eta) in [0.05, 1] x [0.2, 20],
+minimise the mean R over the operating points subject to z_tip >= 0.5 at each.
+One point: C_Y = 100.  Five points: C_Y = 20, 40, 60, 80, 100.
+
+Nested: scipy's SLSQP over (lam, ln eta); every objective or constraint evaluation at a
+new design runs the forward solves (warm-started from the last design's solutions) and
+its gradients come from the exact sensitivities (rodnlp.sensitivities), so the nested
+peer gets the best gradients available.  Same start, same discretisation, tolerance 1e-10.
+
+    python studies/bench_design.py [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+from scipy.optimize import minimize
+
+import rodnlp
+
+from _timing import cpu  # studies/ is the script folder
+
+BASE = rodnlp.Scene(cauchy=100.0, psi0=45.0, lam=0.21, eta=1.2, weight=3.716)
+BOX = {"lam": (0.05, 1.0), "eta": (0.2, 20.0)}
+ZMIN = 0.5
+
+
+def simultaneous(points):
+    ops = [{"cauchy": c} for c in points]
+    return rodnlp.design(BASE, BOX, operating_points=ops, objective="mean R",
+                         constraints=[f"z_tip >= {ZMIN}"], starts=1)
+
+
+def nested(points):
+    cache: dict = {}
+    guesses = {}
+
+    def evaluate(x):
+        key = tuple(np.round(x, 15))
+        if key in cache:
+            return cache[key]
+        lam, eta = float(x[0]), math.exp(float(x[1]))
+        vals = []
+        for c in points:
+            sc = BASE.replace(cauchy=c, lam=lam, eta=eta)
+            eq = rodnlp.solve(sc, guess=guesses.get(c), error_estimate=False, tol=None)
+            guesses[c] = eq
+            J = rodnlp.sensitivities(eq, table=False).jacobian
+            # gradients in (lam, ln eta)
+            gR = np.array([J.loc["R", "lam"], J.loc["R", "eta"] * eta])
+            gz = np.array([J.loc["z_tip", "lam"], J.loc["z_tip", "eta"] * eta])
+            vals.append((eq.R, gR, eq.z_tip, gz))
+        cache[key] = vals
+        return vals
+
+    def f(x):
+        return float(np.mean([v[0] for v in evaluate(x)]))
+
+    def df(x):
+        return np.mean([v[1] for v in evaluate(x)], axis=0)
+
+    cons = [{"type": "ineq", "fun": (lambda x, i=i: evaluate(x)[i][2] - ZMIN),
+             "jac": (lambda x, i=i: evaluate(x)[i][3])} for i in range(len(points))]
+    x0 = np.array([BASE.lam, math.log(BASE.eta)])
+    bounds = [BOX["lam"], (math.log(BOX["eta"][0]), math.log(BOX["eta"][1]))]
+    r = minimize(f, x0, jac=df, bounds=bounds, constraints=cons, method="SLSQP",
+                 options={"ftol": 1e-12, "maxiter": 200})
+    return r, len(cache)
+
+
+def run(repeats: int) -> None:
+    print("| problem | simultaneous CPU s | nested CPU s | speed-up | optimum (simultaneous) | optimum (nested) |")
+    print("|---|---|---|---|---|---|")
+    for name, pts in (("1 point", [100.0]), ("5 points", [20.0, 40.0, 60.0, 80.0, 100.0])):
+        rodnlp.solve(BASE)  # build the forward solvers once for both
+        ts, rs = cpu(lambda: simultaneous(pts), repeats)
+        tn, (rn, nev) = cpu(lambda: nested(pts), repeats)
+        ls, es = rs.design["lam"], rs.design["eta"]
+        ln, en = rn.x[0], math.exp(rn.x[1])
+        print(f"| {name} | {ts:.2f} | {tn:.2f} | {tn / ts:.1f}x | R = {rs.objective:.10f} (lam {ls:.5f}, "
+              f"eta {es:.4f}) | R = {rn.fun:.10f} (lam {ln:.5f}, eta {en:.4f}; {nev} designs solved) |")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    run(ap.parse_args().repeats)
