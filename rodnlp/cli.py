@@ -108,6 +108,8 @@ def _parser() -> argparse.ArgumentParser:
                                 "the file format is documented in rodnlp/config.py and the README")
     pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
     pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
+    pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
+    pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
     return ap
 
 
@@ -194,6 +196,12 @@ def _cmd_sensitivity(args, ap) -> int:
     return 0
 
 
+def _cmd_reproduce(args, ap) -> int:
+    from .reproduce import reproduce
+    reproduce(args.out)
+    return 0
+
+
 def _cmd_design(args, ap) -> int:
     import json
     import os
@@ -260,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
-                "design": _cmd_design}
+                "design": _cmd_design, "reproduce": _cmd_reproduce}
         return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)
