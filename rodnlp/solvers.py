@@ -29,7 +29,9 @@ METHODS = ("auto", "newton", "rootfinder", "ipopt")
 ``newton``: Newton's method with the collocation stages condensed out per interval
 (:mod:`rodnlp.newton`), the fastest for the 3-D model; ``rootfinder``: CasADi's
 ``rootfinder('newton')`` with a sparse LU of the whole system; ``ipopt``: IPOPT (MUMPS)
-with a zero objective; ``auto``: ``newton``, then IPOPT from the same start if it fails.
+with a zero objective; ``auto``: ``newton`` for the 3-D model and ``rootfinder`` for the
+planar one (4 states, where a general sparse LU is cheaper), then IPOPT from the same
+start if that fails.
 All solve the same equations to the same answer (tests/test_models.py)."""
 
 RESIDUAL_TOL = 1e-9
@@ -109,7 +111,12 @@ def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Atte
 
 def _attempt(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> list[_Attempt]:
     """Try the method(s); the last attempt in the list is the one that counts."""
-    order = ("newton", "ipopt") if method == "auto" else (method,)
+    if method == "auto":
+        # the planar model has 4 states: there CasADi's sparse LU beats the condensation
+        # overhead (2x in studies/speed_vs_error.py); the 3-D model is 2-3x faster condensed
+        order = ("newton" if tr.variant.spatial else "rootfinder", "ipopt")
+    else:
+        order = (method,)
     tries = []
     for m in order:
         a = _run(tr, w0, p, m)
@@ -348,9 +355,9 @@ def _fail_message(scene: Scene, tries: list[_Attempt]) -> str:
 def solve_w(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> tuple[np.ndarray, dict]:
     """Solve from w0 and verify; return (w, stats) or raise SolveError."""
     p = param_vector(scene)
-    if method in ("auto", "newton"):
+    if method == "newton" or (method == "auto" and tr.variant.spatial):
         tr.newton()  # built once per transcription; not part of the solve time
-    elif method == "rootfinder":
+    elif method in ("rootfinder", "auto"):
         tr.rootfinder()
     t0 = time.process_time()
     tries = _attempt(tr, w0, p, method)
@@ -467,7 +474,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         ``newton``: Newton's method on the square collocation system with the stage
         unknowns condensed out; ``rootfinder``: CasADi's Newton rootfinder on it;
         ``ipopt``: IPOPT with a zero objective on the same equations; ``auto``
-        (default): ``newton``, then IPOPT from the same start if Newton fails.
+        (default): ``newton`` (``rootfinder`` for the planar model), then IPOPT from the
+        same start if that fails.
     guess : Equilibrium, optional
         Warm start (same model variant and discretisation, or it is resampled).
         Without one, the straight rod is the start for C_Y <= 1; above that the load is
