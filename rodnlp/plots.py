@@ -22,10 +22,10 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     c, R = df["cauchy"].to_numpy(), df["R"].to_numpy()
     a.loglog(c, R, "o-", ms=3, label="rodnlp")
     a.axhline(1.0, color="0.5", lw=0.8, ls="--", label="rigid bar")
-    big = c >= max(c.max() / 30, c.min())
-    if big.sum() >= 2:
-        c0, r0 = c[big][0], R[big][0]
-        a.loglog(c[big], r0 * (c[big] / c0) ** (-1 / 3), "k:", lw=1, label="slope -1/3")
+    big = c >= max(c.max() / 10, c.min())
+    if big.sum() >= 2 and c.max() > 30:   # the large-load asymptote, through the last point
+        c1, r1 = c[-1], R[-1]
+        a.loglog(c[big], 1.3 * r1 * (c[big] / c1) ** (-1 / 3), "k:", lw=1, label="slope -1/3")
     a.set_xlabel("Cauchy number $C_Y$")
     a.set_ylabel("reconfiguration number $\\mathcal{R}$")
     a.grid(True, which="both", alpha=0.3)
