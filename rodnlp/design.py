@@ -27,7 +27,7 @@ from . import model as M
 from .collocation import OUTPUTS, Discretisation, param_vector, transcription
 from .errors import InputError, SolveError
 from .scene import Scene, Specimen
-from .solvers import Equilibrium, _check_disc, finish, resample, solve
+from .solvers import Equilibrium, _check_disc, finish, solve
 
 __all__ = ["design", "DesignResult", "DESIGN_VARIABLES"]
 

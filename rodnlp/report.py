@@ -56,7 +56,7 @@ def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) 
             "values:", values.to_frame().T.to_string(float_format=_FMT, index=False), "",
             "elasticities d ln(output) / d ln(input):", ela.to_string(float_format=_FMT), "",
             "derivatives d output / d input:", der.to_string(float_format=_FMT)]
-    md = [f"# Sensitivity report\n", f"{where}\n", f"- local Vogel exponent: {tab.attrs['vogel']:.6g}",
+    md = ["# Sensitivity report\n", f"{where}\n", f"- local Vogel exponent: {tab.attrs['vogel']:.6g}",
           f"- {cond}", f"- {units}", "- method: implicit-function theorem on the collocation "
           "equations (exact derivatives of the discrete solution)\n",
           "## Values\n", _markdown(values.to_frame().T, index=False),

@@ -191,7 +191,7 @@ def _shapes(out: str) -> None:
             ax[0, j].plot(prof.y * L, prof.z * L, label=f"U = {U:g}")
             ax[1, j].plot(prof.x * L, prof.z * L, label=f"U = {U:g}")
         ax[0, j].set_title(f"psi0 = {psi:g}: front view (Y-Z)")
-        ax[1, j].set_title(f"side view (X-Z)")
+        ax[1, j].set_title("side view (X-Z)")
         for a in ax[:, j]:
             a.set_aspect("equal")
             a.grid(alpha=0.3)

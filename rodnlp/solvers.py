@@ -12,7 +12,6 @@ import time
 import warnings
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 import pandas as pd
 
