@@ -108,6 +108,12 @@ def _parser() -> argparse.ArgumentParser:
                                 "the file format is documented in rodnlp/config.py and the README")
     pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
     pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
+    pb = sub.add_parser("branch", help="branch points on the C_Y branch and the branches leaving the first",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="example:\n  rodnlp branch --specimen R3 --psi0 90 --cauchy 0.1 1000 --out out/r3_90/")
+    _scene_args(pb, 2)
+    pb.add_argument("--points", type=_posint, default=80, help="points on the primary branch (default 80)")
+    pb.add_argument("--out", metavar="DIR", required=True, help="folder for the CSVs and the diagram")
     pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
     return ap
@@ -196,6 +202,40 @@ def _cmd_sensitivity(args, ap) -> int:
     return 0
 
 
+def _cmd_branch(args, ap) -> int:
+    import os
+
+    from .bifurcation import bifurcation_diagram
+    from .plots import plot_bifurcation
+    spec = _target(args, ap)
+    if args.speed is not None:
+        lo, hi = (spec.cauchy(u) for u in args.speed)
+    else:
+        lo, hi = args.cauchy
+    if not 0 < lo < hi:
+        ap.error("the range must be increasing and above 0")
+    sc = spec.scene(cauchy=lo, psi0=args.psi0) if spec is not None else Scene(cauchy=lo, **_scene_kwargs(args))
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    t0 = time.perf_counter()
+    br, sp = bifurcation_diagram(sc, lo, hi, args.points, disc=disc)
+    os.makedirs(args.out, exist_ok=True)
+    if spec is not None:
+        br["U"] = [spec.speed(c) for c in br.cauchy]
+        sp["U"] = [spec.speed(c) for c in sp.cauchy]
+    br.to_csv(os.path.join(args.out, "branches.csv"), index=False)
+    sp.to_csv(os.path.join(args.out, "special_points.csv"), index=False)
+    plot_bifurcation(br, sp, os.path.join(args.out, "bifurcation.png"), specimen=spec,
+                     title=(f"{spec.name}, " if spec else "") + f"psi0 = {args.psi0:g} deg")
+    print(sp.to_string(index=False, float_format=lambda v: f"{v:.8g}") if len(sp) else "no branch point")
+    for k, g in br.groupby("branch"):
+        last = g.iloc[-1]
+        print(f"branch {k}: {len(g)} points, ends at C_Y = {last.cauchy:.6g}: R = {last.R:.6g}, "
+              f"y_tip = {last.y_tip:.6g}")
+    print(f"done in {time.perf_counter() - t0:.1f} s; written branches.csv, special_points.csv, "
+          f"bifurcation.png to {args.out}")
+    return 0
+
+
 def _cmd_reproduce(args, ap) -> int:
     from .reproduce import reproduce
     reproduce(args.out)
@@ -268,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
-                "design": _cmd_design, "reproduce": _cmd_reproduce}
+                "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch}
         return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)

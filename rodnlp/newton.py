@@ -149,7 +149,8 @@ class CondensedNewton:
             g = self.G(w, p)[0].ravel()
         return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1))[:, 0]
 
-    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, rcond: bool = False):
+    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, rcond: bool = False,
+                     detsign: bool = False):
         """Solve J(w, p) X = rhs for the collocation Jacobian J = dG/dw, by condensation.
 
         ``rhs`` has shape (n_w, m), rows in the order of G; the result (n_w, m) is in the
@@ -158,7 +159,10 @@ class CondensedNewton:
         LAPACK 1-norm reciprocal condition estimate of the condensed matrix, equilibrated
         by rows and columns: it vanishes
         where J is singular (folds, branch points), because the condensed matrix is the
-        Schur complement of J for the well-conditioned stage blocks.
+        Schur complement of J for the well-conditioned stage blocks.  With ``detsign`` it
+        returns (X, sign) with sign = sign(det J) up to a factor fixed by the layout (the
+        same along a branch): the product of the signs of det J_Z,k and of the condensed
+        matrix; it flips where a real eigenvalue crosses zero (folds, branch points).
         """
         d, N, n, off = self.d, self.N, self.n, self.off
         m = rhs.shape[1]
@@ -170,6 +174,7 @@ class CondensedNewton:
         JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1)
         rc = rhs[self._rows_colloc]                                    # (N, dn, m)
         sol = np.linalg.solve(JZ, np.concatenate([rc, -JX], axis=2))
+        zsign = float(np.prod(np.linalg.slogdet(JZ)[0])) if detsign else 1.0
         a_k, A_k = sol[:, :, :m], sol[:, :, m:]                        # (N, dn, m), (N, dn, n)
         Dz = self.Dz
         Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", Dz, A_k.reshape(N, d, n, n))
@@ -236,6 +241,11 @@ class CondensedNewton:
         blocks_w = np.concatenate([dX[:N, None], dZ], axis=1).reshape(N * (d + 1), n, m)
         out = np.concatenate([blocks_w, dX[N:]], axis=0).reshape(-1, m)
         out = np.vstack([out, dalpha.reshape(1, m)]) if off else out
+        if detsign:
+            diag = lu[kl + ku]
+            swaps = int(np.count_nonzero(piv != np.arange(size)))
+            sign = zsign * float(np.prod(np.sign(diag))) * (-1.0) ** swaps
+            return out, sign
         if not rcond:
             return out
         rc, _ = lapack.dgbcon(kl, ku, lu, piv, anorm)

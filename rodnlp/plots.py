@@ -48,3 +48,31 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title: str | None = None,
+                     specimen=None) -> None:
+    """Bifurcation diagram: y_tip and R against C_Y, one line per branch, branch points marked."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    scale = (specimen.L * 1e3, "y_tip (mm)") if specimen is not None else (1.0, "y_tip / L")
+    for k, g in branches.groupby("branch"):
+        lab = "primary (symmetric)" if k == 0 else f"branch {k}"
+        a.semilogx(g.cauchy, g.y_tip * scale[0], lw=1.5, label=lab)
+        b.loglog(g.cauchy, g.R, lw=1.5, label=lab)
+    for r in special.itertuples():
+        a.axvline(r.cauchy, color="k", ls=":", lw=0.8)
+        b.axvline(r.cauchy, color="k", ls=":", lw=0.8)
+    if len(special):
+        a.plot(special.cauchy, 0 * special.cauchy, "ko", ms=5, label="branch points")
+    a.set_xlabel("Cauchy number $C_Y$")
+    a.set_ylabel(scale[1])
+    b.set_xlabel("Cauchy number $C_Y$")
+    b.set_ylabel("$\\mathcal{R}$")
+    for ax in (a, b):
+        ax.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

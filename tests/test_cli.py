@@ -101,3 +101,15 @@ def test_sensitivity_needs_out(capsys):
     with pytest.raises(SystemExit):
         main(["sensitivity", "--cauchy", "10"])
     assert "--out" in capsys.readouterr().err
+
+
+def test_branch_command(tmp_path, capsys):
+    out = tmp_path / "w0"
+    assert main(["branch", "--lam", "0.21", "--eta", "1.2", "--weight", "0", "--psi0", "90",
+                 "--cauchy", "0.1", "200", "--points", "40", "--out", str(out)]) == 0
+    sp = pd.read_csv(out / "special_points.csv")
+    br = pd.read_csv(out / "branches.csv")
+    assert {"kind", "cauchy", "branch"} <= set(sp) and len(sp) >= 1
+    assert set(br.branch) == {0, 1, 2}
+    assert (out / "bifurcation.png").stat().st_size > 10_000
+    assert "branch point" in capsys.readouterr().out

@@ -1,0 +1,68 @@
+"""Branch points (sign of det J), their location, and switching onto the asymmetric branches."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodnlp
+from rodnlp.bifurcation import bifurcation_diagram, branch_points
+
+from conftest import R3
+
+
+@pytest.fixture(scope="module")
+def r3_90():
+    return bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80)
+
+
+def test_r3_pitchfork_and_higher_branch_points(r3_90):
+    """The paper's model puts R3's pitchfork near U = 27 m/s; further up the symmetric branch
+    the next branch point (a higher mode) is listed too."""
+    _, sp = r3_90
+    r3 = rodnlp.specimen("R3")
+    assert len(sp) >= 2 and (sp.kind == "branch point").all()
+    assert r3.speed(sp.cauchy[0]) == pytest.approx(27.0, abs=1.0)     # measured 27.63 m/s
+    assert sp.cauchy[0] == pytest.approx(32.5572, rel=1e-5)
+    assert sp.cauchy[1] > 100.0                                        # measured 179.14
+    for r in sp.itertuples():   # located to 1e-8 inside its bracket
+        assert r.lo <= r.cauchy <= r.hi and math.log(r.hi / r.lo) < 1e-8
+
+
+def test_reversed_branch_finds_the_same_point(r3_90):
+    _, sp = r3_90
+    _, _, back = branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(60.0, 10.0, 25))
+    assert len(back) == 1
+    assert back[0]["cauchy"] == pytest.approx(sp.cauchy[0], rel=1e-8)
+
+
+def test_switching_gives_two_mirror_branches(r3_90):
+    br, sp = r3_90
+    a, b, sym = br[br.branch == 1], br[br.branch == 2], br[br.branch == 0]
+    assert a.cauchy.iloc[-1] == pytest.approx(1000.0) and b.cauchy.iloc[-1] == pytest.approx(1000.0)
+    ya, yb = a.y_tip.iloc[-1], b.y_tip.iloc[-1]
+    assert abs(ya) > 0.05 and ya == pytest.approx(-yb, rel=1e-8)
+    # between the pitchfork and the next branch point the asymmetric state drags less
+    for c in (40.0, 60.0, 100.0, 150.0):
+        ra = np.interp(math.log(c), np.log(a.cauchy), a.R)
+        rs = np.interp(math.log(c), np.log(sym.cauchy), sym.R)
+        assert ra < rs
+    # largest tip excursion, paper about +-31 mm (Fig. 6b); measured 28.9 mm at 38.7 m/s
+    assert 250.0 * a.y_tip.abs().max() == pytest.approx(31.0, abs=3.0)
+
+
+@pytest.mark.parametrize("scene", [dict(psi0=0.0, **R3), dict(psi0=90.0, lam=1.0, eta=1.2, weight=3.716)])
+def test_no_branch_point_when_planar(scene):
+    """psi0 = 0 or lam = 1, solved with the full 3-D model: det J never changes sign."""
+    _, _, sp = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True)
+    assert sp == []
+
+
+@pytest.mark.parametrize("eta", [1.0, 4.0])
+def test_lateral_torsional_buckling_limit(eta):
+    """W = 0, lam = 0.001: the pitchfork tends to the cantilever's lateral-torsional buckling
+    under a uniform load at the centroid, C_Y,crit = 12.85 / sqrt(eta) (NOTES.md); measured
+    0.19% and 0.11% above it (lam is not exactly 0)."""
+    _, _, sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
+                             np.geomspace(1.0, 30.0, 25))
+    assert sp[0]["cauchy"] == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
