@@ -29,30 +29,53 @@ TABLE3_PAPER = {0: (-0.76, -0.72, -0.70), 15: (-0.76, -0.72, -0.72), 30: (-0.76,
                 45: (-0.76, -0.72, -0.72), 60: (-0.74, -0.70, -0.70), 75: (-0.74, -0.68, -0.68),
                 90: (-0.76, -0.68, -0.68)}
 FAST = dict(error_estimate=False, tol=None)   # default mesh: < 1e-8 over this range (README)
-MISSING_90 = ("psi0 = 90: only the symmetric branch is computed. The asymmetric branches "
-              "after the pitchfork need branch switching (continuation issue #7); the paper's "
-              "post-bifurcation values (tip excursion about +-31 mm, Fig. 6b) are not reproduced.")
+MISSING_90 = ("psi0 = 90: Figs. 11 (twist profile) and 12 (torsion length) and the Fig. 5 "
+              "shapes show the symmetric branch only; Figs. 6-8 and Table 3 have the asymmetric "
+              "branches too. Pseudo-arclength continuation through folds is not in rodnlp yet.")
 
 
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _r3_branches_90() -> pd.DataFrame:
+    """R3 at psi0 = 90: the symmetric branch and the two asymmetric ones (rodnlp branch)."""
+    from .bifurcation import bifurcation_diagram
+    r3 = specimen("R3")
+    br, sp = bifurcation_diagram(r3.scene(cauchy=r3.cauchy(5.0), psi0=90.0), r3.cauchy(5.0),
+                                 max(1000.0, r3.cauchy(65.0)), 80)
+    br["U"] = [r3.speed(c) for c in br.cauchy]
+    br["drag_N"] = [r3.drag(R, u) for R, u in zip(br.R, br.U)]
+    br["torque_Nm"] = [r3.torque(t) for t in br.root_torque]
+    for k in ("x", "y", "z"):
+        br[f"{k}_tip_mm"] = [r3.length_mm(v) for v in br[f"{k}_tip"]]
+    br.attrs["special"] = sp
+    return br
+
+
 def _r3_speed_sweeps(out: str) -> pd.DataFrame:
     r3 = specimen("R3")
     U = np.linspace(5.0, 65.0, 61)
+    b90 = _r3_branches_90()
+    b90[b90.U <= 65.0].to_csv(os.path.join(out, "fig6_7_8_r3_psi90_branches.csv"), index=False)
     frames = []
     for psi in PSI_ALL:
         df = sweep(r3, speed=U, psi0=float(psi), **FAST)
         frames.append(df)
     df = pd.concat(frames, ignore_index=True)
     df.to_csv(os.path.join(out, "fig6_7_8_r3_vs_speed.csv"), index=False)
+    df.attrs["b90"] = b90
     # Fig. 6: tips
     fig, ax = plt.subplots(1, 3, figsize=(14, 4))
     for psi in (0, 45, 90):
         g = df[df.psi0 == psi]
         for a, k in zip(ax, ("x", "y", "z")):
-            a.plot(g.U, g[f"{k}_tip_mm"], label=f"psi0 = {psi}" + (" (symmetric branch)" if psi == 90 else ""))
+            a.plot(g.U, g[f"{k}_tip_mm"], label=f"psi0 = {psi}" + (" (symmetric, unstable past U*)"
+                                                                   if psi == 90 else ""))
+    for j in (1, 2):
+        g = b90[(b90.branch == j) & (b90.U <= 65.0)]
+        for a, k in zip(ax, ("x", "y", "z")):
+            a.plot(g.U, g[f"{k}_tip_mm"], "k--", lw=1, label="psi0 = 90, asymmetric" if j == 1 else None)
     for a, k in zip(ax, ("X", "Y", "Z")):
         a.set_xlabel("U (m/s)")
         a.set_ylabel(f"{k}_tip (mm)")
@@ -69,6 +92,8 @@ def _r3_speed_sweeps(out: str) -> pd.DataFrame:
         for psi in PSI_ALL:
             g = df[df.psi0 == psi]
             a.plot(g.U, g[col], label=f"psi0 = {psi}")
+        g = b90[(b90.branch == 1) & (b90.U <= 65.0)]
+        a.plot(g.U, g[col], "k--", lw=1, label="psi0 = 90, asymmetric")
         if col == "drag_N":
             a.plot(U, r3.drag_scale * U ** 2, "k--", lw=1, label="rigid rod")
         a.set_xlabel("U (m/s)")
@@ -176,6 +201,13 @@ def _table3(out: str) -> pd.DataFrame:
             rows.append(dict(psi0=psi, range=v["range"], ours=round(v["fit"], 3), paper=p,
                              difference=round(v["fit"] - p, 3)))
     t = pd.DataFrame(rows)
+    b90 = _r3_branches_90()
+    asym = b90[b90.branch == 1]
+    for (lo, hi), p in zip(((100, 300), (300, 500), (500, 1000)), TABLE3_PAPER[90]):
+        v = loglog_vogel(asym, lo, hi)
+        t = pd.concat([t, pd.DataFrame([dict(psi0="90 asym.", range=v["range"], ours=round(v["fit"], 3),
+                                              paper=p, difference=round(v["fit"] - p, 3))])],
+                      ignore_index=True)
     t.to_csv(os.path.join(out, "table3_vogel.csv"), index=False)
     return t
 
@@ -263,7 +295,10 @@ def _write_report(out, res, cy, U, wall, cpu) -> None:
     g45 = df[df.psi0 == 45]
     peak = g45.loc[g45.y_tip_mm.idxmax()]
     t0_ = df[df.psi0 == 0]
-    diffs = t3[t3.psi0 < 90].difference
+    diffs = t3[t3.psi0.astype(str).isin([str(p) for p in PSI_ALL if p < 90])].difference
+    b90 = df.attrs["b90"]
+    asym = b90[(b90.branch == 1) & (b90.U <= 65.0)]
+    i = asym.y_tip_mm.abs().idxmax()
     lines = ["# rodnlp: the paper's model results, regenerated\n",
              f"Made by `rodnlp reproduce` in {wall:.1f} s ({cpu:.1f} s CPU). Default discretisation "
              "(degree 5, 24 intervals), no per-point error estimate (the default mesh is within "
@@ -272,7 +307,8 @@ def _write_report(out, res, cy, U, wall, cpu) -> None:
              "| quantity | paper | rodnlp |", "|---|---|---|",
              f"| pitchfork of R3 at psi0 = 90 (critical speed) | about 27 m/s (model), 26 m/s (exp.) | "
              f"{U:.2f} m/s (C_Y = {cy:.4f}, minimum of the condition estimate on the symmetric branch) |",
-             "| post-bifurcation tip excursion, psi0 = 90 | about +-31 mm | not computed (needs #7) |",
+             f"| post-bifurcation tip excursion, psi0 = 90 (Fig. 6b) | about +-31 mm | +-{abs(asym.y_tip_mm[i]):.1f} mm "
+             f"at U = {asym.U[i]:.1f} m/s (both mirror branches, `rodnlp branch`) |",
              f"| R3 weight number W | 3.72 | {r3.weight:.3f} |",
              f"| Y_tip of R3 at psi0 = 45 (Fig. 6b) | rises, then falls as the rod twists back | "
              f"rises to {peak.y_tip_mm:.1f} mm at U = {peak.U:.0f} m/s, {g45.y_tip_mm.iloc[-1]:.1f} mm "
@@ -286,8 +322,8 @@ def _write_report(out, res, cy, U, wall, cpu) -> None:
               for r in t3.itertuples()]
     lines += ["", f"For psi0 <= 75 ours differ from the paper's model row by {diffs.min():+.3f} "
               f"to {diffs.max():+.3f} (the paper rounds to 0.02; its fits' point sets are not "
-              "given). At psi0 = 90 the paper's values come from AUTO on the stable (asymmetric) "
-              "branch while ours are the symmetric branch, so that row is not comparable yet.", "",
+              "given). At psi0 = 90 the row '90' is our symmetric (unstable) branch and '90 asym.' "
+              "the asymmetric branch that AUTO followed in the paper.", "",
               "## What is missing\n", f"- {MISSING_90}", "",
               "## Figures\n"]
     for f in ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9_10_collapse",

@@ -13,13 +13,17 @@ def test_reproduce_writes_everything(tmp_path, capsys):
               "fig11_twist", "fig12_torsion_length"):
         assert (out / f"{f}.png").stat().st_size > 10_000
     report = (out / "report.md").read_text()
-    assert "What is missing" in report and "branch switching" in report
+    assert "What is missing" in report and "symmetric branch only" in report
     # the pitchfork of R3 at psi0 = 90: the paper's model puts it near 27 m/s
     row = next(line for line in report.splitlines() if line.startswith("| pitchfork"))
     U = float(row.split("|")[3].split("m/s")[0])
     assert U == pytest.approx(27.0, abs=1.0)
     t3 = pd.read_csv(out / "table3_vogel.csv")
-    assert t3[t3.psi0 < 90].difference.abs().max() < 0.04
+    num = pd.to_numeric(t3.psi0, errors="coerce")
+    assert t3[num < 90].difference.abs().max() < 0.04
+    # psi0 = 90 on the asymmetric branch (the one AUTO followed): measured -0.769/-0.702/-0.686
+    assert t3[t3.psi0 == "90 asym."].difference.abs().max() < 0.03
+    assert "+-28.9 mm" in report or "+-2" in report
     d = pd.read_csv(out / "fig6_7_8_r3_vs_speed.csv")
     assert set(d.psi0) == {0, 15, 30, 45, 60, 75, 85, 90} and len(d) == 8 * 61
     assert "done in" in capsys.readouterr().err
