@@ -23,7 +23,9 @@ def test_reproduce_writes_everything(tmp_path, capsys):
     assert t3[num < 90].difference.abs().max() < 0.04
     # psi0 = 90 on the asymmetric branch (the one AUTO followed): measured -0.769/-0.702/-0.686
     assert t3[t3.psi0 == "90 asym."].difference.abs().max() < 0.03
-    assert "+-28.9 mm" in report or "+-2" in report
+    import re
+    exc = float(re.search(r"\| \+-(\d+\.\d) mm at U", report).group(1))
+    assert exc == pytest.approx(31.0, abs=3.0)   # paper: about +-31 mm; measured 28.9
     d = pd.read_csv(out / "fig6_7_8_r3_vs_speed.csv")
     assert set(d.psi0) == {0, 15, 30, 45, 60, 75, 85, 90} and len(d) == 8 * 61
     assert "done in" in capsys.readouterr().err
