@@ -10,7 +10,7 @@ Public names::
 """
 
 from .collocation import Discretisation
-from .continuation import sweep
+from .continuation import continue_in, sweep
 from .errors import InputError, RodnlpError, SolveError
 from .model import Variant
 from .scene import SPECIMENS, Scene, Specimen, specimen
@@ -21,7 +21,8 @@ from .solvers import AccuracyWarning, Equilibrium, solve
 __version__ = "0.1.0"
 
 __all__ = [
-    "AccuracyWarning", "DesignResult", "Discretisation", "Equilibrium", "InputError", "RodnlpError", "SPECIMENS", "Scene",
+    "AccuracyWarning", "DesignResult", "Discretisation", "Equilibrium", "InputError", "RodnlpError",
+    "SPECIMENS", "Scene", "continue_in",
     "SolveError", "Specimen", "Variant", "__version__", "design", "sensitivities", "sensitivity_sweep",
     "solve", "specimen", "sweep",
 ]

@@ -26,7 +26,7 @@ from .collocation import param_vector
 from .solvers import (DEFAULT_TOL, RAMP_FROM, Equilibrium, _check_disc, _check_method, _check_tol, finer,
                       finish, resample, solve, solve_w, straight_guess)
 
-__all__ = ["sweep", "ramp", "MAX_HALVINGS"]
+__all__ = ["sweep", "continue_in", "ramp", "MAX_HALVINGS"]
 
 MAX_HALVINGS = 12
 """How many times a failed continuation step may be halved before the sweep gives up."""
@@ -44,8 +44,11 @@ def _u(c: float) -> float:
 class _Marcher:
     """Walks a continuation path in C_Y for one scene family, keeping a secant history."""
 
-    def __init__(self, tr: Transcription, base: Scene, method: str, refine: bool = True) -> None:
+    def __init__(self, tr: Transcription, base: Scene, method: str, refine: bool = True,
+                 param: str = "cauchy") -> None:
         self.tr, self.base, self.method, self.refine = tr, base, method, refine
+        self.param = param
+        self._u = _u if param in ("cauchy", "eta", "root_stiffness") else float
         self.hist: list[tuple[float, np.ndarray]] = []
         self.halvings = 0
         self.jumps = 0
@@ -77,10 +80,10 @@ class _Marcher:
         if len(self.hist) < 2:
             return None
         (c0, w0), (c1, w1) = self.hist[-2], self.hist[-1]
-        du = _u(c1) - _u(c0)
+        du = self._u(c1) - self._u(c0)
         if du == 0.0:
             return None
-        return w1 + (_u(c) - _u(c1)) / du * (w1 - w0)
+        return w1 + (self._u(c) - self._u(c1)) / du * (w1 - w0)
 
     def _try(self, c: float) -> tuple[np.ndarray, dict] | None:
         """Solve at c from the predictor, then from the last solution; None if neither works.
@@ -91,7 +94,7 @@ class _Marcher:
         A converged solution that fails verification is not a step-size problem: that
         error propagates at once instead of being retried with smaller steps.
         """
-        sc = self.base.replace(cauchy=c)
+        sc = self.base.replace(**{self.param: c})
         w_prev = self.hist[-1][1]
         for w0 in (self._predict(c), w_prev):
             if w0 is None:
@@ -126,14 +129,14 @@ class _Marcher:
         c_prev = self.hist[-1][0]
         if depth >= MAX_HALVINGS:
             raise SolveError(
-                f"continuation failed between C_Y = {c_prev:.6g} and {c:.6g} after "
+                f"continuation failed between {self.param} = {c_prev:.6g} and {c:.6g} after "
                 f"{MAX_HALVINGS} step halvings (lam = {self.base.lam:g}, eta = {self.base.eta:g}, "
                 f"W = {self.base.weight:g}, psi0 = {self.base.psi0:g}). The solution branch may "
                 "turn back (fold) or bifurcate here (follow it with pseudo-arclength continuation), "
                 "or Newton may need a finer Discretisation or method='ipopt'. Last failure: "
                 f"{self.last_error}",
-                stage="continuation", scene=self.base.replace(cauchy=c))
-        mid = math.sqrt(c_prev * c) if c_prev > 0 and c > 0 else 0.5 * (c_prev + c)
+                stage="continuation", scene=self.base.replace(**{self.param: c}))
+        mid = math.sqrt(c_prev * c) if (c_prev > 0 and c > 0 and self._u is _u) else 0.5 * (c_prev + c)
         self.halvings += 1
         self.step_to(mid, depth + 1)
         return self.step_to(c, depth + 1)
@@ -286,3 +289,51 @@ def _dimensional(spec: Specimen, eq: Equilibrium) -> dict:
             "torque_Nm": spec.torque(eq.root_torque),
             "x_tip_mm": spec.length_mm(eq.x_tip), "y_tip_mm": spec.length_mm(eq.y_tip),
             "z_tip_mm": spec.length_mm(eq.z_tip)}
+
+
+CONTINUABLE = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
+
+
+def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None = None,
+                method: str = "auto", error_estimate: bool = True,
+                tol: float | None = DEFAULT_TOL) -> pd.DataFrame:
+    """Natural-parameter continuation in any scene parameter, one row per value.
+
+    Like :func:`sweep`, but the varied field is ``param`` (one of cauchy, lam, eta, weight,
+    psi0, root_stiffness), e.g. psi0 from 0 to 90 at fixed C_Y.  The 3-D model with weight
+    terms is used when the path leaves what the first scene's reduced model can represent.
+    """
+    from .model import Variant
+    from .sensitivity import lift
+    if param not in CONTINUABLE:
+        raise InputError(f"`param` must be one of {', '.join(CONTINUABLE)}, got {param!r}.")
+    if not isinstance(scene, Scene):
+        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.")
+    vals = _points(param, values)
+    if param == "root_stiffness" and scene.rigid_root:
+        raise InputError("continuing in `root_stiffness` needs a spring root to start from.")
+    disc = _check_disc(disc)
+    method = _check_method(method)
+    tol = _check_tol(tol)
+    base = scene.replace(**{param: float(vals[0])})
+    first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol)
+    tr, w = first.transcription, first.w
+    leaves_model = param in ("lam", "psi0", "weight") and first.variant != Variant(
+        spatial=True, weight=True, spring=first.variant.spring)
+    if leaves_model:
+        tr, w = lift(first)
+    m = _Marcher(tr, base, method, refine=tol is not None, param=param)
+    m.start(float(vals[0]), w)
+    rows = []
+    for i, v in enumerate(vals):
+        sc = base.replace(**{param: float(v)})
+        if i == 0:
+            w, stats = m.hist[-1][1], first.stats
+        else:
+            w, stats = m.advance(float(v))
+        eq = finish(m.tr, sc, w, stats, method=method, error_estimate=error_estimate, tol=tol)
+        m.rebase(eq.transcription, float(v), eq.w)
+        rows.append(eq.row())
+    df = pd.DataFrame(rows)
+    df.attrs["halvings"] = m.halvings
+    return df
