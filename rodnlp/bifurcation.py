@@ -190,3 +190,180 @@ def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, point
     sp_tab = pd.DataFrame([{k: v for k, v in s.items() if k != "w"} | {"branch": 0} for s in special],
                           columns=["kind", "cauchy", "lo", "hi", "branch"])
     return pd.concat(frames, ignore_index=True), sp_tab
+
+
+# ---------------------------------------------------------------------------
+# Pseudo-arclength continuation in any scene parameter
+# ---------------------------------------------------------------------------
+_LOG_PARAMS = ("cauchy", "eta")
+
+
+def _coord(param: str, v: float) -> float:
+    return math.log(v) if param in _LOG_PARAMS else float(v)
+
+
+def _value(param: str, x: float) -> float:
+    return math.exp(x) if param in _LOG_PARAMS else float(x)
+
+
+def _g_and_dparam(tr, scene: Scene, param: str, x: float, w: np.ndarray):
+    """G(w) and dG/dx for the continuation coordinate x of ``param``."""
+    from .sensitivity import _jacobians
+    sc = scene.replace(**{param: _value(param, x)})
+    p = param_vector(sc)
+    g = tr.G(w, p).full().ravel()
+    Gp = _jacobians(tr)(w, p)[0].T          # (n_w, 6)
+    j = {"cauchy": 0, "lam": 1, "eta": 2, "weight": 3, "psi0": 4}[param]
+    dg = Gp[:, j].copy()
+    if param in _LOG_PARAMS:
+        dg *= _value(param, x)              # d/d ln(v) = v d/dv
+    if param == "psi0":
+        dg *= math.pi / 180.0
+    return g, dg, p
+
+
+def _arc_corrector(tr, scene, param, u_pred, t, w_scale, max_iter=12):
+    """Newton on G = 0 and <t, u - u_pred> = 0 (bordered); u = (w, x)."""
+    w, x = u_pred[0].copy(), u_pred[1]
+    tw, tx = t
+    n = tr.n_w
+    for it in range(1, max_iter + 1):
+        g, dg, p = _g_and_dparam(tr, scene, param, x, w)
+        ab = tr.newton().solve_linear(w, p, np.stack([-g, -dg], axis=1))
+        a, b = ab[:, 0], ab[:, 1]
+        N = np.dot(tw, (w - u_pred[0]) / w_scale) / n + tx * (x - u_pred[1])
+        dx = -(N + np.dot(tw, a / w_scale) / n) / (np.dot(tw, b / w_scale) / n + tx)
+        dw = a + b * dx
+        w, x = w + dw, x + dx
+        if np.max(np.abs(dw)) < 1e-10 * (1 + np.max(np.abs(w))) and abs(dx) < 1e-12 * (1 + abs(x)):
+            if _residual(tr, w, param_vector(scene.replace(**{param: _value(param, x)}))) < 1e-9:
+                return w, x, it
+    return None
+
+
+def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float = 0.05,
+              ds_max: float = 0.5, max_steps: int = 2000, disc=None,
+              start_w: np.ndarray | None = None, ds_first: float | None = None,
+              ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Pseudo-arclength continuation of the equilibria of ``scene`` in ``param`` from
+    ``start`` until ``param`` passes ``stop``; turning points are passed.
+
+    The continuation coordinate is ln(param) for cauchy and eta, param itself otherwise
+    (psi0 in degrees).  Arclength: ds^2 = |dw|^2 / n_w (w scaled by its size at the start)
+    + dx^2.  Secant predictor, bordered Newton corrector, step doubled-and-halved between
+    ds/64 and ds_max.  Folds (the parameter's direction reverses) and branch points (det J
+    changes sign without that) are located by bisection in the arclength step.
+
+    Returns (branch table, special points table).
+    """
+    if param not in ("cauchy", "lam", "eta", "weight", "psi0"):
+        raise InputError(f"`param` must be one of cauchy, lam, eta, weight, psi0, got {param!r}.")
+    sc0 = scene.replace(**{param: start})
+    if start_w is None:
+        eq0 = solve(sc0, disc=disc, error_estimate=False, tol=None, full_model=True, positions=False)
+        from .sensitivity import lift
+        tr, w0 = lift(eq0) if eq0.variant.positions else (eq0.transcription, eq0.w)
+    else:   # a point of a previous arclength run (3-D model with weight, same mesh)
+        from .collocation import Discretisation, transcription
+        from .model import Variant
+        tr = transcription(Variant(spatial=True, weight=True, spring=not sc0.rigid_root, positions=True),
+                           disc or Discretisation())
+        w0, _ = solve_w(tr, sc0, np.asarray(start_w, float), "auto")
+    w_scale = np.maximum(1.0, np.abs(w0))
+    x0, x_stop = _coord(param, start), _coord(param, stop)
+    direction = 1.0 if x_stop > x0 else -1.0
+    # first step: natural parameter, to get a secant
+    x1 = x0 + direction * (ds_first or ds)
+    w1, _ = solve_w(tr, scene.replace(**{param: _value(param, x1)}), w0, "auto")
+    pts = [(w0, x0), (w1, x1)]
+    signs = [det_sign(tr, w0, param_vector(sc0)),
+             det_sign(tr, w1, param_vector(scene.replace(**{param: _value(param, x1)})))]
+    rows = [_arc_row(tr, scene, param, w0, x0, signs[0], 0, 0.0, 0),
+            _arc_row(tr, scene, param, w1, x1, signs[1], 0, ds, 0)]
+    special = []
+    pending = None
+    h = ds
+    for _ in range(max_steps):
+        (wa, xa), (wb, xb) = pts[-2], pts[-1]
+        sec_w, sec_x = (wb - wa) / w_scale, xb - xa
+        norm = math.sqrt(np.dot(sec_w, sec_w) / tr.n_w + sec_x ** 2)
+        tw, tx = sec_w / norm, sec_x / norm
+        got = None
+        while got is None:
+            u_pred = (wb + h * tw * w_scale, xb + h * tx)
+            got = _arc_corrector(tr, scene, param, u_pred, (tw, tx), w_scale)
+            if got is None:
+                h *= 0.5
+                if h < ds / 64:
+                    raise SolveError(f"pseudo-arclength continuation in {param} stalled at "
+                                     f"{param} = {_value(param, xb):.6g}; try a smaller ds.",
+                                     stage="continuation", scene=scene)
+        w, x, it = got
+        s = det_sign(tr, w, param_vector(scene.replace(**{param: _value(param, x)})))
+        new_tx = x - xb
+        # det J also flips at a fold, one step before the parameter's direction reverses:
+        # a flip counts as a branch point only if no reversal follows it
+        if np.sign(new_tx) != np.sign(sec_x):
+            pending = None
+            special.append(_locate_fold(tr, scene, param, pts[-1], (tw, tx), w_scale, h))
+        elif pending is not None:
+            special.append(pending)
+            pending = None
+        if s != signs[-1] and np.sign(new_tx) == np.sign(sec_x):
+            pending = _locate_bp(tr, scene, param, (wb, xb, signs[-1]), (w, x, s))
+        pts.append((w, x))
+        signs.append(s)
+        rows.append(_arc_row(tr, scene, param, w, x, s, it, h, 0))
+        if (x - x_stop) * direction >= 0:
+            break
+        h = min(ds_max, h * 1.5) if it <= 3 else (h * 0.7 if it > 6 else h)
+    if pending is not None:
+        special.append(pending)
+    return pd.DataFrame(rows), pd.DataFrame(special, columns=["kind", param, "lo", "hi"])
+
+
+def _arc_row(tr, scene, param, w, x, sign, iters, h, branch) -> dict:
+    sc = scene.replace(**{param: _value(param, x)})
+    r = _row(tr, sc, w, sign, iters)
+    r.update({param: _value(param, x), "step": h, "branch": branch, "_w": w})
+    return r
+
+
+def _locate_bp(tr, scene, param, a, b):
+    """A det-sign change between two points that is not a fold: bisection in C_Y (to 1e-10)
+    when the parameter is cauchy; otherwise the bracket."""
+    (wa, xa, sa), (wb, xb, sb) = a, b
+    if param == "cauchy":
+        lo, hi = sorted([(math.exp(xa), wa, sa), (math.exp(xb), wb, sb)], key=lambda t: t[0])
+        c, _, l_, h_ = _bisect(tr, scene, lo, hi, 1e-10)
+        return dict(kind="branch point", cauchy=c, lo=l_, hi=h_)
+    return dict(kind="branch point", **{param: _value(param, 0.5 * (xa + xb))},
+                lo=_value(param, min(xa, xb)), hi=_value(param, max(xa, xb)))
+
+
+def _locate_fold(tr, scene, param, base, t, w_scale, h):
+    """Fold between the base point and one arclength step h further: the parameter's
+    extremum, by golden-section search on the corrector's parameter along the step."""
+    wb, xb = base
+    tw, tx = t
+
+    def at(s):
+        got = _arc_corrector(tr, scene, param, (wb + s * tw * w_scale, xb + s * tx), (tw, tx), w_scale)
+        return got[1] if got is not None else math.nan
+
+    sign = 1.0 if tx > 0 else -1.0        # the parameter reaches a maximum (sign +) or minimum
+    g = (math.sqrt(5) - 1) / 2
+    a, b = 0.0, h
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = sign * at(c), sign * at(d)
+    while b - a > 1e-9 * h:
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = sign * at(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = sign * at(d)
+    xf = at(0.5 * (a + b))
+    return dict(kind="fold", **{param: _value(param, xf)}, lo=_value(param, xf), hi=_value(param, xf))

@@ -66,3 +66,27 @@ def test_lateral_torsional_buckling_limit(eta):
     _, _, sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
                              np.geomspace(1.0, 30.0, 25))
     assert sp[0]["cauchy"] == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
+
+
+def test_arclength_passes_folds_and_finds_them_again():
+    """lam = 0.01, eta = 0.1, psi0 = 85 (W = 0): the natural continuation stops at C_Y = 120.88
+    (tests of the forward solver's corners); pseudo-arclength passes the fold, turns back at
+    a second one (an S) and goes on; run backwards from the end it finds the first fold
+    again (golden-section location of the parameter's extremum, to 1e-8)."""
+    from rodnlp.bifurcation import arclength
+    sc = rodnlp.Scene(lam=0.01, eta=0.1, weight=0.0, psi0=85.0)
+    br, sp = arclength(sc, "cauchy", 10.0, 130.0)
+    folds = sp[sp.kind == "fold"].cauchy.to_numpy()
+    assert len(folds) == 2 and folds[0] == pytest.approx(120.88296, rel=1e-6) and folds[1] < folds[0]
+    assert br.cauchy.iloc[-1] >= 130.0
+    last = br.iloc[-1]
+    _, back = arclength(sc, "cauchy", float(last.cauchy), 100.0, start_w=last._w, ds_first=1e-3)
+    assert np.min(np.abs(back[back.kind == "fold"].cauchy.to_numpy() - folds[0])) < 1e-8 * folds[0]
+
+
+def test_arclength_locates_the_r3_pitchfork(r3_90):
+    from rodnlp.bifurcation import arclength
+    _, sp = r3_90
+    _, arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0)
+    assert list(arc.kind) == ["branch point"]
+    assert arc.cauchy[0] == pytest.approx(sp.cauchy[0], rel=1e-8)
