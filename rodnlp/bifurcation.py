@@ -26,7 +26,7 @@ from .collocation import OUTPUTS, param_vector
 from .continuation import _Marcher
 from .errors import InputError, SolveError
 from .scene import Scene
-from .solvers import Equilibrium, _residual, finish, solve, solve_w
+from .solvers import Equilibrium, _residual, solve, solve_w
 
 __all__ = ["branch_points", "switch_branch", "det_sign", "bifurcation_diagram"]
 
@@ -90,7 +90,7 @@ def _row(tr, sc, w, sign, iters) -> dict:
 
 def _bisect(tr, scene, a, b, rtol):
     """Bisection in ln C_Y on the sign of det J between points a and b = (c, w, sign)."""
-    (ca_, wa, sa), (cb, wb, sb) = a, b
+    (ca_, wa, sa), (cb, wb, _sb) = a, b
     while math.log(cb / ca_) > rtol:
         cm = math.sqrt(ca_ * cb)
         t = math.log(cm / ca_) / math.log(cb / ca_)
@@ -367,3 +367,70 @@ def _locate_fold(tr, scene, param, base, t, w_scale, h):
             fd = sign * at(d)
     xf = at(0.5 * (a + b))
     return dict(kind="fold", **{param: _value(param, xf)}, lo=_value(param, xf), hi=_value(param, xf))
+
+
+# ---------------------------------------------------------------------------
+# Critical maps: the first branch point tracked over (lam, eta)
+# ---------------------------------------------------------------------------
+def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_max: float = 1000.0,
+                 disc=None) -> pd.DataFrame:
+    """The critical Cauchy number (first branch point of the primary branch) over a grid.
+
+    For each lam, the first eta is found by a sweep in C_Y up to ``cauchy_max`` and
+    bisection; the branch point is then tracked along eta: the next value is located by
+    stepping up from a point below the previous one (c*/2.5, where det J must still have the
+    unloaded rod's sign) in x1.2 steps warm-started from the previous critical solution until
+    det J flips, then bisection; otherwise a full sweep is made.  ``NaN`` where no branch point
+    exists up to ``cauchy_max``.  Columns lam, eta, cauchy_crit, how.
+    """
+    rows = []
+    for lam in lams:
+        prev = None          # (c*, transcription, w at c*)
+        s0 = None            # sign of det J of the unloaded rod
+        for eta in etas:
+            sc = Scene(cauchy=1.0, lam=float(lam), eta=float(eta), weight=weight, psi0=psi0)
+            got, how = None, "swept"
+            if prev is not None:
+                got = _track(sc, prev, cauchy_max, disc, s0)
+                how = "tracked"
+            if got is None:
+                how = "swept"
+                tr, brow, sp = branch_points(sc, np.geomspace(0.1, cauchy_max, 40), disc=disc)
+                s0 = brow[0]["test_function"]
+                got = (sp[0]["cauchy"], tr, sp[0]["w"]) if sp else None
+            if got is None:
+                rows.append(dict(lam=lam, eta=eta, cauchy_crit=math.nan, how="none below max"))
+                prev = None
+                continue
+            c, tr, w = got
+            rows.append(dict(lam=lam, eta=eta, cauchy_crit=c, how=how))
+            prev = (c, tr, w)
+    return pd.DataFrame(rows)
+
+
+def _track(sc: Scene, prev, cauchy_max, disc, s0):
+    """Re-locate the first branch point near the previous one: from c*/2.5 (where det J must
+    still have the unloaded sign) step up by x1.2 until the sign flips, then bisect."""
+    c0, tr, w0 = prev
+    c = c0 / 2.5
+    try:
+        w, _ = solve_w(tr, sc.replace(cauchy=c), w0, "auto")
+    except SolveError:
+        return None
+    s = det_sign(tr, w, param_vector(sc.replace(cauchy=c)))
+    if s != s0:
+        return None
+    while c < cauchy_max:
+        c_new = min(c * 1.2, cauchy_max)
+        try:
+            w_new, _ = solve_w(tr, sc.replace(cauchy=c_new), w, "auto")
+        except SolveError:
+            return None
+        s_new = det_sign(tr, w_new, param_vector(sc.replace(cauchy=c_new)))
+        if s_new != s:
+            cs, ws, _, _ = _bisect(tr, sc, (c, w, s), (c_new, w_new, s_new), 1e-10)
+            return cs, tr, ws
+        c, w = c_new, w_new
+        if c >= cauchy_max:
+            break
+    return None

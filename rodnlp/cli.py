@@ -114,6 +114,17 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(pb, 2)
     pb.add_argument("--points", type=_posint, default=80, help="points on the primary branch (default 80)")
     pb.add_argument("--out", metavar="DIR", required=True, help="folder for the CSVs and the diagram")
+    pc = sub.add_parser("critical", help="critical Cauchy number of the first branch point over (lam, eta)",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="example:\n  rodnlp critical --psi0 90 --lam 0.05 0.5 --eta 0.5 10 --out out/map/")
+    pc.add_argument("--psi0", type=_float, default=90.0, help="angle of incidence (default 90)")
+    pc.add_argument("--weight", type=_float, default=0.0, help="weight number W (default 0)")
+    pc.add_argument("--lam", type=_float, nargs=2, metavar=("LO", "HI"), required=True)
+    pc.add_argument("--eta", type=_float, nargs=2, metavar=("LO", "HI"), required=True)
+    pc.add_argument("--points", type=_posint, nargs=2, default=(4, 8), metavar=("NLAM", "NETA"),
+                    help="grid size (default 4 x 8)")
+    pc.add_argument("--cauchy-max", type=_float, default=1000.0, help="search up to this C_Y (default 1000)")
+    pc.add_argument("--out", metavar="DIR", required=True)
     pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
     return ap
@@ -236,6 +247,30 @@ def _cmd_branch(args, ap) -> int:
     return 0
 
 
+def _cmd_critical(args, ap) -> int:
+    import os
+
+    from .bifurcation import critical_map
+    from .plots import plot_critical
+    for name in ("lam", "eta"):
+        lo, hi = getattr(args, name)
+        if not 0 < lo < hi:
+            ap.error(f"--{name} needs 0 < LO < HI")
+    Scene(lam=args.lam[0], eta=args.eta[0], weight=args.weight, psi0=args.psi0)   # validates
+    Scene(lam=args.lam[1], eta=args.eta[1])
+    lams = np.geomspace(args.lam[0], args.lam[1], args.points[0])
+    etas = np.geomspace(args.eta[0], args.eta[1], args.points[1])
+    t0 = time.perf_counter()
+    m = critical_map(lams, etas, psi0=args.psi0, weight=args.weight, cauchy_max=args.cauchy_max)
+    os.makedirs(args.out, exist_ok=True)
+    m.to_csv(os.path.join(args.out, "critical.csv"), index=False)
+    plot_critical(m, os.path.join(args.out, "critical.png"), args.cauchy_max)
+    print(m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=lambda v: f"{v:.6g}"))
+    print(f"done in {time.perf_counter() - t0:.1f} s; NaN = no branch point below C_Y = {args.cauchy_max:g}; "
+          f"written critical.csv, critical.png to {args.out}")
+    return 0
+
+
 def _cmd_reproduce(args, ap) -> int:
     from .reproduce import reproduce
     reproduce(args.out)
@@ -308,7 +343,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
-                "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch}
+                "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
+                "critical": _cmd_critical}
         return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)

@@ -76,3 +76,21 @@ def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_critical(m: pd.DataFrame, path, cauchy_max: float) -> None:
+    """Critical C_Y against eta, one line per lam, with the lateral-torsional buckling limit."""
+    import numpy as np
+    fig, a = plt.subplots(figsize=(6.5, 4.5))
+    for lam, g in m.groupby("lam"):
+        a.loglog(g.eta, g.cauchy_crit, "o-", ms=4, label=f"lam = {lam:.3g}")
+    eta = np.geomspace(m.eta.min(), m.eta.max(), 50)
+    a.loglog(eta, 12.85 / np.sqrt(eta), "k:", label="12.85/sqrt(eta) (lam -> 0, W = 0)")
+    a.axhline(cauchy_max, color="0.5", lw=0.8, ls="--", label="search limit (no branch point above)")
+    a.set_xlabel("eta = (EI)_y / GJ")
+    a.set_ylabel("critical Cauchy number")
+    a.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -90,3 +90,19 @@ def test_arclength_locates_the_r3_pitchfork(r3_90):
     _, arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0)
     assert list(arc.kind) == ["branch point"]
     assert arc.cauchy[0] == pytest.approx(sp.cauchy[0], rel=1e-8)
+
+
+def test_critical_map_tracks_the_first_branch_point():
+    """Tracked values equal independent sweeps to 1e-8; lam -> 0 gives the buckling limit;
+    NaN where no branch point exists below the search limit."""
+    from rodnlp.bifurcation import critical_map
+    etas = [0.5, 1.0, 2.0]
+    m = critical_map([0.001, 0.2], etas, cauchy_max=100.0)
+    assert (m[m.lam == 0.001].how.tolist()) == ["swept", "tracked", "tracked"]
+    for r in m[m.how == "tracked"].itertuples():
+        _, _, sp = branch_points(rodnlp.Scene(lam=r.lam, eta=r.eta, weight=0.0, psi0=90.0),
+                                 np.geomspace(0.1, 100.0, 40))
+        assert r.cauchy_crit == pytest.approx(sp[0]["cauchy"], rel=1e-8)
+    ltb = m[m.lam == 0.001]
+    assert np.allclose(ltb.cauchy_crit * np.sqrt(ltb.eta) / 12.85, 1.0, atol=5e-3)
+    assert math.isnan(m[(m.lam == 0.2) & (m.eta == 0.5)].cauchy_crit.iloc[0])   # none below 100

@@ -113,3 +113,15 @@ def test_branch_command(tmp_path, capsys):
     assert set(br.branch) == {0, 1, 2}
     assert (out / "bifurcation.png").stat().st_size > 10_000
     assert "branch point" in capsys.readouterr().out
+
+
+def test_critical_command(tmp_path, capsys):
+    out = tmp_path / "map"
+    assert main(["critical", "--psi0", "90", "--lam", "0.05", "0.2", "--eta", "1", "4",
+                 "--points", "2", "2", "--cauchy-max", "200", "--out", str(out)]) == 0
+    m = pd.read_csv(out / "critical.csv")
+    assert len(m) == 4 and m.cauchy_crit.notna().all()
+    assert (out / "critical.png").stat().st_size > 10_000
+    with pytest.raises(SystemExit):
+        main(["critical", "--lam", "0.5", "0.1", "--eta", "1", "2", "--out", str(out)])
+    assert "--lam needs 0 < LO < HI" in capsys.readouterr().err
