@@ -10,8 +10,9 @@ Switching at a pitchfork: the null vector phi of J at the located point is found
 inverse iteration; each new branch starts from w* +- eps phi with an amplitude condition
 phi . (w - w*) = eps (C_Y free, bordered Newton), then is followed in C_Y.
 
-This is the first part of issue #7 (pseudo-arclength continuation through folds, the
-two-parameter critical maps and the ``branch``/``critical`` commands are still to come).
+Also here: pseudo-arclength continuation in any scene parameter through folds
+(:func:`arclength`) and critical maps of the first branch point over (lam, eta)
+(:func:`critical_map`).
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ def _row(tr, sc, w, sign, iters) -> dict:
     y = tr.outputs(w, param_vector(sc)).full().ravel()
     r = {"cauchy": sc.cauchy}
     r.update({k: float(v) for k, v in zip(OUTPUTS, y)})
-    r.update(test_function=sign, iterations=iters)
+    r.update(test_function=sign, iterations=iters, step=math.nan)
     return r
 
 
@@ -329,16 +330,25 @@ def _arc_row(tr, scene, param, w, x, sign, iters, h, branch) -> dict:
     return r
 
 
-def _locate_bp(tr, scene, param, a, b):
-    """A det-sign change between two points that is not a fold: bisection in C_Y (to 1e-10)
-    when the parameter is cauchy; otherwise the bracket."""
+def _locate_bp(tr, scene, param, a, b, rtol: float = 1e-10):
+    """A det-sign change between two points that is not a fold: bisection in the
+    continuation coordinate (ln for cauchy and eta) to ``rtol``, each midpoint solved by
+    Newton from the interpolated states."""
     (wa, xa, sa), (wb, xb, sb) = a, b
-    if param == "cauchy":
-        lo, hi = sorted([(math.exp(xa), wa, sa), (math.exp(xb), wb, sb)], key=lambda t: t[0])
-        c, _, l_, h_ = _bisect(tr, scene, lo, hi, 1e-10)
-        return dict(kind="branch point", cauchy=c, lo=l_, hi=h_)
+    lo_x, hi_x = min(xa, xb), max(xa, xb)
+    while hi_x - lo_x > rtol * max(1.0, abs(lo_x)):
+        xm = 0.5 * (xa + xb)
+        t = (xm - xa) / (xb - xa)
+        scm = scene.replace(**{param: _value(param, xm)})
+        wm, _ = solve_w(tr, scm, (1 - t) * wa + t * wb, "auto")
+        sm = det_sign(tr, wm, param_vector(scm))
+        if sm == sa:
+            xa, wa = xm, wm
+        else:
+            xb, wb = xm, wm
+        lo_x, hi_x = min(xa, xb), max(xa, xb)
     return dict(kind="branch point", **{param: _value(param, 0.5 * (xa + xb))},
-                lo=_value(param, min(xa, xb)), hi=_value(param, max(xa, xb)))
+                lo=_value(param, lo_x), hi=_value(param, hi_x))
 
 
 def _locate_fold(tr, scene, param, base, t, w_scale, h):

@@ -106,3 +106,20 @@ def test_critical_map_tracks_the_first_branch_point():
     ltb = m[m.lam == 0.001]
     assert np.allclose(ltb.cauchy_crit * np.sqrt(ltb.eta) / 12.85, 1.0, atol=5e-3)
     assert math.isnan(m[(m.lam == 0.2) & (m.eta == 0.5)].cauchy_crit.iloc[0])   # none below 100
+
+
+def test_branch_point_in_another_parameter():
+    """Pseudo-arclength in eta at psi0 = 90, C_Y = 20, W = 0: the symmetric branch crosses the
+    pitchfork (C_Y = 20 is below the critical value at eta = 0.3 and above it at eta = 3); the
+    crossing is located to 1e-8 by bisection in ln eta and, at that eta, the C_Y location
+    gives back C_Y = 20 to 1e-7."""
+    from rodnlp.bifurcation import arclength
+    br, sp = arclength(rodnlp.Scene(cauchy=20.0, psi0=90.0, lam=0.21, weight=0.0), "eta", 0.3, 3.0,
+                       ds=0.1)
+    assert list(sp.kind) == ["branch point"]
+    r = sp.iloc[0]
+    assert r.lo <= r.eta <= r.hi and (r.hi - r.lo) / r.eta < 1e-8
+    # cross-check against the C_Y location at that eta
+    _, _, c = branch_points(rodnlp.Scene(psi0=90.0, lam=0.21, eta=float(r.eta), weight=0.0),
+                            np.geomspace(5.0, 60.0, 25))
+    assert c[0]["cauchy"] == pytest.approx(20.0, rel=1e-7)
