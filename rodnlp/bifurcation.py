@@ -334,7 +334,7 @@ def _locate_bp(tr, scene, param, a, b, rtol: float = 1e-10):
     """A det-sign change between two points that is not a fold: bisection in the
     continuation coordinate (ln for cauchy and eta) to ``rtol``, each midpoint solved by
     Newton from the interpolated states."""
-    (wa, xa, sa), (wb, xb, sb) = a, b
+    (wa, xa, sa), (wb, xb, _) = a, b
     lo_x, hi_x = min(xa, xb), max(xa, xb)
     while hi_x - lo_x > rtol * max(1.0, abs(lo_x)):
         xm = 0.5 * (xa + xb)
