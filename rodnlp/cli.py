@@ -125,6 +125,17 @@ def _parser() -> argparse.ArgumentParser:
                     help="grid size (default 4 x 8)")
     pc.add_argument("--cauchy-max", type=_float, default=1000.0, help="search up to this C_Y (default 1000)")
     pc.add_argument("--out", metavar="DIR", required=True)
+    pst = sub.add_parser("study", help="parameter studies: many sweeps in parallel on Dask, resumable")
+    ssub = pst.add_subparsers(dest="study_command", required=True)
+    prun = ssub.add_parser("run", help="run (or resume) a study file")
+    prun.add_argument("file", metavar="STUDY.toml")
+    prun.add_argument("--out", metavar="DIR", required=True, help="results folder (resumed if it exists)")
+    prun.add_argument("--scheduler", metavar="ADDRESS", help="existing Dask scheduler, e.g. tcp://host:8786")
+    prun.add_argument("--workers", type=_posint, help="local worker processes (default: CPUs)")
+    prun.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None)
+    pcol = ssub.add_parser("collect", help="join the finished parts of a results folder")
+    pcol.add_argument("folder", metavar="DIR")
+    pcol.add_argument("--out", metavar="CSV", help="write the joined table here (default DIR/study.csv)")
     pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
     return ap
@@ -271,6 +282,31 @@ def _cmd_critical(args, ap) -> int:
     return 0
 
 
+def _cmd_study(args, ap) -> int:
+    import os
+
+    from .study import collect, load_study, run_study
+    if args.study_command == "collect":
+        df = collect(args.folder)
+        path = args.out or os.path.join(args.folder, "study.csv")
+        df.to_csv(path, index=False)
+        nf = len(os.listdir(os.path.join(args.folder, "failed"))) if os.path.isdir(
+            os.path.join(args.folder, "failed")) else 0
+        print(f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
+              + (f"; {nf} failed task(s) in {args.folder}/failed/" if nf else ""))
+        return 0
+    study = load_study(args.file)
+    print(f"study {study.name}: {len(study.tasks)} sweeps of {len(study.points)} points")
+    res = run_study(study, args.out, scheduler=args.scheduler, workers=args.workers,
+                    progress=args.progress)
+    print(f"done: {res['done']} run, {res['skipped']} already finished (skipped), {res['failed']} failed, "
+          f"{res['wall_s']:.1f} s wall")
+    for tid, msg in res["failures"]:
+        print(f"  task {tid} failed: {msg}")
+    print(f"results in {args.out}/parts/; join them with: rodnlp study collect {args.out}")
+    return 1 if res["failed"] else 0
+
+
 def _cmd_reproduce(args, ap) -> int:
     from .reproduce import reproduce
     reproduce(args.out)
@@ -344,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
-                "critical": _cmd_critical}
+                "critical": _cmd_critical, "study": _cmd_study}
         return cmds[args.command](args, ap)
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)
