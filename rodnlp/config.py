@@ -42,7 +42,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["load_design_config"]
+__all__ = ["load_design_config", "read_toml"]
 
 _TABLES = {"scene", "specimen", "vary", "operating_points", "design", "discretisation"}
 _DESIGN_KEYS = {"objective", "constraints", "starts", "weights", "tol"}
@@ -71,18 +71,23 @@ def _err(path: str, text: str, table: str | None, key: str | None, msg: str) -> 
     return InputError(f"{where}: `{k}`: {msg}")
 
 
-def load_design_config(path: str) -> dict:
-    """Read a design TOML file into the keyword arguments of :func:`rodnlp.design`."""
+def read_toml(path: str, what: str) -> tuple[str, dict]:
+    """The text and the parsed tables of a TOML file, or an InputError naming the file
+    (and, for syntax errors, tomllib's line and column)."""
     try:
         with open(path, "rb") as fh:
-            raw = fh.read()
+            text = fh.read().decode("utf-8", errors="replace")
     except OSError as e:
-        raise InputError(f"cannot read the design file {path!r}: {e.strerror}.") from None
-    text = raw.decode("utf-8", errors="replace")
+        raise InputError(f"cannot read the {what} file {path!r}: {e.strerror}.") from None
     try:
-        cfg = tomllib.loads(text)
+        return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{path}: not valid TOML: {e}") from None
+
+
+def load_design_config(path: str) -> dict:
+    """Read a design TOML file into the keyword arguments of :func:`rodnlp.design`."""
+    text, cfg = read_toml(path, "design")
     unknown = set(cfg) - _TABLES
     if unknown:
         k = sorted(unknown)[0]

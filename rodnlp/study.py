@@ -45,13 +45,9 @@ import numpy as np
 import pandas as pd
 
 from .collocation import Discretisation
+from .config import read_toml
 from .errors import InputError, RodnlpError
 from .scene import SPECIMENS, Scene, specimen
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = ["Study", "load_study", "run_study", "collect", "run_task"]
 
@@ -90,15 +86,7 @@ def _numbers(path, key, v, *, nonempty=True) -> list[float]:
 
 def load_study(path: str) -> Study:
     """Read and check a study file; every task's scene is validated before anything runs."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8", errors="replace")
-    except OSError as e:
-        raise InputError(f"cannot read the study file {path!r}: {e.strerror}.") from None
-    try:
-        cfg = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{path}: not valid TOML: {e}") from None
+    text, cfg = read_toml(path, "study")
     unknown = set(cfg) - _TABLES
     if unknown:
         raise _bad(path, sorted(unknown)[0], f"unknown table; expected {sorted(_TABLES)}.")
