@@ -89,20 +89,32 @@ def _row(tr, sc, w, sign, iters) -> dict:
     return r
 
 
-def _bisect(tr, scene, a, b, rtol):
-    """Bisection in ln C_Y on the sign of det J between points a and b = (c, w, sign)."""
-    (ca_, wa, sa), (cb, wb, _sb) = a, b
-    while math.log(cb / ca_) > rtol:
-        cm = math.sqrt(ca_ * cb)
-        t = math.log(cm / ca_) / math.log(cb / ca_)
-        w0 = (1 - t) * wa + t * wb
-        wm, _ = solve_w(tr, scene.replace(cauchy=cm), w0, "auto")
-        sm = det_sign(tr, wm, param_vector(scene.replace(cauchy=cm)))
+def _solved_sign(tr, sc: Scene, w0: np.ndarray) -> tuple[np.ndarray, float]:
+    """Newton solve of ``sc`` from w0, and the sign of det J there."""
+    w, _ = solve_w(tr, sc, w0, "auto")
+    return w, det_sign(tr, w, param_vector(sc))
+
+
+def _bisect_sign(tr, scene, param, a, b, rtol):
+    """Bisection on the sign of det J in the continuation coordinate x of ``param`` between
+    a and b = (x, w, sign), each midpoint solved from the interpolated states.  Returns
+    (x*, w*, lo, hi) with the final bracket [lo, hi] of width <= rtol max(1, |lo|)."""
+    (xa, wa, sa), (xb, wb, _) = a, b
+    while abs(xb - xa) > rtol * max(1.0, min(abs(xa), abs(xb))):
+        xm = 0.5 * (xa + xb)
+        wm, sm = _solved_sign(tr, scene.replace(**{param: _value(param, xm)}), 0.5 * (wa + wb))
         if sm == sa:
-            ca_, wa = cm, wm
+            xa, wa = xm, wm
         else:
-            cb, wb = cm, wm
-    return math.sqrt(ca_ * cb), 0.5 * (wa + wb), ca_, cb
+            xb, wb = xm, wm
+    return 0.5 * (xa + xb), 0.5 * (wa + wb), min(xa, xb), max(xa, xb)
+
+
+def _bisect(tr, scene, a, b, rtol):
+    """:func:`_bisect_sign` in ln C_Y for points a, b = (C_Y, w, sign); returns (C*, w*, lo, hi)."""
+    x, w, lo, hi = _bisect_sign(tr, scene, "cauchy", (math.log(a[0]), a[1], a[2]),
+                                (math.log(b[0]), b[1], b[2]), rtol)
+    return math.exp(x), w, math.exp(lo), math.exp(hi)
 
 
 def null_vector(tr, w, p, iterations: int = 6) -> np.ndarray:
@@ -331,24 +343,11 @@ def _arc_row(tr, scene, param, w, x, sign, iters, h, branch) -> dict:
 
 
 def _locate_bp(tr, scene, param, a, b, rtol: float = 1e-10):
-    """A det-sign change between two points that is not a fold: bisection in the
-    continuation coordinate (ln for cauchy and eta) to ``rtol``, each midpoint solved by
-    Newton from the interpolated states."""
-    (wa, xa, sa), (wb, xb, _) = a, b
-    lo_x, hi_x = min(xa, xb), max(xa, xb)
-    while hi_x - lo_x > rtol * max(1.0, abs(lo_x)):
-        xm = 0.5 * (xa + xb)
-        t = (xm - xa) / (xb - xa)
-        scm = scene.replace(**{param: _value(param, xm)})
-        wm, _ = solve_w(tr, scm, (1 - t) * wa + t * wb, "auto")
-        sm = det_sign(tr, wm, param_vector(scm))
-        if sm == sa:
-            xa, wa = xm, wm
-        else:
-            xb, wb = xm, wm
-        lo_x, hi_x = min(xa, xb), max(xa, xb)
-    return dict(kind="branch point", **{param: _value(param, 0.5 * (xa + xb))},
-                lo=_value(param, lo_x), hi=_value(param, hi_x))
+    """A det-sign change between two points (w, x, sign) that is not a fold, located by
+    :func:`_bisect_sign` in the continuation coordinate (ln for cauchy and eta)."""
+    x, _, lo, hi = _bisect_sign(tr, scene, param, (a[1], a[0], a[2]), (b[1], b[0], b[2]), rtol)
+    return dict(kind="branch point", **{param: _value(param, x)}, lo=_value(param, lo),
+                hi=_value(param, hi))
 
 
 def _locate_fold(tr, scene, param, base, t, w_scale, h):
@@ -424,19 +423,17 @@ def _track(sc: Scene, prev, cauchy_max, disc, s0):
     c0, tr, w0 = prev
     c = c0 / 2.5
     try:
-        w, _ = solve_w(tr, sc.replace(cauchy=c), w0, "auto")
+        w, s = _solved_sign(tr, sc.replace(cauchy=c), w0)
     except SolveError:
         return None
-    s = det_sign(tr, w, param_vector(sc.replace(cauchy=c)))
     if s != s0:
         return None
     while c < cauchy_max:
         c_new = min(c * 1.2, cauchy_max)
         try:
-            w_new, _ = solve_w(tr, sc.replace(cauchy=c_new), w, "auto")
+            w_new, s_new = _solved_sign(tr, sc.replace(cauchy=c_new), w)
         except SolveError:
             return None
-        s_new = det_sign(tr, w_new, param_vector(sc.replace(cauchy=c_new)))
         if s_new != s:
             cs, ws, _, _ = _bisect(tr, sc, (c, w, s), (c_new, w_new, s_new), 1e-10)
             return cs, tr, ws
