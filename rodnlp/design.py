@@ -27,7 +27,7 @@ from . import model as M
 from .collocation import OUTPUTS, Discretisation, param_vector, transcription
 from .errors import InputError, SolveError
 from .scene import Scene, Specimen
-from .solvers import Equilibrium, _check_disc, finish, solve
+from .solvers import _check_disc, finish, solve
 
 __all__ = ["design", "DesignResult", "DESIGN_VARIABLES"]
 
@@ -503,7 +503,7 @@ def _starts(scene: Scene, vary, names, n, seed):
 
 def _initial_point(tr, ops, names, x0d, disc):
     """Forward solves at the start design, on the design's model: the NLP's warm start."""
-    from .solvers import solve_w
+    from .solvers import solve_w, to_variant
     parts = [np.array([_scale(k, float(v)) for k, v in zip(names, x0d)])]
     dv = dict(zip(names, x0d))
     for sc in ops:
@@ -512,24 +512,9 @@ def _initial_point(tr, ops, names, x0d, disc):
         if eq.variant == tr.variant:
             w = eq.w
         else:  # the design may need a larger model than this scene alone
-            w, _ = solve_w(tr, sci, _to_variant(eq, tr), "auto")
+            w, _ = solve_w(tr, sci, to_variant(eq.transcription, eq.w, tr), "auto")
         parts.append(np.asarray(w))
     return np.concatenate(parts)
-
-
-def _to_variant(eq: Equilibrium, tr) -> np.ndarray:
-    """Map a solution onto another variant on the same mesh (states by their physical value)."""
-    from .solvers import dense_states
-    X = dense_states(eq.transcription, eq.w, tr.points())
-    q = M.physical(eq.variant, X.T)
-    names = M.SPATIAL_STATES if tr.variant.spatial else M.PLANAR_STATES
-    cols = []
-    for k in names:
-        if k == "phi":
-            cols.append(np.arctan2(np.asarray(q["c31"], float), np.asarray(q["c33"], float)))
-        else:
-            cols.append(np.broadcast_to(np.asarray(q[k], float), (X.shape[0],)))
-    return tr.pack(np.stack(cols, axis=1), eq.alpha_s)
 
 
 def _infeasible_message(results, tags, lbg, ubg) -> str:

@@ -28,7 +28,7 @@ from . import model as M
 from .collocation import OUTPUTS, Transcription, param_vector, transcription
 from .errors import InputError
 from .scene import Scene, Specimen
-from .solvers import Equilibrium, dense_states, solve_w
+from .solvers import Equilibrium, solve_w, to_variant
 
 __all__ = ["sensitivities", "Sensitivity", "equivalent", "SCENE_INPUTS", "SPECIMEN_INPUTS",
            "SINGULAR_RCOND"]
@@ -68,17 +68,8 @@ def lift(eq: Equilibrium) -> tuple[Transcription, np.ndarray]:
     target = sensitivity_variant(eq.variant)
     if eq.variant == target:
         return eq.transcription, eq.w
-    src, dst = eq.transcription, transcription(target, eq.disc)
-    X = dense_states(src, eq.w, dst.points())
-    q = M.physical(eq.variant, X.T)
-    cols = [np.broadcast_to(np.asarray(q[k], float), (X.shape[0],)) for k in M.SPATIAL_STATES]
-    S = np.stack(cols, axis=1)
-    if target.positions:  # keep the position states as they were (planar: y = 0)
-        k0 = len(eq.variant.core_states)
-        pos = X[:, k0:] if eq.variant.spatial else np.stack(
-            [X[:, k0], np.zeros(X.shape[0]), X[:, k0 + 1]], axis=1)
-        S = np.hstack([S, pos])
-    w0 = dst.pack(S, eq.alpha_s)
+    dst = transcription(target, eq.disc)
+    w0 = to_variant(eq.transcription, eq.w, dst)
     w, _ = solve_w(dst, eq.scene, w0, "auto")
     return dst, w
 

@@ -154,6 +154,32 @@ def resample(src: Transcription, w: np.ndarray, dst: Transcription) -> np.ndarra
     return dst.pack(X, float(w[-1]) if src.variant.spring else 0.0)
 
 
+def to_variant(src: Transcription, w: np.ndarray, dst: Transcription) -> np.ndarray:
+    """Map a solution of ``src`` onto another model variant ``dst`` (any mesh): every state
+    by its physical value at dst's points (phi = atan2(c31, c33) for the planar model;
+    positions carried over, y = 0 from a planar model).  A start for a Newton solve on dst."""
+    X = dense_states(src, w, dst.points())
+    q = M.physical(src.variant, X.T)
+    m = X.shape[0]
+    cols = []
+    for k in dst.variant.core_states:
+        if k == "phi":
+            cols.append(np.arctan2(np.asarray(q["c31"], float), np.asarray(q["c33"], float)))
+        else:
+            cols.append(np.broadcast_to(np.asarray(q[k], float), (m,)))
+    S = np.stack(cols, axis=1)
+    if dst.variant.positions:
+        k0 = len(src.variant.core_states)
+        if src.variant.positions:
+            pos = X[:, k0:] if src.variant.spatial else np.stack([X[:, k0], np.zeros(m), X[:, k0 + 1]], 1)
+        else:
+            p = _positions(src, w, dst.points())
+            pos = np.stack([p["x"], p["y"], p["z"]], axis=1)
+        S = np.hstack([S, pos if dst.variant.spatial else pos[:, [0, 2]]])
+    alpha = float(w[-1]) if src.variant.spring else 0.0
+    return dst.pack(S, alpha)
+
+
 # ---------------------------------------------------------------------------
 # The solution object
 # ---------------------------------------------------------------------------
