@@ -4,25 +4,36 @@ Public names::
 
     Scene, Specimen, specimen, SPECIMENS      loading cases and real rods
     Discretisation                            collocation settings
-    solve, Equilibrium                        one equilibrium
-    sweep                                     continuation in C_Y or flow speed
-    RodnlpError, InputError, SolveError       errors
+    solve, Equilibrium                        one verified equilibrium
+    sweep, continue_in                        continuation in C_Y / flow speed, or any parameter
+    sensitivities, sensitivity_sweep          exact derivatives (implicit-function theorem)
+    design, DesignResult                      inverse design: where the fibres go
+    Branch, SpecialPoint                      continuation results (rodnlp.bifurcation)
+    RodnlpError, InputError, SolveError       errors; Stage, SolverStatus their statuses
+    AccuracyWarning, StabilityWarning         warnings
+    Variant                                   model variants (the smallest exact model)
+
+Modules for the rest: ``rodnlp.bifurcation`` (branch points, switching, pseudo-arclength,
+critical maps), ``rodnlp.study`` (parameter studies on Dask), ``rodnlp.reproduce`` (the
+paper's figures), ``rodnlp.reference`` (an independent scipy solver for cross-checks).
 """
 
 from .collocation import Discretisation
-from .continuation import continue_in, sweep
-from .errors import InputError, RodnlpError, SolveError
+from .continuation import Branch, SpecialPoint
+from .design import DesignResult, design
+from .equilibrium import Equilibrium
+from .errors import (AccuracyWarning, InputError, RodnlpError, SolveError, SolverStatus,
+                     StabilityWarning, Stage)
 from .model import Variant
 from .scene import SPECIMENS, Scene, Specimen, specimen
-from .design import DesignResult, design
 from .sensitivity import sensitivities, sensitivity_sweep
-from .solvers import AccuracyWarning, Equilibrium, solve
+from .solvers import continue_in, solve, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AccuracyWarning", "DesignResult", "Discretisation", "Equilibrium", "InputError", "RodnlpError",
-    "SPECIMENS", "Scene", "continue_in",
-    "SolveError", "Specimen", "Variant", "__version__", "design", "sensitivities", "sensitivity_sweep",
-    "solve", "specimen", "sweep",
+    "AccuracyWarning", "Branch", "DesignResult", "Discretisation", "Equilibrium", "InputError",
+    "RodnlpError", "SPECIMENS", "Scene", "SolveError", "SolverStatus", "SpecialPoint", "Specimen",
+    "StabilityWarning", "Stage", "Variant", "__version__", "continue_in", "design", "sensitivities",
+    "sensitivity_sweep", "solve", "specimen", "sweep",
 ]

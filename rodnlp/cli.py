@@ -9,12 +9,12 @@ import time
 
 import numpy as np
 
-from . import __version__
+from . import __version__, report
 from .collocation import Discretisation
-from .continuation import sweep
+from .core import METHODS
 from .errors import InputError, RodnlpError, SolveError
 from .scene import SPECIMENS, Scene, specimen
-from .solvers import METHODS, solve
+from .solvers import solve, sweep
 
 EXAMPLES = """examples:
   rodnlp solve --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 30
@@ -176,16 +176,9 @@ def _cmd_solve(args, ap) -> int:
     else:
         sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
-    print(eq.summary())
-    if spec is not None:
-        U = spec.speed(sc.cauchy)
-        print(f"  specimen {spec.name} at U = {U:.4g} m/s: drag {spec.drag(eq.R, U):.6g} N, "
-              f"root torque {spec.torque(eq.root_torque):.6g} N m, tip "
-              f"({spec.length_mm(eq.x_tip):.3f}, {spec.length_mm(eq.y_tip):.3f}, "
-              f"{spec.length_mm(eq.z_tip):.3f}) mm")
+    print(report.solve_text(eq, spec))
     if args.profile:
-        eq.profile().to_csv(args.profile, index=False)
-        print(f"profile written to {args.profile}")
+        print(report.write_profile(eq, args.profile))
     return 0
 
 
@@ -199,8 +192,6 @@ def _sweep_points(args, ap) -> np.ndarray:
 
 def _cmd_sensitivity(args, ap) -> int:
     import os
-
-    from .report import sensitivity_report, sensitivity_sweep_report
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec = _target(args, ap)
     vals = args.speed if args.speed is not None else args.cauchy
@@ -215,20 +206,17 @@ def _cmd_sensitivity(args, ap) -> int:
         else:
             sc = Scene(cauchy=vals[0], **_scene_kwargs(args))
         eq = solve(sc, **common)
-        print(sensitivity_report(eq, spec, args.out))
+        print(report.sensitivity_report(eq, spec, args.out))
     else:
         pts = _sweep_points(args, ap)
-        print(sensitivity_sweep_report(spec, Scene(**_scene_kwargs(args)) if spec is None else None,
-                                       pts, "speed" if args.speed is not None else "cauchy",
-                                       args.psi0, args.out, progress=args.progress, **common))
+        print(report.sensitivity_sweep_report(spec, Scene(**_scene_kwargs(args)) if spec is None else None,
+                                              pts, "speed" if args.speed is not None else "cauchy",
+                                              args.psi0, args.out, progress=args.progress, **common))
     return 0
 
 
 def _cmd_branch(args, ap) -> int:
-    import os
-
     from .bifurcation import bifurcation_diagram
-    from .plots import plot_bifurcation
     spec = _target(args, ap)
     if args.speed is not None:
         lo, hi = (spec.cauchy(u) for u in args.speed)
@@ -239,30 +227,14 @@ def _cmd_branch(args, ap) -> int:
     sc = spec.scene(cauchy=lo, psi0=args.psi0) if spec is not None else Scene(cauchy=lo, **_scene_kwargs(args))
     disc = Discretisation(args.degree, args.intervals, args.grading)
     t0 = time.perf_counter()
-    br, sp = bifurcation_diagram(sc, lo, hi, args.points, disc=disc)
-    os.makedirs(args.out, exist_ok=True)
-    if spec is not None:
-        br["U"] = [spec.speed(c) for c in br.cauchy]
-        sp["U"] = [spec.speed(c) for c in sp.cauchy]
-    br.to_csv(os.path.join(args.out, "branches.csv"), index=False)
-    sp.to_csv(os.path.join(args.out, "special_points.csv"), index=False)
-    plot_bifurcation(br, sp, os.path.join(args.out, "bifurcation.png"), specimen=spec,
-                     title=(f"{spec.name}, " if spec else "") + f"psi0 = {args.psi0:g} deg")
-    print(sp.to_string(index=False, float_format=lambda v: f"{v:.8g}") if len(sp) else "no branch point")
-    for k, g in br.groupby("branch"):
-        last = g.iloc[-1]
-        print(f"branch {k}: {len(g)} points, ends at C_Y = {last.cauchy:.6g}: R = {last.R:.6g}, "
-              f"y_tip = {last.y_tip:.6g}")
-    print(f"done in {time.perf_counter() - t0:.1f} s; written branches.csv, special_points.csv, "
-          f"bifurcation.png to {args.out}")
+    diagram = bifurcation_diagram(sc, lo, hi, args.points, disc=disc)
+    title = (f"{spec.name}, " if spec else "") + f"psi0 = {args.psi0:g} deg"
+    print(report.branch_report(diagram, args.out, spec, title, time.perf_counter() - t0))
     return 0
 
 
 def _cmd_critical(args, ap) -> int:
-    import os
-
     from .bifurcation import critical_map
-    from .plots import plot_critical
     for name in ("lam", "eta"):
         lo, hi = getattr(args, name)
         if not 0 < lo < hi:
@@ -273,27 +245,14 @@ def _cmd_critical(args, ap) -> int:
     etas = np.geomspace(args.eta[0], args.eta[1], args.points[1])
     t0 = time.perf_counter()
     m = critical_map(lams, etas, psi0=args.psi0, weight=args.weight, cauchy_max=args.cauchy_max)
-    os.makedirs(args.out, exist_ok=True)
-    m.to_csv(os.path.join(args.out, "critical.csv"), index=False)
-    plot_critical(m, os.path.join(args.out, "critical.png"), args.cauchy_max)
-    print(m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=lambda v: f"{v:.6g}"))
-    print(f"done in {time.perf_counter() - t0:.1f} s; NaN = no branch point below C_Y = {args.cauchy_max:g}; "
-          f"written critical.csv, critical.png to {args.out}")
+    print(report.critical_report(m, args.out, args.cauchy_max, time.perf_counter() - t0))
     return 0
 
 
 def _cmd_study(args, ap) -> int:
-    import os
-
     from .study import collect, load_study, run_study
     if args.study_command == "collect":
-        df = collect(args.folder)
-        path = args.out or os.path.join(args.folder, "study.csv")
-        df.to_csv(path, index=False)
-        nf = len(os.listdir(os.path.join(args.folder, "failed"))) if os.path.isdir(
-            os.path.join(args.folder, "failed")) else 0
-        print(f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
-              + (f"; {nf} failed task(s) in {args.folder}/failed/" if nf else ""))
+        print(report.collect_report(collect(args.folder), args.folder, args.out))
         return 0
     study = load_study(args.file)
     print(f"study {study.name}: {len(study.tasks)} sweeps of {len(study.points)} points")
@@ -314,9 +273,6 @@ def _cmd_reproduce(args, ap) -> int:
 
 
 def _cmd_design(args, ap) -> int:
-    import json
-    import os
-
     from .config import load_design_config
     from .design import design
     cfg = load_design_config(args.config)
@@ -324,22 +280,7 @@ def _cmd_design(args, ap) -> int:
     scene = cfg.pop("scene")
     t0 = time.perf_counter()
     res = design(scene, **cfg)
-    os.makedirs(args.out, exist_ok=True)
-    print(res.summary())
-    rows = []
-    for i, eq in enumerate(res.equilibria):
-        r = eq.row()
-        r["point"] = i
-        rows.append(r)
-    import pandas as pd
-    pd.DataFrame(rows).to_csv(os.path.join(args.out, "equilibria.csv"), index=False)
-    res.constraints.to_csv(os.path.join(args.out, "constraints.csv"), index=False)
-    res.bounds.to_csv(os.path.join(args.out, "bounds.csv"), index=False)
-    with open(os.path.join(args.out, "design.json"), "w") as fh:
-        json.dump({"design": res.design, "objective": res.objective,
-                   "stats": {k: v for k, v in res.stats.items()}}, fh, indent=2)
-    print(f"done in {time.perf_counter() - t0:.1f} s; written design.json, equilibria.csv, "
-          f"constraints.csv, bounds.csv to {args.out}")
+    print(report.design_report(res, args.out, time.perf_counter() - t0))
     return 0
 
 
@@ -357,20 +298,9 @@ def _cmd_sweep(args, ap) -> int:
     else:
         df = sweep(Scene(**_scene_kwargs(args)), cauchy=pts, **common)
         title = f"lam = {df['lam'][0]:g}, eta = {df['eta'][0]:g}, W = {df['weight'][0]:g}, psi0 = {args.psi0:g} deg"
-    cols = ["U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"] if spec is not None else []
-    show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols]
-    step = max(1, len(df) // 10)
-    print(show.iloc[list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])]
-          .to_string(index=False, float_format=lambda v: f"{v:.6g}"))
-    err = df.filter(like="err_").to_numpy()
-    est = f", largest estimated error {np.nanmax(err):.1e}" if err.size else ""
-    print(f"{len(df)} points in {time.perf_counter() - t0:.2f} s (model {df['model'][0]}{est})")
-    if args.out:
-        print(f"table written to {args.out}")
+    print(report.sweep_text(df, time.perf_counter() - t0, args.out))
     if args.plot:
-        from .plots import plot_sweep
-        plot_sweep(df, args.plot, title=title)
-        print(f"figure written to {args.plot}")
+        print(report.write_sweep_plot(df, args.plot, title))
     return 0
 
 

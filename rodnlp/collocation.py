@@ -37,11 +37,14 @@ __all__ = ["Discretisation", "Transcription", "transcription"]
 class Discretisation:
     """Collocation settings.
 
-    The default (degree 5, 24 intervals, grading 3) was chosen from the measurements
-    in ``studies/accuracy_default.py``: it keeps the relative error of R and the tip
-    below 1e-8 over the documented range (C_Y to 1e4, lam to 0.01, eta to 100, W to
-    10).  The hardest corner, eta = 100 at C_Y = 1e4, has a twist boundary layer at
-    the root: grading 2 left 2e-8 there, grading 3 leaves 6e-10.
+    The default (degree 5, 24 intervals, grading 3) was chosen from the work-precision
+    measurements of ``studies/speed_vs_error.py`` and the 216-corner accuracy grid of the
+    first session: it keeps the relative error of R and the tips below 1e-8 over the
+    documented range (C_Y 0.01-1e4, lam 0.01-1, eta 0.1-100, W 0-10, psi0 0-90 away from
+    the psi0 = 90 bifurcation); the worst point measured was 5.9e-9 (eta = 100,
+    C_Y = 1e4, psi0 = 85; tests/test_accuracy.py checks the corners).  The hardest
+    corners have a twist boundary layer at the root: grading 2 left 8.8e-7 at eta = 100,
+    C_Y = 1e4.
     """
 
     degree: int = 5
@@ -55,11 +58,11 @@ class Discretisation:
         for name, lo, hi in (("degree", 1, 9), ("intervals", 1, 4000)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-                raise InputError(f"`{name}` must be an integer in [{lo}, {hi}], got {v!r}.")
+                raise InputError(f"`{name}` must be an integer in [{lo}, {hi}], got {v!r}.", argument=name)
             object.__setattr__(self, name, int(v))
         g = self.grading
         if isinstance(g, bool) or not isinstance(g, (int, float)) or not (1.0 <= float(g) <= 4.0):
-            raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.")
+            raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.", argument='grading')
         object.__setattr__(self, "grading", float(g))
 
     def mesh(self) -> np.ndarray:
@@ -168,10 +171,9 @@ class Transcription:
         self.G = ca.Function("collocation_residual", [w, p], [g], ["w", "p"], ["g"])
         self.outputs = ca.Function("outputs", [w, p], [ca.vertcat(*[ca.SX(o) if isinstance(o, (int, float)) else o for o in outs])],
                                    ["w", "p"], ["y"])
-        self._w, self._p, self._g = w, p, g
-        self._rootfinder: ca.Function | None = None
-        self._newton = None
-        self._ipopt: ca.Function | None = None
+        self.w_sym, self.p_sym, self.g_sym = w, p, g
+        """The symbolic unknowns, parameters and residual (CasADi SX), for solvers and
+        derivatives built on this transcription."""
 
     # -- layout -------------------------------------------------------------
     def _blocks(self, w):
@@ -201,37 +203,9 @@ class Transcription:
         w = np.asarray(states, dtype=float).ravel()
         return np.concatenate([w, [alpha]]) if self.variant.spring else w
 
-    # -- solvers ------------------------------------------------------------
-    def rootfinder(self) -> ca.Function:
-        """Newton's method on G(w, p) = 0 (CasADi ``newton`` with line search), built lazily."""
-        if self._rootfinder is None:
-            opts = {"abstol": 1e-13, "abstolStep": 1e-13, "max_iter": 40,
-                    "error_on_fail": False, "line_search": True}
-            self._rootfinder = ca.rootfinder("newton_" + self.variant.name.replace("+", "_"), "newton",
-                                             self.G, opts)
-        return self._rootfinder
-
-    def newton(self):
-        """Newton's method with the stage unknowns condensed out (rodnlp.newton), built lazily."""
-        if self._newton is None:
-            from .newton import CondensedNewton
-            self._newton = CondensedNewton(self)
-        return self._newton
-
-    def ipopt(self) -> ca.Function:
-        """IPOPT (MUMPS) on the same equations, zero objective, built lazily."""
-        if self._ipopt is None:
-            nlp = {"x": self._w, "p": self._p, "f": 0, "g": self._g}
-            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                    "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-11,
-                    "ipopt.max_iter": 200, "ipopt.mumps_permuting_scaling": 0,
-                    "ipopt.mumps_scaling": 0, "error_on_fail": False}
-            self._ipopt = ca.nlpsol("ipopt_" + self.variant.name.replace("+", "_"), "ipopt", nlp, opts)
-        return self._ipopt
-
     # -- dense evaluation ---------------------------------------------------
     @functools.cached_property
-    def _basis(self):
+    def basis(self):
         """Lagrange bases on [0, tau_1..tau_d] (states) and on tau_1..tau_d (derivatives)."""
         Poly = np.polynomial.Polynomial
 
@@ -251,16 +225,66 @@ class Transcription:
         k = np.clip(np.searchsorted(self.mesh, s, side="right") - 1, 0, self.disc.intervals - 1)
         return k, (s - self.mesh[k]) / self.h[k]
 
+    def dense(self, w: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The collocation polynomial of the states at arclengths ``s``, shape (len(s), n_state)."""
+        full, _ = self.basis
+        X = self.states(w)
+        d = self.disc.degree
+        k, t = self.locate(s)
+        L = np.stack([P(t) for P in full], axis=1)              # (m, d+1)
+        idx = k[:, None] * (d + 1) + np.arange(d + 1)[None, :]  # (m, d+1)
+        return np.einsum("mr,mrn->mn", L, X[idx])
+
+    def positions(self, w: np.ndarray, s: np.ndarray) -> dict:
+        """x, y, z at arclengths ``s``: the exact integrals of the collocation polynomial of
+        e_z (the quadrature collocation applies), each of shape (len(s),)."""
+        X = self.states(w)
+        d, N = self.disc.degree, self.disc.intervals
+        q = M.physical(self.variant, X.T)
+        ez = np.stack([np.broadcast_to(np.asarray(q[c], dtype=float), (X.shape[0],))
+                       for c in ("c31", "c32", "c33")], axis=1)
+        # node positions by quadrature, then the partial integral inside each interval
+        gauss = np.array([[k * (d + 1) + j for j in range(1, d + 1)] for k in range(N)])
+        incr = self.h[:, None] * np.einsum("j,kjc->kc", self.B, ez[gauss])
+        nodes = np.vstack([np.zeros(3), np.cumsum(incr, axis=0)])
+        _, integ = self.basis
+        k, t = self.locate(s)
+        I = np.stack([P(t) for P in integ], axis=1)                    # (m, d)
+        pos = nodes[k] + self.h[k][:, None] * np.einsum("mj,mjc->mc", I, ez[gauss[k]])
+        return {"x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2]}
+
+    def orthonormality(self, w: np.ndarray) -> float:
+        """Largest deviation of the discrete frame from orthonormal at the mesh nodes.
+
+        At the nodes the frame is order 2d accurate; the Gauss-point values are only order
+        d + 1.  The planar frame is built from an angle: orthonormal by construction (0).
+        """
+        if not self.variant.spatial:
+            return 0.0
+        X = self.states(w)[:: self.disc.degree + 1]
+        ex, ez = X[:, 6:9], X[:, 9:12]
+        dev = np.concatenate([np.abs(np.sum(ex * ex, 1) - 1), np.abs(np.sum(ez * ez, 1) - 1),
+                              np.abs(np.sum(ex * ez, 1))])
+        return float(dev.max())
+
+    def values(self, w: np.ndarray, p: np.ndarray) -> dict:
+        """The outputs (:data:`OUTPUTS`) of a solution as a dict of floats."""
+        y = self.outputs(w, p).full().ravel()
+        return {k: float(v) for k, v in zip(OUTPUTS, y)}
+
+    def residual(self, w: np.ndarray, p: np.ndarray) -> float:
+        """Max collocation residual relative to 1 + max |w| (a scale-free measure; inf if
+        not finite)."""
+        g = self.G(w, p).full().ravel()
+        if not np.all(np.isfinite(g)):
+            return math.inf
+        return float(np.max(np.abs(g)) / (1.0 + np.max(np.abs(w))))
 
 
 @functools.lru_cache(maxsize=64)
-def _build(variant: M.Variant, disc: Discretisation) -> Transcription:
-    return Transcription(variant, disc)
-
-
 def transcription(variant: M.Variant, disc: Discretisation) -> Transcription:
     """The transcription of (variant, discretisation), built once and cached."""
-    return _build(variant, disc)
+    return Transcription(variant, disc)
 
 
 def param_vector(scene) -> np.ndarray:

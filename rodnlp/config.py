@@ -68,7 +68,7 @@ def _err(path: str, text: str, table: str | None, key: str | None, msg: str) -> 
     line = _line_of(text, table, key) if key else _line_of(text, table, None) if table else None
     where = f"{path}" + (f", line {line}" if line else "")
     k = f"{table}.{key}" if table and key else (table or key or "")
-    return InputError(f"{where}: `{k}`: {msg}")
+    return InputError(f"{where}: `{k}`: {msg}", argument=k or None)
 
 
 def read_toml(path: str, what: str) -> tuple[str, dict]:
@@ -104,10 +104,10 @@ def load_design_config(path: str) -> dict:
         try:
             spec = specimen(t["name"])
             if "U" not in t:
-                raise InputError("give the design flow speed U (m/s).")
+                raise InputError("give the design flow speed U (m/s).", argument="U")
             scene = spec.scene(U=t["U"], psi0=t.get("psi0", 0.0))
         except InputError as e:
-            key = "U" if "U" in str(e) else ("psi0" if "psi0" in str(e) else "name")
+            key = e.argument if e.argument in ("U", "psi0") else "name"
             raise _err(path, text, "specimen", key, str(e)) from None
         if "scene" in cfg:
             raise _err(path, text, "scene", None, "give either [scene] or [specimen], not both.")
@@ -122,8 +122,7 @@ def load_design_config(path: str) -> dict:
         try:
             scene = Scene(**t)
         except InputError as e:
-            key = re.search(r"`(\w+)`", str(e))
-            raise _err(path, text, "scene", key.group(1) if key else None, str(e)) from None
+            raise _err(path, text, "scene", e.argument, str(e)) from None
     out["scene"], out["specimen"] = scene, spec
     vary = cfg.get("vary")
     if not isinstance(vary, dict) or not vary:
@@ -163,7 +162,6 @@ def load_design_config(path: str) -> dict:
         except TypeError as e:
             raise _err(path, text, "discretisation", None, str(e)) from None
         except InputError as e:
-            key = re.search(r"`(\w+)`", str(e))
-            raise _err(path, text, "discretisation", key.group(1) if key else None, str(e)) from None
+            raise _err(path, text, "discretisation", e.argument, str(e)) from None
     out["_text"] = text
     return out

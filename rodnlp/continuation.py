@@ -1,339 +1,645 @@
-"""Sweeps: natural-parameter continuation in the Cauchy number (or flow speed).
+"""Continuation: one stepping loop, two predictor-corrector strategies, special points.
 
-Each point is solved by Newton (or IPOPT) from a secant predictor through the two
-previous solutions, in log C_Y; if that fails, from the previous solution itself; if
-that fails too, the step is halved (geometric midpoint) and the two halves are taken
-in turn, down to ``MAX_HALVINGS`` levels.  A corrector that needs many iterations or
-moves further than the step itself is treated as a failure: it may have jumped to
-another equilibrium (seen with eta = 100, where 2x steps landed on a second branch).  One built solver serves the whole sweep:
-the scene only changes the parameter vector.
+A :class:`Path` follows the equilibria of one scene family in one parameter on one built
+transcription.  Two strategies share its stepping loop and its step control:
+
+* :class:`Natural` -- the parameter is prescribed; predictor: the secant through the two
+  previous solutions (then the previous solution itself); corrector: Newton at fixed
+  parameter.  The loop must land on given values (a sweep's points), halving a failed
+  step down to ``MAX_HALVINGS`` levels.
+* :class:`Arclength` -- pseudo-arclength: predictor along the secant tangent of (w, x),
+  corrector: bordered Newton on G = 0 and the arclength condition; the step adapts
+  between ds/64 and ds_max; folds are passed.
+
+Every step is checked (:meth:`Path.accept`): a corrector that needs many iterations or
+moves further than the step itself is rejected (it may have jumped to another
+equilibrium), and, when the path tracks the test function (``track_sign``), so is a
+step across which the sign of det J changes unless the change is a genuine crossing:
+the sign change is bracketed by bisection from the accepted side, and it is a crossing
+only if the states on both sides of the final bracket join continuously (a jump to
+another branch leaves a gap).  Special points -- branch points (a crossing without a
+turn of the parameter), folds (the parameter turns back) -- are located apart from the
+stepping (:func:`locate_branch_point`, :func:`locate_fold`) and recorded with their
+bracket.  Branch switching at a pitchfork (:func:`switch_branch`) starts the new branch
+from the null vector of J.
+
+The result of a continuation is a :class:`Branch`: a table with one row per point and
+the special points.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import sys
-from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from .collocation import Discretisation, Transcription
-from .errors import InputError, SolveError
-from .scene import Scene, Specimen
-from .collocation import param_vector
-from .solvers import (DEFAULT_TOL, RAMP_FROM, Equilibrium, _check_disc, _check_method, _check_tol, finer,
-                      finish, resample, solve, solve_w, straight_guess)
+from .collocation import OUTPUTS, Transcription, param_vector
+from .core import (coordinate, det_sign, finer, g_and_dparam, parameter, resample, solve_from)
+from .errors import SolveError, Stage
+from .newton import condensed_newton
+from .numerics import bisect, golden_section
+from .scene import Scene
 
-__all__ = ["sweep", "continue_in", "ramp", "MAX_HALVINGS"]
+__all__ = ["Path", "PathPoint", "Natural", "Arclength", "Branch", "SpecialPoint", "MAX_HALVINGS",
+           "MAX_STEP_ITERATIONS", "locate_branch_point", "locate_fold", "switch_branch",
+           "null_vector", "point_row", "BP_RTOL"]
 
 MAX_HALVINGS = 12
-"""How many times a failed continuation step may be halved before the sweep gives up."""
+"""How many times a failed continuation step may be halved before the path gives up."""
 MAX_STEP_ITERATIONS = 10
 """A continuation step whose corrector needs more Newton iterations is halved instead."""
-RAMP_FACTOR = 1.5
-"""Ratio of successive C_Y in the ramp of a cold solve."""
+BP_RTOL = 1e-10
+"""Branch points are located to this width in the continuation coordinate (relative to
+max(1, |x|))."""
+_JUMP_BRACKET = 1e-4
+"""A sign change of det J is first bracketed to this width, then judged: crossing or jump."""
 
 
-def _u(c: float) -> float:
-    """Continuation coordinate: log C_Y (C_Y = 0 is mapped far below any real point)."""
-    return math.log(c) if c > 0 else -50.0
+# ---------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SpecialPoint:
+    """A located special point of a branch.
+
+    Attributes
+    ----------
+    kind : str
+        ``"branch point"`` (det J changes sign, the branch goes on), ``"fold"`` (the
+        parameter turns back) or ``"flutter"`` (a complex pair of the linearised dynamics
+        crosses the imaginary axis, :mod:`rodnlp.stability`).
+    param : str
+        The continuation parameter.
+    value : float
+        Its value at the point.
+    lo, hi : float
+        The final bracket (equal for a fold located by golden section).
+    w : ndarray or None
+        The state at the point (on the branch's transcription), for switching.
+    """
+
+    kind: str
+    param: str
+    value: float
+    lo: float
+    hi: float
+    w: np.ndarray | None = field(default=None, repr=False, compare=False)
+    branch: int = 0
+
+    def as_row(self) -> dict:
+        """The point as a table row: kind, <param>, lo, hi, branch."""
+        return {"kind": self.kind, self.param: self.value, "lo": self.lo, "hi": self.hi,
+                "branch": self.branch}
 
 
-class _Marcher:
-    """Walks a continuation path in C_Y for one scene family, keeping a secant history."""
+@dataclass(frozen=True)
+class Branch:
+    """One continuation branch: one table row per point, and its special points.
 
-    def __init__(self, tr: Transcription, base: Scene, method: str, refine: bool = True,
-                 param: str = "cauchy") -> None:
-        self.tr, self.base, self.method, self.refine = tr, base, method, refine
-        self.param = param
-        self._u = _u if param in ("cauchy", "eta", "root_stiffness") else float
-        self.hist: list[tuple[float, np.ndarray]] = []
+    Attributes
+    ----------
+    param : str
+        The continuation parameter.
+    table : DataFrame
+        One row per point: the parameter, the outputs (R, tips, root torque and twist,
+        alpha_s), ``iterations``, ``step`` (the step that reached the point, in the
+        continuation coordinate or in arclength), ``test_function`` (sign of det J) and
+        ``branch`` (an id).
+    special : tuple of SpecialPoint
+    states : tuple of ndarray
+        The state w of each row (same order), on ``transcription``.
+    transcription : Transcription
+    """
+
+    param: str
+    table: pd.DataFrame
+    special: tuple = ()
+    states: tuple = field(default=(), repr=False)
+    transcription: Transcription | None = field(default=None, repr=False)
+
+    def special_table(self) -> pd.DataFrame:
+        """The special points as a table: kind, <param>, lo, hi, branch."""
+        return pd.DataFrame([s.as_row() for s in self.special],
+                            columns=["kind", self.param, "lo", "hi", "branch"])
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+
+# ---------------------------------------------------------------------------
+# The path: state of one continuation, its checks and its stepping loop
+# ---------------------------------------------------------------------------
+@dataclass
+class PathPoint:
+    """An accepted point of a path: coordinate x, state w, sign of det J (if tracked),
+    corrector iterations and the step that reached it."""
+
+    x: float
+    w: np.ndarray
+    sign: float | None
+    iterations: int = 0
+    step: float = math.nan
+
+
+class Path:
+    """Follows the equilibria of ``base`` in ``param`` on transcription ``tr``.
+
+    Parameters
+    ----------
+    tr : Transcription
+    base : Scene
+        The scene family; ``param`` is replaced along the path.
+    param : str
+        One of cauchy, lam, eta, weight, psi0, root_stiffness (the coordinate is ln for
+        cauchy, eta and root_stiffness).
+    method : str
+        Solver of the natural corrector (see :data:`rodnlp.core.METHODS`).
+    refine : bool
+        Double the mesh when a solution fails verification (natural continuation only).
+    track_sign : bool
+        Watch the sign of det J: reject steps that jump, locate branch points.
+
+    Attributes
+    ----------
+    special : list of SpecialPoint
+        Special points located so far.
+    halvings, rejected : int
+        Failed steps halved, and corrector results rejected (jumps).
+    """
+
+    def __init__(self, tr: Transcription, base: Scene, param: str = "cauchy", *, method: str = "auto",
+                 refine: bool = True, track_sign: bool = False) -> None:
+        self.tr, self.base, self.param = tr, base, param
+        self.method, self.refine, self.track_sign = method, refine, track_sign
+        self.hist: list[PathPoint] = []
+        self.special: list[SpecialPoint] = []
+        self._exact: dict[float, float] = {}
         self.halvings = 0
-        self.jumps = 0
+        self.rejected = 0
         self.last_error: SolveError | None = None
 
-    def start(self, c: float, w: np.ndarray) -> None:
-        self.hist = [(c, w)]
+    # -- coordinates and scenes ----------------------------------------------
+    def x_of(self, value: float) -> float:
+        """The coordinate of a parameter value (remembered, so that the scene at it has
+        exactly that value and not exp(ln(value)))."""
+        x = coordinate(self.param, value)
+        self._exact[x] = float(value)
+        return x
 
-    def rebase(self, tr: Transcription, c: float, w: np.ndarray) -> None:
-        """Continue on another mesh from its solution w at c (history resampled)."""
+    def value_of(self, x: float) -> float:
+        v = self._exact.get(x)
+        return parameter(self.param, x) if v is None else v
+
+    def scene_at(self, x: float) -> Scene:
+        return self.base.replace(**{self.param: self.value_of(x)})
+
+    @property
+    def last(self) -> PathPoint:
+        return self.hist[-1]
+
+    def start(self, value: float, w: np.ndarray, sign: float | None = None) -> None:
+        """Start the path at ``param`` = value from a solved state w."""
+        self.hist = []
+        self.extend(value, w, sign)
+
+    def extend(self, value: float, w: np.ndarray, sign: float | None = None) -> None:
+        """Append a solved point (e.g. the second point of a switched branch)."""
+        x = self.x_of(value)
+        if self.track_sign and sign is None:
+            sign = det_sign(self.tr, w, param_vector(self.scene_at(x)))
+        self.push(PathPoint(x, np.asarray(w, float), sign))
+
+    def push(self, pt: PathPoint) -> None:
+        self.hist = (self.hist + [pt])[-2:]
+
+    def rebase(self, tr: Transcription, w_last: np.ndarray | None = None) -> None:
+        """Go on with another mesh of the same model (history resampled; the last state
+        replaced by ``w_last`` if given, e.g. the refined solution of :func:`rodnlp.core.finish`)."""
         if tr is not self.tr:
-            self.hist = [(ci, resample(self.tr, wi, tr)) for ci, wi in self.hist[:-1]]
+            for pt in self.hist:
+                pt.w = resample(self.tr, pt.w, tr)
             self.tr = tr
-            self.hist.append((c, w))
+        if w_last is not None:
+            self.hist[-1].w = np.asarray(w_last, float)
 
-    def advance(self, c: float) -> tuple[np.ndarray, dict]:
-        """step_to, doubling the mesh intervals when a solution fails verification."""
-        while True:
-            try:
-                return self.step_to(c)
-            except SolveError as e:
-                nxt = finer(self.tr) if e.stage == "verification" and self.refine else None
-                if nxt is None:
-                    raise
-                c_last, w_last = self.hist[-1]
-                self.rebase(nxt, c_last, resample(self.tr, w_last, nxt))
-
-    def _predict(self, c: float) -> np.ndarray | None:
-        if len(self.hist) < 2:
+    def sign_at(self, w: np.ndarray, x: float, stats: dict | None = None) -> float | None:
+        """Sign of det J at a solved point (from the solver's last factorisation if it has one)."""
+        if not self.track_sign:
             return None
-        (c0, w0), (c1, w1) = self.hist[-2], self.hist[-1]
-        du = self._u(c1) - self._u(c0)
-        if du == 0.0:
-            return None
-        return w1 + (self._u(c) - self._u(c1)) / du * (w1 - w0)
+        s = None if stats is None else stats.get("det_sign")
+        return s if s is not None else det_sign(self.tr, w, param_vector(self.scene_at(x)))
 
-    def _try(self, c: float) -> tuple[np.ndarray, dict] | None:
-        """Solve at c from the predictor, then from the last solution; None if neither works.
-
-        A step is accepted only if the corrector stayed close to where it started
-        (:meth:`_close`): a Newton iteration that wanders off may converge to another
-        equilibrium (branch jumping), so it counts as a failure and the step is halved.
-        A converged solution that fails verification is not a step-size problem: that
-        error propagates at once instead of being retried with smaller steps.
-        """
-        sc = self.base.replace(**{self.param: c})
-        w_prev = self.hist[-1][1]
-        for w0 in (self._predict(c), w_prev):
-            if w0 is None:
-                continue
-            try:
-                w, stats = solve_w(self.tr, sc, w0, self.method)
-            except SolveError as e:
-                if e.stage == "verification":
-                    raise
-                self.last_error = e
-                continue
-            if self._close(w, w0, w_prev, stats):
-                return w, stats
-            self.jumps += 1
-        return None
-
+    # -- checks ----------------------------------------------------------------
     @staticmethod
-    def _close(w: np.ndarray, w0: np.ndarray, w_prev: np.ndarray, stats: dict) -> bool:
+    def close(w: np.ndarray, w0: np.ndarray, w_prev: np.ndarray, iterations: int) -> bool:
         """Corrector check: few iterations, and a correction no larger than the step itself."""
-        if stats["iterations"] > MAX_STEP_ITERATIONS:
+        if iterations > MAX_STEP_ITERATIONS:
             return False
         step = np.max(np.abs(w0 - w_prev))
         corr = np.max(np.abs(w - w0))
         return corr <= max(step, 0.05 * (1.0 + np.max(np.abs(w_prev))))
 
-    def step_to(self, c: float, depth: int = 0) -> tuple[np.ndarray, dict]:
-        """Advance from the last solution to C_Y = c, halving the step on failure."""
-        got = self._try(c)
-        if got is not None:
-            self.hist = (self.hist + [(c, got[0])])[-2:]
-            return got
-        c_prev = self.hist[-1][0]
-        if depth >= MAX_HALVINGS:
-            raise SolveError(
-                f"continuation failed between {self.param} = {c_prev:.6g} and {c:.6g} after "
-                f"{MAX_HALVINGS} step halvings (lam = {self.base.lam:g}, eta = {self.base.eta:g}, "
-                f"W = {self.base.weight:g}, psi0 = {self.base.psi0:g}). The solution branch may "
-                "turn back (fold) or bifurcate here (follow it with pseudo-arclength continuation), "
-                "or Newton may need a finer Discretisation or method='ipopt'. Last failure: "
-                f"{self.last_error}",
-                stage="continuation", scene=self.base.replace(**{self.param: c}))
-        mid = math.sqrt(c_prev * c) if (c_prev > 0 and c > 0 and self._u is _u) else 0.5 * (c_prev + c)
-        self.halvings += 1
-        self.step_to(mid, depth + 1)
-        return self.step_to(c, depth + 1)
+    def crossing(self, new: PathPoint) -> bool | None:
+        """Judge a sign change of det J between the last point and ``new``.
 
+        None if the sign did not change; True if it is a crossing (a branch point the path
+        passes continuously, located and recorded); False if it is a jump to another
+        equilibrium (the step must be rejected).
+        """
+        a = self.last
+        if not self.track_sign or a.sign is None or new.sign is None or new.sign == a.sign:
+            return None
+        found = self._bracket(a, new, _JUMP_BRACKET)
+        if found is None:
+            return False
+        self.special.append(locate_branch_point(self, *found))
+        return True
 
-def ramp(tr: Transcription, scene: Scene, method: str,
-         refine: bool = True) -> tuple[Transcription, np.ndarray, dict]:
-    """Reach a scene by continuation from C_Y = RAMP_FROM (the cold start of :func:`solve`)."""
-    c0 = min(RAMP_FROM, scene.cauchy)
-    start = scene.replace(cauchy=c0)
-    w, stats = solve_w(tr, start, straight_guess(tr, param_vector(start)), method)
-    m = _Marcher(tr, scene, method, refine)
-    m.start(c0, w)
-    n = max(2, int(math.ceil(math.log(scene.cauchy / c0) / math.log(RAMP_FACTOR))))
-    iters, cpu = stats["iterations"], stats["cpu_s"]
-    for c in np.geomspace(c0, scene.cauchy, n + 1)[1:]:
-        w, stats = m.advance(float(c))
-        iters, cpu = iters + stats["iterations"], cpu + stats["cpu_s"]
-    return m.tr, w, dict(stats, iterations=iters, cpu_s=cpu, ramp_steps=n + m.halvings)
+    def _bracket(self, a: PathPoint, b: PathPoint, width: float):
+        """Bisect the sign change between a (accepted) and b, each midpoint solved by
+        continuation from the nearer end on a's side.  Returns the bracket (lo, hi) as
+        points if the two sides join continuously, None for a jump."""
+        ends = [a, b]
 
+        def left(x: float) -> bool:
+            lo, hi = ends
+            t = (x - lo.x) / (hi.x - lo.x)
+            guess = lo.w + t * (hi.w - lo.w) if self._smooth(lo, hi) else lo.w
+            try:
+                w, st = solve_from(self.tr, self.scene_at(x), guess, self.method)
+            except SolveError:
+                return False
+            pt = PathPoint(x, w, self.sign_at(w, x, st))
+            on_left = pt.sign == lo.sign
+            ends[0 if on_left else 1] = pt
+            return on_left
 
-def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
-    if values is None:
-        raise InputError(f"`{name}` must be given: the points of the sweep.")
-    try:
-        arr = np.asarray(list(np.atleast_1d(values)), dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"`{name}` must be a sequence of real numbers.") from None
-    if arr.ndim != 1 or arr.size == 0:
-        raise InputError(f"`{name}` must be a non-empty 1-D sequence, got shape {arr.shape}.")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise InputError(f"`{name}` must hold finite values >= 0, got {arr.tolist()}.")
-    return arr
+        bisect(left, a.x, b.x, tol=width * max(1.0, abs(a.x)))
+        return tuple(ends) if self._smooth(*ends) else None
 
-
-def _progress(total: int, show: bool | None):
-    if show is None:
-        show = total >= 20 and sys.stderr.isatty()
-    if not show:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # tqdm is a dependency; stay usable without it
-        return None
-    return tqdm(total=total, unit="pt", desc="rodnlp sweep", leave=False)
-
-
-def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
-          speed: Iterable[float] | None = None, psi0: float | None = None,
-          disc: Discretisation | None = None, method: str = "auto",
-          error_estimate: bool = True, tol: float | None = DEFAULT_TOL,
-          progress: bool | None = None,
-          out: str | os.PathLike | None = None,
-          callback: Callable[[Equilibrium], None] | None = None) -> pd.DataFrame:
-    """Continuation sweep in C_Y (or in flow speed U for a specimen), one row per point.
-
-    Parameters
-    ----------
-    target : Scene or Specimen
-        A scene (its ``cauchy`` is replaced by each sweep point), or a specimen (then
-        give ``speed`` in m/s or ``cauchy``, and ``psi0``).
-    cauchy, speed : array_like
-        Sweep points, in the order they are visited (give exactly one).
-    psi0 : float, optional
-        Angle of incidence in degrees, for a specimen (default 0).
-    disc, method, error_estimate, tol
-        As in :func:`rodnlp.solve`.  A mesh refined to meet ``tol`` at one point is
-        kept for the points after it.
-    progress : bool, optional
-        Show a progress bar (default: on a terminal, for 20 points or more).
-    out : path, optional
-        CSV file written row by row as points are solved, so an interrupted sweep
-        keeps every point finished before the interruption.
-    callback : callable, optional
-        Called with each Equilibrium as it is found.
-
-    Returns
-    -------
-    DataFrame
-        Columns ``cauchy, R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s``,
-        the scene fields, ``err_*`` error estimates, solver statistics, and for a
-        specimen also ``U, drag_N, torque_Nm, x_tip_mm, y_tip_mm, z_tip_mm``.
-
-    Examples
-    --------
-    >>> import numpy as np, rodnlp
-    >>> sc = rodnlp.Scene(lam=0.21, eta=1.2, weight=3.716, psi0=45.0)
-    >>> df = rodnlp.sweep(sc, cauchy=np.geomspace(0.1, 1000, 5))
-    >>> list(df["cauchy"].round(1))
-    [0.1, 1.0, 10.0, 100.0, 1000.0]
-    """
-    disc = _check_disc(disc)
-    method = _check_method(method)
-    spec = None
-    if isinstance(target, Specimen):
-        spec = target
-        if (cauchy is None) == (speed is None):
-            raise InputError("for a specimen give exactly one of `speed` (m/s) and `cauchy`.")
-        pts = (np.array([spec.cauchy(u) for u in _points("speed", speed)]) if speed is not None
-               else _points("cauchy", cauchy))
-        base = spec.scene(cauchy=float(pts[0]), psi0=0.0 if psi0 is None else psi0)
-    elif isinstance(target, Scene):
-        if speed is not None or psi0 is not None:
-            raise InputError("`speed` and `psi0` are for a Specimen; for a Scene give `cauchy` "
-                             "(and set psi0 on the scene).")
-        pts = _points("cauchy", cauchy)
-        base = target.replace(cauchy=float(pts[0]))
-    else:
-        raise InputError(f"`target` must be a rodnlp.Scene or rodnlp.Specimen, "
-                         f"got {type(target).__name__}.")
-
-    tol = _check_tol(tol)
-    first = solve(base, disc=disc, method=method, error_estimate=False,
-                  tol=DEFAULT_TOL if tol is not None else None)
-    marcher = _Marcher(first.transcription, base, method, refine=tol is not None)
-    marcher.start(float(pts[0]), first.w)
-    bar = _progress(len(pts), progress)
-    rows = []
-    path = os.fspath(out) if out is not None else None
-    try:
-        for i, c in enumerate(pts):
-            sc = base.replace(cauchy=float(c))
-            w, stats = (first.w, first.stats) if i == 0 else marcher.advance(float(c))
-            eq = finish(marcher.tr, sc, w, stats, method=method,
-                        error_estimate=error_estimate, tol=tol)
-            marcher.rebase(eq.transcription, float(c), eq.w)
-            row = eq.row()
-            if spec is not None:
-                row.update(_dimensional(spec, eq))
-            rows.append(row)
-            if path is not None:
-                pd.DataFrame([row]).to_csv(path, mode="w" if i == 0 else "a",
-                                           header=(i == 0), index=False)
-            if callback is not None:
-                callback(eq)
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-    df = pd.DataFrame(rows)
-    df.attrs["halvings"] = marcher.halvings
-    df.attrs["rejected_steps"] = marcher.jumps
-    return df
-
-
-def _dimensional(spec: Specimen, eq: Equilibrium) -> dict:
-    U = spec.speed(eq.scene.cauchy)
-    return {"specimen": spec.name, "U": U, "drag_N": spec.drag(eq.R, U),
-            "torque_Nm": spec.torque(eq.root_torque),
-            "x_tip_mm": spec.length_mm(eq.x_tip), "y_tip_mm": spec.length_mm(eq.y_tip),
-            "z_tip_mm": spec.length_mm(eq.z_tip)}
-
-
-CONTINUABLE = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
-
-
-def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None = None,
-                method: str = "auto", error_estimate: bool = True,
-                tol: float | None = DEFAULT_TOL) -> pd.DataFrame:
-    """Natural-parameter continuation in any scene parameter, one row per value.
-
-    Like :func:`sweep`, but the varied field is ``param`` (one of cauchy, lam, eta, weight,
-    psi0, root_stiffness), e.g. psi0 from 0 to 90 at fixed C_Y.  The 3-D model with weight
-    terms is used when the path leaves what the first scene's reduced model can represent.
-    """
-    from .model import Variant
-    from .sensitivity import lift
-    if param not in CONTINUABLE:
-        raise InputError(f"`param` must be one of {', '.join(CONTINUABLE)}, got {param!r}.")
-    if not isinstance(scene, Scene):
-        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.")
-    vals = _points(param, values)
-    if param == "root_stiffness" and scene.rigid_root:
-        raise InputError("continuing in `root_stiffness` needs a spring root to start from.")
-    disc = _check_disc(disc)
-    method = _check_method(method)
-    tol = _check_tol(tol)
-    base = scene.replace(**{param: float(vals[0])})
-    first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol)
-    tr, w = first.transcription, first.w
-    leaves_model = param in ("lam", "psi0", "weight") and first.variant != Variant(
-        spatial=True, weight=True, spring=first.variant.spring)
-    if leaves_model:
-        tr, w = lift(first)
-    m = _Marcher(tr, base, method, refine=tol is not None, param=param)
-    m.start(float(vals[0]), w)
-    rows = []
-    for i, v in enumerate(vals):
-        sc = base.replace(**{param: float(v)})
-        if i == 0:
-            w, stats = m.hist[-1][1], first.stats
+    def _smooth(self, a: PathPoint, b: PathPoint) -> bool:
+        """Do two nearby states lie on one smooth branch?  Their difference is compared with
+        the branch's slope: the secant of the accepted history, or 10 per unit of x."""
+        gap = np.max(np.abs(a.w - b.w))
+        if len(self.hist) >= 2 and self.hist[-1].x != self.hist[-2].x:
+            p, q = self.hist[-2], self.hist[-1]
+            slope = np.max(np.abs(q.w - p.w)) / abs(q.x - p.x)
         else:
-            w, stats = m.advance(float(v))
-        eq = finish(m.tr, sc, w, stats, method=method, error_estimate=error_estimate, tol=tol)
-        m.rebase(eq.transcription, float(v), eq.w)
-        rows.append(eq.row())
-    df = pd.DataFrame(rows)
-    df.attrs["halvings"] = m.halvings
-    return df
+            slope = 10.0
+        scale = 1.0 + np.max(np.abs(a.w))
+        return gap <= 10.0 * max(slope, 1.0) * abs(b.x - a.x) + 1e-8 * scale
+
+    # -- the stepping loop -----------------------------------------------------
+    def _run(self, strategy, control) -> list[PathPoint]:
+        """The one stepping loop: ask the control for a step, let the strategy predict and
+        correct, hand failures back to the control (which halves or gives up)."""
+        out = []
+        while not control.done(self):
+            arg = control.step(self)
+            try:
+                got = strategy.step(self, arg)
+            except SolveError as e:
+                nxt = finer(self.tr) if e.stage == Stage.VERIFICATION and self.refine else None
+                if nxt is None:
+                    raise
+                self.rebase(nxt)
+                continue
+            if got is None:
+                self.halvings += 1
+                control.failed(self)
+                continue
+            pt, stats = got
+            self.push(pt)
+            out.append(pt)
+            control.accepted(self, pt, stats)
+        return out
+
+    def natural_to(self, value: float) -> tuple[np.ndarray, dict]:
+        """Advance by natural continuation to ``param`` = value; returns (w, stats) there.
+
+        Failed or rejected steps are halved (at most ``MAX_HALVINGS`` levels below the
+        distance to ``value``); a solution that fails verification doubles the mesh (if
+        ``refine``) and the path goes on on the finer one.
+        """
+        control = _TargetControl(self, value)
+        self._run(Natural(), control)
+        return self.last.w, control.stats
+
+    def arclength_to(self, stop: float, *, ds: float = 0.05, ds_max: float = 0.5,
+                     max_steps: int = 2000, first_step: float | None = None) -> list[PathPoint]:
+        """Pseudo-arclength continuation from the last point until ``param`` passes ``stop``.
+
+        The first step is a natural-parameter step of ``first_step`` (default ds) in the
+        coordinate, to get a secant.  Folds and branch points are located as they are
+        passed (``special``).  Returns the points after the start.
+        """
+        strategy = Arclength(np.maximum(1.0, np.abs(self.last.w)))
+        x_stop = self.x_of(stop)
+        direction = 1.0 if x_stop > self.last.x else -1.0
+        x1 = self.last.x + direction * (first_step or ds)
+        w1, _ = solve_from(self.tr, self.scene_at(x1), self.last.w, "auto")
+        first = PathPoint(x1, w1, self.sign_at(w1, x1), 0, ds)
+        self.push(first)
+        control = _AdaptiveControl(ds, ds_max, max_steps, x_stop, direction)
+        pts = [first] + self._run(strategy, control)
+        if strategy.pending is not None:
+            self.special.append(strategy.pending)
+        return pts
+
+    def stalled(self, v_prev: float, v: float) -> SolveError:
+        """The error of a natural continuation that ran out of step halvings."""
+        b = self.base
+        return SolveError(
+            f"continuation failed between {self.param} = {v_prev:.6g} and {v:.6g} after "
+            f"{MAX_HALVINGS} step halvings (lam = {b.lam:g}, eta = {b.eta:g}, "
+            f"W = {b.weight:g}, psi0 = {b.psi0:g}). The solution branch may "
+            "turn back (fold) or bifurcate here (follow it with pseudo-arclength continuation), "
+            "or Newton may need a finer Discretisation or method='ipopt'. Last failure: "
+            f"{self.last_error}", stage=Stage.CONTINUATION, scene=b.replace(**{self.param: v}))
+
+
+class _TargetControl:
+    """Step control of natural continuation: land exactly on the target; on failure split the
+    step at its midpoint (in the coordinate), take the halves in turn, and give up past
+    ``MAX_HALVINGS`` levels of splitting."""
+
+    def __init__(self, path: Path, value: float) -> None:
+        self.value = value
+        self.stack = [(path.x_of(value), 0)]      # (coordinate to reach, splitting level)
+        self.stats: dict = {}
+
+    def done(self, path: Path) -> bool:
+        return not self.stack
+
+    def step(self, path: Path) -> float:
+        return self.stack[-1][0]
+
+    def failed(self, path: Path) -> None:
+        x, level = self.stack.pop()
+        if level >= MAX_HALVINGS:
+            raise path.stalled(path.value_of(path.last.x), path.value_of(x))
+        self.stack += [(x, level + 1), (0.5 * (path.last.x + x), level + 1)]
+
+    def accepted(self, path: Path, pt: PathPoint, stats: dict) -> None:
+        self.stats = stats
+        self.stack.pop()
+
+
+class _AdaptiveControl:
+    """Step control of pseudo-arclength: grow after easy corrections, shrink after hard
+    ones, halve on failure down to ds/64; stop once the parameter passes the end."""
+
+    def __init__(self, ds: float, ds_max: float, max_steps: int, x_stop: float, direction: float) -> None:
+        self.ds, self.ds_max, self.h = ds, ds_max, ds
+        self.steps, self.max_steps = 0, max_steps
+        self.x_stop, self.direction = x_stop, direction
+        self.passed = False
+
+    def done(self, path: Path) -> bool:
+        return self.passed or self.steps >= self.max_steps
+
+    def step(self, path: Path) -> float:
+        return self.h
+
+    def failed(self, path: Path) -> None:
+        self.h *= 0.5
+        if self.h < self.ds / 64:
+            raise SolveError(f"pseudo-arclength continuation in {path.param} stalled at "
+                             f"{path.param} = {path.value_of(path.last.x):.6g}; try a smaller ds.",
+                             stage=Stage.CONTINUATION, scene=path.base)
+
+    def accepted(self, path: Path, pt: PathPoint, stats: dict) -> None:
+        self.steps += 1
+        self.passed = (pt.x - self.x_stop) * self.direction >= 0
+        it = pt.iterations
+        self.h = min(self.ds_max, self.h * 1.5) if it <= 3 else (self.h * 0.7 if it > 6 else self.h)
+
+
+class Natural:
+    """Natural-parameter strategy: secant predictor (then the last point), Newton corrector,
+    and the crossing test of det J."""
+
+    def step(self, path: Path, x: float) -> tuple[PathPoint, dict] | None:
+        """One step to the coordinate x; the accepted point and solver stats, or None."""
+        prev = path.last
+        sc = path.scene_at(x)
+        for w0 in self.predict(path, x):
+            try:
+                w, stats = solve_from(path.tr, sc, w0, path.method)
+            except SolveError as e:
+                if e.stage == Stage.VERIFICATION:
+                    raise
+                path.last_error = e
+                continue
+            if not path.close(w, w0, prev.w, stats["iterations"]):
+                path.rejected += 1
+                continue
+            pt = PathPoint(x, w, path.sign_at(w, x, stats), stats["iterations"], x - prev.x)
+            if path.crossing(pt) is False:
+                path.rejected += 1
+                continue
+            return pt, stats
+        return None
+
+    @staticmethod
+    def predict(path: Path, x: float) -> list[np.ndarray]:
+        """Starting guesses at x: the secant through the last two points, then the last one."""
+        out = []
+        if len(path.hist) >= 2:
+            a, b = path.hist[-2], path.hist[-1]
+            if b.x != a.x:
+                out.append(b.w + (x - b.x) / (b.x - a.x) * (b.w - a.w))
+        out.append(path.last.w)
+        return out
+
+
+class Arclength:
+    """Pseudo-arclength strategy: secant-tangent predictor, bordered Newton corrector, and
+    the detection of folds (the parameter turns back) and branch points (det J changes sign
+    without a turn: det J also flips at a fold, one step before the turn, so a flip counts
+    as a branch point only if no turn follows it).
+
+    Arclength: ds^2 = |dw|^2 / n_w (w scaled by its size at the start) + dx^2.
+    """
+
+    def __init__(self, w_scale: np.ndarray) -> None:
+        self.w_scale = w_scale
+        self.pending: SpecialPoint | None = None
+
+    def tangent(self, path: Path) -> tuple[np.ndarray, float]:
+        a, b = path.hist[-2], path.hist[-1]
+        sec_w, sec_x = (b.w - a.w) / self.w_scale, b.x - a.x
+        norm = math.sqrt(np.dot(sec_w, sec_w) / path.tr.n_w + sec_x ** 2)
+        return sec_w / norm, sec_x / norm
+
+    def step(self, path: Path, h: float) -> tuple[PathPoint, dict] | None:
+        a, b = path.hist[-2], path.hist[-1]
+        t = self.tangent(path)
+        u_pred = (b.w + h * t[0] * self.w_scale, b.x + h * t[1])
+        got = self.correct(path, u_pred, t)
+        if got is None:
+            return None
+        w, x, it = got
+        pt = PathPoint(x, w, path.sign_at(w, x), it, h)
+        turned = np.sign(x - b.x) != np.sign(b.x - a.x)
+        if turned:
+            self.pending = None
+            path.special.append(locate_fold(path, self, b, t, h))
+        elif self.pending is not None:
+            path.special.append(self.pending)
+            self.pending = None
+        if path.track_sign and pt.sign != b.sign and not turned:
+            self.pending = locate_branch_point(path, b, pt)
+        return pt, {"iterations": it}
+
+    def correct(self, path: Path, u_pred, t, max_iter: int = 12):
+        """Newton on G = 0 and <t, u - u_pred> = 0 (bordered); u = (w, x).  Returns
+        (w, x, iterations) or None."""
+        tr, n = path.tr, path.tr.n_w
+        w, x = u_pred[0].copy(), u_pred[1]
+        tw, tx = t
+        cn = condensed_newton(tr)
+        for it in range(1, max_iter + 1):
+            g, dg, p = g_and_dparam(tr, path.base, path.param, x, w)
+            rhs = np.stack([-g, -dg], axis=1)
+            ab = cn.factorise(w, p, rhs).first_solution(rhs)
+            a, bb = ab[:, 0], ab[:, 1]
+            N = np.dot(tw, (w - u_pred[0]) / self.w_scale) / n + tx * (x - u_pred[1])
+            dx = -(N + np.dot(tw, a / self.w_scale) / n) / (np.dot(tw, bb / self.w_scale) / n + tx)
+            dw = a + bb * dx
+            w, x = w + dw, x + dx
+            if np.max(np.abs(dw)) < 1e-10 * (1 + np.max(np.abs(w))) and abs(dx) < 1e-12 * (1 + abs(x)):
+                if tr.residual(w, param_vector(path.scene_at(x))) < 1e-9:
+                    return w, x, it
+        return None
+
+
+# ---------------------------------------------------------------------------
+# Special points
+# ---------------------------------------------------------------------------
+def locate_branch_point(path: Path, a: PathPoint, b: PathPoint, rtol: float = BP_RTOL) -> SpecialPoint:
+    """Bisection on the sign of det J between two points of ``path`` (any order), each
+    midpoint solved from the interpolated states, to a bracket of width rtol max(1, |x|)
+    in the continuation coordinate.  The state at the point is the mean of the bracket's."""
+    if a.x > b.x:
+        a, b = b, a
+    ends = {"a": a, "b": b}
+
+    def left(x: float) -> bool:
+        lo, hi = ends["a"], ends["b"]
+        sc = path.scene_at(x)
+        w, _ = solve_from(path.tr, sc, 0.5 * (lo.w + hi.w), path.method)
+        s = det_sign(path.tr, w, param_vector(sc))
+        pt = PathPoint(x, w, s)
+        if s == a.sign:
+            ends["a"] = pt
+            return True
+        ends["b"] = pt
+        return False
+
+    tol = rtol * max(1.0, min(abs(a.x), abs(b.x)))
+    lo, hi = bisect(left, a.x, b.x, tol=tol)
+    x = 0.5 * (lo + hi)
+    w = 0.5 * (ends["a"].w + ends["b"].w)
+    v = path.value_of
+    return SpecialPoint("branch point", path.param, v(x), v(min(lo, hi)), v(max(lo, hi)), w)
+
+
+def locate_fold(path: Path, strategy: Arclength, base: PathPoint, t, h: float) -> SpecialPoint:
+    """Fold between ``base`` and one arclength step h further along the tangent t: the
+    parameter's extremum, by golden section on the corrector's parameter along the step."""
+    tw, tx = t
+
+    def at(s: float) -> float:
+        got = strategy.correct(path, (base.w + s * tw * strategy.w_scale, base.x + s * tx), t)
+        return got[1] if got is not None else math.nan
+
+    s_star = golden_section(at, 0.0, h, tol=1e-9 * h, maximise=tx > 0)
+    xf = at(s_star)
+    v = path.value_of(xf)
+    return SpecialPoint("fold", path.param, v, v, v)
+
+
+# ---------------------------------------------------------------------------
+# Switching at a pitchfork
+# ---------------------------------------------------------------------------
+def null_vector(tr: Transcription, w: np.ndarray, p: np.ndarray, iterations: int = 6) -> np.ndarray:
+    """Null vector of J at a (located) singular point by inverse iteration, max-norm 1."""
+    fac = condensed_newton(tr).factorise(w, p)
+    x = np.random.default_rng(1).standard_normal(tr.n_w)
+    for _ in range(iterations):
+        x = fac.solve(x)
+        x /= np.max(np.abs(x))
+    return x
+
+
+def _amplitude_point(tr, scene, w_star, phin, amp, w, c):
+    """Bordered Newton on G(w, C_Y) = 0, phin . (w - w*) = amp."""
+    cn = condensed_newton(tr)
+    for _ in range(30):
+        g, gc, p = g_and_dparam(tr, scene, "cauchy", math.log(c), w)
+        gc = gc / c                                       # d/dC_Y, not d/d ln C_Y
+        res = np.dot(phin, w - w_star) - amp
+        rhs = np.stack([-g, -gc], axis=1)
+        ab = cn.factorise(w, p, rhs).first_solution(rhs)
+        a, b = ab[:, 0], ab[:, 1]
+        dc = -(res + np.dot(phin, a)) / np.dot(phin, b)
+        w, c = w + a + b * dc, c + dc
+        if np.max(np.abs(a + b * dc)) < 1e-11 * (1 + np.max(np.abs(w))) and abs(dc) < 1e-12 * c:
+            break
+    if tr.residual(w, param_vector(scene.replace(cauchy=c))) > 1e-9:
+        raise SolveError(f"the amplitude-controlled corrector did not converge near C_Y = {c:g}; "
+                         "try a smaller eps.", stage=Stage.SWITCHING, scene=scene)
+    return w, c
+
+
+def switch_branch(tr: Transcription, scene: Scene, c_star: float, w_star: np.ndarray, direction: int,
+                  *, eps: float = 1e-3, until: float | None = None) -> list[tuple[float, np.ndarray]]:
+    """The first points (C_Y, w) of the branch leaving the branch point (c*, w*) along
+    +-phi (``direction`` +1 / -1), phi the null vector of J there.
+
+    Amplitude continuation: phi . (w - w*) = a, C_Y free, with a growing x1.6 until the new
+    branch is well separated from the old one (C_Y >= 1.1 C*, or ``until`` if smaller);
+    natural continuation in C_Y takes over from there (near C* the two branches are too
+    close for a natural-parameter corrector to tell apart).  Raises SolveError if the
+    branch does not rise in C_Y (subcritical).
+    """
+    p_star = param_vector(scene.replace(cauchy=c_star))
+    phi = direction * null_vector(tr, w_star, p_star)
+    phin = phi / np.dot(phi, phi)
+    stop = 1.1 * c_star if until is None else min(1.1 * c_star, until)
+    starts, amps, amp, w, c = [], [], eps, w_star + eps * phi, c_star
+    while True:
+        w, c = _amplitude_point(tr, scene, w_star, phin, amp, w, c)
+        starts.append((c, w))
+        if c >= stop and len(starts) >= 2:
+            break
+        if len(starts) > 40:
+            raise SolveError(f"the branch leaving C_Y = {c_star:g} does not rise in C_Y (it may be "
+                             "subcritical); follow it with pseudo-arclength continuation.",
+                             stage=Stage.SWITCHING, scene=scene)
+        amps.append(amp)
+        amp *= 1.6
+        if len(starts) >= 2:   # secant predictor in the amplitude
+            (ca1, wa1), (ca2, wa2) = starts[-2], starts[-1]
+            f = (amp - amps[-1]) / (amps[-1] - amps[-2])
+            w, c = wa2 + f * (wa2 - wa1), ca2 + f * (ca2 - ca1)
+    if starts[1][0] <= starts[0][0]:
+        raise SolveError(f"the branch leaving C_Y = {c_star:g} turns back (subcritical); "
+                         "follow it with pseudo-arclength continuation (rodnlp.bifurcation.arclength).",
+                         stage=Stage.SWITCHING, scene=scene)
+    return starts
+
+
+def point_row(tr: Transcription, scene: Scene, param: str, w: np.ndarray, sign, iterations: int,
+              step: float, branch: int = 0) -> dict:
+    """A branch-table row: the parameter, the outputs, iterations, step, test function."""
+    y = tr.values(w, param_vector(scene))
+    r = {param: getattr(scene, param)}
+    if param != "cauchy":
+        r["cauchy"] = scene.cauchy
+    r.update({k: y[k] for k in OUTPUTS})
+    r.update(test_function=sign, iterations=iterations, step=step, branch=branch)
+    return r

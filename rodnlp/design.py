@@ -14,7 +14,7 @@ by their logarithm (they span decades).
 
 from __future__ import annotations
 
-import ast
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,97 +24,18 @@ import numpy as np
 import pandas as pd
 
 from . import model as M
-from .collocation import OUTPUTS, Discretisation, param_vector, transcription
-from .errors import InputError, SolveError
+from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
+from .core import check_disc, finish, solve_from, solve_verified, to_variant
+from .errors import InputError, SolveError, SolverStatus, Stage
+from .expressions import Constraint, compile_expression, names_used, parse_constraint
 from .scene import Scene, Specimen
-from .solvers import _check_disc, finish, solve
+from .solvers import solve
 
 __all__ = ["design", "DesignResult", "DESIGN_VARIABLES"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
 _LOG_VARS = ("eta", "root_stiffness")
 _OBJECTIVE_OUTPUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag")
-
-
-# ---------------------------------------------------------------------------
-# A small, safe expression language for objectives and constraints
-# ---------------------------------------------------------------------------
-_BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
-           ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b,
-           ast.Pow: lambda a, b: a ** b}
-_FUNCS = {"abs": ca.fabs, "sqrt": ca.sqrt, "log": ca.log, "exp": ca.exp}
-
-
-def _compile(text: str, names: set[str], what: str):
-    """Parse ``text`` into a function env -> casadi expression, allowing the given names,
-    numbers, + - * / **, abs/sqrt/log/exp and name[i] (an operating point's value)."""
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError:
-        raise InputError(f"{what} {text!r} is not a valid expression.") from None
-
-    def build(node):
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-            v = float(node.value)
-            return lambda env, i: v
-        if isinstance(node, ast.Name):
-            if node.id not in names:
-                raise InputError(f"{what} {text!r}: unknown name {node.id!r}; known: "
-                                 f"{', '.join(sorted(names))}.")
-            return lambda env, i, n=node.id: env(n, i)
-        if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
-            idx = node.slice
-            if not (isinstance(idx, ast.Constant) and isinstance(idx.value, int)):
-                raise InputError(f"{what} {text!r}: an index must be a whole number.")
-            inner = build(node.value)
-            return lambda env, i, k=idx.value, f=inner: f(env, k)
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            a, b, op = build(node.left), build(node.right), _BINOPS[type(node.op)]
-            return lambda env, i: op(a(env, i), b(env, i))
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            a = build(node.operand)
-            s = -1.0 if isinstance(node.op, ast.USub) else 1.0
-            return lambda env, i: s * a(env, i)
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and \
-                node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords:
-            a, fn = build(node.args[0]), _FUNCS[node.func.id]
-            return lambda env, i: fn(a(env, i))
-        raise InputError(f"{what} {text!r}: only numbers, names, + - * / **, and "
-                         "abs/sqrt/log/exp are allowed.")
-
-    return build(tree.body)
-
-
-def _uses_outputs(text: str) -> tuple[bool, set[int]]:
-    tree = ast.parse(text.strip(), mode="eval")
-    used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
-    idx = {n.slice.value for n in ast.walk(tree)
-           if isinstance(n, ast.Subscript) and isinstance(n.slice, ast.Constant)}
-    return bool(used & set(_OBJECTIVE_OUTPUTS)), idx
-
-
-@dataclass
-class _Constraint:
-    text: str
-    lhs: str
-    sense: str      # "<=" or ">="
-    bound: float
-
-
-def _parse_constraint(text: str) -> _Constraint:
-    if not isinstance(text, str):
-        raise InputError(f"each constraint must be a string like 'z_tip >= 0.5', got {text!r}.")
-    for sense in ("<=", ">="):
-        if sense in text:
-            lhs, rhs = text.split(sense, 1)
-            try:
-                bound = float(rhs)
-            except ValueError:
-                raise InputError(f"constraint {text!r}: the right-hand side must be a number.") from None
-            if not math.isfinite(bound):
-                raise InputError(f"constraint {text!r}: the bound must be finite.")
-            return _Constraint(text.strip(), lhs.strip(), sense, bound)
-    raise InputError(f"constraint {text!r} must contain '<=' or '>=' (e.g. 'z_tip >= 0.5').")
 
 
 # ---------------------------------------------------------------------------
@@ -174,18 +95,18 @@ class DesignResult:
 def _check_vary(vary) -> dict[str, tuple[float, float]]:
     if not isinstance(vary, dict) or not vary:
         raise InputError("`vary` must be a non-empty dict {name: (lower, upper)} of design "
-                         f"variables among {', '.join(DESIGN_VARIABLES)}.")
+                         f"variables among {', '.join(DESIGN_VARIABLES)}.", argument='vary')
     out = {}
     for k, b in vary.items():
         if k not in DESIGN_VARIABLES:
             raise InputError(f"`vary`: unknown design variable {k!r}; choose among "
-                             f"{', '.join(DESIGN_VARIABLES)}.")
+                             f"{', '.join(DESIGN_VARIABLES)}.", argument='vary')
         try:
             lo, hi = (float(b[0]), float(b[1]))
         except (TypeError, ValueError, IndexError):
-            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper), got {b!r}.") from None
+            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper), got {b!r}.", argument='vary') from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise InputError(f"`vary[{k!r}]` must have finite lower < upper, got {b!r}.")
+            raise InputError(f"`vary[{k!r}]` must have finite lower < upper, got {b!r}.", argument='vary')
         # the bounds must be valid scene values
         Scene(**{k: lo}), Scene(**{k: hi})
         out[k] = (lo, hi)
@@ -225,7 +146,8 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     constraints : list of str
         Like ``"z_tip >= 0.5"``, ``"abs(root_twist) <= 2"``, ``"z_tip[1] >= 0.6"`` (only
         at point 1), or on design variables ``"1/lam - 1 <= 3"`` (a fibre budget, Eq. 33).
-        Output constraints without an index hold at every operating point.
+        Output constraints without an index hold at every operating point.  The language
+        is :mod:`rodnlp.expressions`.
     specimen : Specimen, optional
         Makes ``drag`` and ``U`` available; lam and eta then vary (EI_x) and GJ at fixed (EI)_y.
     disc : Discretisation, optional
@@ -249,64 +171,25 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         constraint that could not be met.
     """
     if not isinstance(scene, Scene):
-        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.")
+        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
+                         argument="scene")
     vary = _check_vary(vary)
-    disc = _check_disc(disc)
+    disc = check_disc(disc)
     if not isinstance(starts, int) or starts < 1:
-        raise InputError(f"`starts` must be a whole number >= 1, got {starts!r}.")
+        raise InputError(f"`starts` must be a whole number >= 1, got {starts!r}.", argument="starts")
     ops = _operating_scenes(scene, operating_points, specimen)
-    K = len(ops)
-    if weights is None:
-        weights = [1.0 / K] * K
-    if len(weights) != K or any((not math.isfinite(w)) or w < 0 for w in weights) or sum(weights) <= 0:
-        raise InputError(f"`weights` must be {K} non-negative numbers, got {weights!r}.")
-    wts = [w / sum(weights) for w in weights]
+    wts = _weights(weights, len(ops))
     kind, out_name = _parse_objective(objective, specimen)
-    cons = [_parse_constraint(c) for c in constraints]
-
-    # one model variant for every point and every design: the largest any of them needs
-    variant = M.Variant(
-        spatial=any((not s.planar) for s in ops) or "psi0" in vary or
-        ("lam" in vary and any(s.psi0 != 0 for s in ops)),
-        weight=any(s.weight > 0 for s in ops),
-        spring=("root_stiffness" in vary) or any(not s.rigid_root for s in ops))
-    tr = transcription(variant, disc)
-
-    names = list(vary)
-    key = (variant, disc, K, tuple(names), tuple((c.lhs, c.sense) for c in cons), kind, out_name,
-           specimen is not None, tol)
-    nlp = _NLP_CACHE.get(key)
-    if nlp is None:
-        nlp = _build_nlp(tr, K, names, cons, kind, out_name, specimen is not None, tol)
-        if len(_NLP_CACHE) >= 16:
-            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        _NLP_CACHE[key] = nlp
-    solver, tags, xs_n = nlp["solver"], nlp["tags"], nlp["n_x"]
-    lbg, ubg = [], []
-    for tag, sense_row in zip(tags, nlp["rows"]):
-        if sense_row is None:            # equality (collocation) or epigraph rows
-            lbg.append(0.0)
-            ubg.append(0.0 if tag == "eq" else ca.inf)
-            continue
-        c = cons[sense_row]
-        lbg.append(-ca.inf if c.sense == "<=" else c.bound)
-        ubg.append(c.bound if c.sense == "<=" else ca.inf)
-    # the cached NLP may have been built for other bounds: label rows with today's texts
-    tags = [(cons[r].text, t[1]) if r is not None else None for t, r in zip(tags, nlp["rows"])]
-    # parameters: the six scene parameters of each point, its drag factor, the weights
-    P = []
-    for sc in ops:
-        P += list(param_vector(sc))
-    P += [specimen.drag_scale * specimen.speed(sc.cauchy) ** 2 if specimen is not None else 0.0
-          for sc in ops]
-    P += wts
-    P = np.array(P, float)
-
-    lbx = np.full(xs_n, -np.inf)
-    ubx = np.full(xs_n, np.inf)
+    cons = [parse_constraint(c) for c in constraints]
+    names = tuple(vary)
+    tr = transcription(_design_variant(ops, vary), disc)
+    nlp = _design_nlp(tr, len(ops), names, tuple((c.lhs, c.sense) for c in cons), kind, out_name,
+                      specimen is not None, tol)
+    lbg, ubg = nlp.bounds(cons)
+    P = _parameters(ops, specimen, wts)
+    lbx, ubx = np.full(nlp.n_x, -np.inf), np.full(nlp.n_x, np.inf)
     for i, k in enumerate(names):
-        lo, hi = vary[k]
-        lbx[i], ubx[i] = _scale(k, lo), _scale(k, hi)
+        lbx[i], ubx[i] = _scale(k, vary[k][0]), _scale(k, vary[k][1])
 
     t0 = time.process_time()
     results = []
@@ -317,43 +200,92 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
             continue
         if kind == "max":
             x0 = np.concatenate([x0, [0.0]])
-        sol = solver(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=np.array(lbg, float), ubg=np.array(ubg, float))
-        st = solver.stats()
-        results.append((st, sol))
+        sol = nlp.solver(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        results.append((SolverStatus.parse(nlp.solver.stats()["return_status"]),
+                        int(nlp.solver.stats()["iter_count"]), sol))
     cpu = time.process_time() - t0
-    ok = [(st, sol) for st, sol in results
-          if st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
+    tags = nlp.labels(cons)
+    ok = [r for r in results if r[0].ok]
     if not ok:
-        raise SolveError(_infeasible_message(results, tags, lbg, ubg), stage="ipopt",
-                         scene=scene, details={"statuses": [st["return_status"] for st, _ in results]})
-    st, sol = min(ok, key=lambda r: float(r[1]["f"]))
+        raise SolveError(_infeasible_message(results, tags, lbg, ubg), stage=Stage.IPOPT, scene=scene,
+                         details={"statuses": [str(st) for st, _, _ in results]})
+    status, iters, sol = min(ok, key=lambda r: float(r[2]["f"]))
     x = sol["x"].full().ravel()
     # IPOPT may step a hair outside a bound (bound_relax_factor); the design is clipped back
     dsol = {k: min(max(float(_unscale(k, float(x[i]))), vary[k][0]), vary[k][1])
             for i, k in enumerate(names)}
-    # equilibria at the optimum, verified and with error estimates
+    eqs = _verified_equilibria(tr, ops, dsol, x, len(names))
+    cdf = _constraint_table(sol, tags, cons, nlp.rows)
+    bdf = _bound_table(sol, x, names, vary, dsol)
+    stats = {"status": status, "iterations": iters, "cpu_s": cpu, "starts": len(results),
+             "start_objectives": [float(s["f"]) if st.ok else math.nan for st, _, s in results],
+             "variant": tr.variant.name}
+    return DesignResult(dsol, float(sol["f"]), eqs, cdf, bdf, stats)
+
+
+def _weights(weights, K: int) -> list[float]:
+    if weights is None:
+        return [1.0 / K] * K
+    try:
+        ws = [float(w) for w in weights]
+    except (TypeError, ValueError):
+        ws = []
+    if len(ws) != K or any((not math.isfinite(w)) or w < 0 for w in ws) or sum(ws) <= 0:
+        raise InputError(f"`weights` must be {K} non-negative numbers, got {weights!r}.",
+                         argument="weights")
+    return [w / sum(ws) for w in ws]
+
+
+def _design_variant(ops: list[Scene], vary: dict) -> M.Variant:
+    """One model variant for every point and every design: the largest any of them needs."""
+    return M.Variant(
+        spatial=any((not s.planar) for s in ops) or "psi0" in vary or
+        ("lam" in vary and any(s.psi0 != 0 for s in ops)),
+        weight=any(s.weight > 0 for s in ops),
+        spring=("root_stiffness" in vary) or any(not s.rigid_root for s in ops))
+
+
+def _parameters(ops: list[Scene], specimen, wts) -> np.ndarray:
+    """The NLP parameters: the six scene parameters of each point, its drag factor, the weights."""
+    P = []
+    for sc in ops:
+        P += list(param_vector(sc))
+    P += [specimen.drag_scale * specimen.speed(sc.cauchy) ** 2 if specimen is not None else 0.0
+          for sc in ops]
+    P += list(wts)
+    return np.array(P, float)
+
+
+def _verified_equilibria(tr: Transcription, ops, dsol, x, nd: int) -> list:
+    """The equilibria at the optimum, re-verified and with error estimates."""
     eqs = []
     for i, sc in enumerate(ops):
         sci = sc.replace(**dsol)
-        wi = x[len(names) + i * tr.n_w: len(names) + (i + 1) * tr.n_w]
-        from .solvers import solve_verified
+        wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
         tri, wv, stats = solve_verified(tr, sci, wi, "auto")
         eqs.append(finish(tri, sci, wv, stats, method="auto", error_estimate=True, tol=None))
+    return eqs
+
+
+def _constraint_table(sol, tags, cons, rows) -> pd.DataFrame:
     gv = sol["g"].full().ravel()
     lam_g = sol["lam_g"].full().ravel()
-    rows = []
+    out = []
     for j, tag in enumerate(tags):
         if tag is None:
             continue
         text, i = tag
-        c = cons[nlp["rows"][j]]
+        c = cons[rows[j]]
         slack = (c.bound - gv[j]) if c.sense == "<=" else (gv[j] - c.bound)
-        rows.append(dict(constraint=text, point=i, value=gv[j], bound=c.bound, slack=slack,
-                         active=bool(slack < 1e-7), multiplier=-lam_g[j]))
-    cdf = pd.DataFrame(rows, columns=["constraint", "point", "value", "bound", "slack", "active",
+        out.append(dict(constraint=text, point=i, value=gv[j], bound=c.bound, slack=slack,
+                        active=bool(slack < 1e-7), multiplier=-lam_g[j]))
+    return pd.DataFrame(out, columns=["constraint", "point", "value", "bound", "slack", "active",
                                       "multiplier"])
+
+
+def _bound_table(sol, x, names, vary, dsol) -> pd.DataFrame:
     lam_x = sol["lam_x"].full().ravel()
-    brows = []
+    out = []
     for i, k in enumerate(names):
         lo, hi = vary[k]
         v = dsol[k]
@@ -362,37 +294,62 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         for side, b in (("lower", lo), ("upper", hi)):
             active = abs(_scale(k, b) - x[i]) < 1e-7
             mult = -lam_x[i] * dscale if active else 0.0
-            brows.append(dict(variable=k, side=side, bound=b, active=bool(active), multiplier=mult))
-    stats = {"status": st["return_status"], "iterations": int(st["iter_count"]),
-             "cpu_s": cpu, "starts": len(results),
-             "start_objectives": [float(s["f"]) if r["return_status"] in
-                                  ("Solve_Succeeded", "Solved_To_Acceptable_Level") else math.nan
-                                  for r, s in results],
-             "variant": variant.name}
-    return DesignResult(dsol, float(sol["f"]), eqs, cdf, pd.DataFrame(brows), stats)
+            out.append(dict(variable=k, side=side, bound=b, active=bool(active), multiplier=mult))
+    return pd.DataFrame(out)
 
 
-_NLP_CACHE: dict = {}
-"""Built design NLPs by structure (model, mesh, points, variables, constraint shapes,
-objective): bounds, scene values and weights are runtime inputs, so a Pareto study or
-a repeated design reuses the built solver."""
+@dataclass(frozen=True)
+class DesignNLP:
+    """A built design NLP: x = [design, w_0..w_{K-1}(, t)], p = [p_0..p_{K-1}, drag, weights].
+
+    Bounds, scene values and weights are runtime inputs, so one built NLP serves a Pareto
+    study or a repeated design (the builder :func:`_design_nlp` is cached by structure).
+    """
+
+    solver: ca.Function
+    rows: tuple
+    """Per constraint row: the index of its user constraint, or None (equilibria, epigraph)."""
+    points: tuple
+    """Per constraint row: the operating point a user constraint holds at (None otherwise)."""
+    equality: tuple
+    """Per constraint row: True for the collocation equations (the rest are inequalities)."""
+    n_x: int
+
+    def bounds(self, cons: list[Constraint]) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg for today's constraint bounds."""
+        lbg, ubg = [], []
+        for r, eq in zip(self.rows, self.equality):
+            if r is None:            # collocation rows (== 0) or epigraph rows (>= 0)
+                lbg.append(0.0)
+                ubg.append(0.0 if eq else ca.inf)
+                continue
+            c = cons[r]
+            lbg.append(-ca.inf if c.sense == "<=" else c.bound)
+            ubg.append(c.bound if c.sense == "<=" else ca.inf)
+        return np.array(lbg, float), np.array(ubg, float)
+
+    def labels(self, cons: list[Constraint]) -> list:
+        """Per row: (constraint text, point) for user constraints, None otherwise."""
+        return [(cons[r].text, i) if r is not None else None for r, i in zip(self.rows, self.points)]
 
 
-def _build_nlp(tr, K, names, cons, kind, out_name, has_specimen, tol) -> dict:
-    """The simultaneous NLP: x = [design, w_0..w_{K-1}(, t)], p = [p_0..p_{K-1}, drag, weights]."""
+@functools.lru_cache(maxsize=16)
+def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol) -> DesignNLP:
+    """Build the simultaneous NLP (cached: see :class:`DesignNLP`)."""
     npar = len(M.PARAMS)
     xd = ca.SX.sym("design", len(names))
     Pp = ca.SX.sym("p", K * npar + 2 * K)
     dvals = {k: _unscale(k, xd[i]) for i, k in enumerate(names)}
     W = [ca.SX.sym(f"w{i}", tr.n_w) for i in range(K)]
-    g, tags, rows = [], [], []
+    g, rows, points, equality = [], [], [], []
     outs = []
     for i in range(K):
         pi = Pp[i * npar:(i + 1) * npar]
         p = ca.vertcat(*[_param_entry(j, pi, dvals) for j in range(npar)])
         g.append(tr.G(W[i], p))
-        tags += ["eq"] * tr.n_w
         rows += [None] * tr.n_w
+        points += [None] * tr.n_w
+        equality += [True] * tr.n_w
         y = tr.outputs(W[i], p)
         o = {k: y[j] for j, k in enumerate(OUTPUTS)}
         if has_specimen:
@@ -404,18 +361,22 @@ def _build_nlp(tr, K, names, cons, kind, out_name, has_specimen, tol) -> dict:
         if name in dvals:
             return dvals[name]
         if not 0 <= i < K:
-            raise InputError(f"operating point index {i} out of range (there are {K}).")
+            raise InputError(f"operating point index {i} out of range (there are {K}).",
+                             argument="constraints")
         if name not in outs[i]:
-            raise InputError(f"{name!r} is not available (drag needs a specimen).")
+            raise InputError(f"{name!r} is not available (drag needs a specimen).",
+                             argument="constraints")
         return outs[i][name]
 
-    for ci, c in enumerate(cons):
-        f = _compile(c.lhs, allowed, "constraint")
-        uses, idx = _uses_outputs(c.lhs)
-        for i in (sorted(idx) if idx else (range(K) if uses else [None])):
+    for ci, (lhs, _) in enumerate(shapes):
+        f = compile_expression(lhs, allowed, "constraint")
+        used, idx = names_used(lhs)
+        uses_outputs = bool(used & set(_OBJECTIVE_OUTPUTS))
+        for i in (sorted(idx) if idx else (range(K) if uses_outputs else [None])):
             g.append(f(env, i))
-            tags.append((c.text, i))
             rows.append(ci)
+            points.append(i)
+            equality.append(False)
     fi = [outs[i][out_name] for i in range(K)]
     wts = Pp[K * npar + K:]
     if kind == "max":
@@ -423,8 +384,9 @@ def _build_nlp(tr, K, names, cons, kind, out_name, has_specimen, tol) -> dict:
         obj = t
         for i in range(K):
             g.append(t - fi[i])
-            tags.append("epi")
             rows.append(None)
+            points.append(None)
+            equality.append(False)
         xs = ca.vertcat(xd, *W, t)
     else:
         obj = sum(wts[i] * fi[i] for i in range(K))
@@ -436,7 +398,7 @@ def _build_nlp(tr, K, names, cons, kind, out_name, has_specimen, tol) -> dict:
             # whose design columns couple every collocation block (studies/bench_design.py)
             "ipopt.mumps_pivot_order": 2, "error_on_fail": False}
     solver = ca.nlpsol("design", "ipopt", {"x": xs, "p": Pp, "f": obj, "g": ca.vertcat(*g)}, opts)
-    return {"solver": solver, "tags": tags, "rows": rows, "n_x": int(xs.numel())}
+    return DesignNLP(solver, tuple(rows), tuple(points), tuple(equality), int(xs.numel()))
 
 
 def _param_entry(j: int, p, dvals: dict):
@@ -454,34 +416,34 @@ def _operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
     if operating_points is None:
         return [scene]
     if not isinstance(operating_points, (list, tuple)) or not operating_points:
-        raise InputError("`operating_points` must be a non-empty list of dicts.")
+        raise InputError("`operating_points` must be a non-empty list of dicts.", argument='operating_points')
     out = []
     for i, op in enumerate(operating_points):
         if not isinstance(op, dict):
-            raise InputError(f"`operating_points[{i}]` must be a dict, got {op!r}.")
+            raise InputError(f"`operating_points[{i}]` must be a dict, got {op!r}.", argument='operating_points')
         op = dict(op)
         if "U" in op:
             if specimen is None:
-                raise InputError(f"`operating_points[{i}]`: 'U' needs a specimen.")
+                raise InputError(f"`operating_points[{i}]`: 'U' needs a specimen.", argument='operating_points')
             op["cauchy"] = specimen.cauchy(op.pop("U"))
         bad = set(op) - set(scene.as_dict())
         if bad:
-            raise InputError(f"`operating_points[{i}]`: unknown field(s) {sorted(bad)}.")
+            raise InputError(f"`operating_points[{i}]`: unknown field(s) {sorted(bad)}.", argument='operating_points')
         out.append(scene.replace(**op))
     return out
 
 
 def _parse_objective(text: str, specimen):
     if not isinstance(text, str):
-        raise InputError(f"`objective` must be a string like 'mean R', got {text!r}.")
+        raise InputError(f"`objective` must be a string like 'mean R', got {text!r}.", argument='objective')
     parts = text.split()
     kind, name = ("mean", parts[0]) if len(parts) == 1 else (parts[0], parts[1]) if len(parts) == 2 \
         else (None, None)
     if kind not in ("mean", "max") or name not in _OBJECTIVE_OUTPUTS:
         raise InputError(f"`objective` must be '<output>', 'mean <output>' or 'max <output>' with "
-                         f"an output among {', '.join(_OBJECTIVE_OUTPUTS)}, got {text!r}.")
+                         f"an output among {', '.join(_OBJECTIVE_OUTPUTS)}, got {text!r}.", argument='objective')
     if name == "drag" and specimen is None:
-        raise InputError("`objective` 'drag' needs a `specimen` (use R for a dimensionless scene).")
+        raise InputError("`objective` 'drag' needs a `specimen` (use R for a dimensionless scene).", argument='objective')
     return kind, name
 
 
@@ -503,7 +465,6 @@ def _starts(scene: Scene, vary, names, n, seed):
 
 def _initial_point(tr, ops, names, x0d, disc):
     """Forward solves at the start design, on the design's model: the NLP's warm start."""
-    from .solvers import solve_w, to_variant
     parts = [np.array([_scale(k, float(v)) for k, v in zip(names, x0d)])]
     dv = dict(zip(names, x0d))
     for sc in ops:
@@ -512,7 +473,7 @@ def _initial_point(tr, ops, names, x0d, disc):
         if eq.variant == tr.variant:
             w = eq.w
         else:  # the design may need a larger model than this scene alone
-            w, _ = solve_w(tr, sci, to_variant(eq.transcription, eq.w, tr), "auto")
+            w, _ = solve_from(tr, sci, to_variant(eq.transcription, eq.w, tr), "auto")
         parts.append(np.asarray(w))
     return np.concatenate(parts)
 
@@ -522,7 +483,7 @@ def _infeasible_message(results, tags, lbg, ubg) -> str:
         return ("no start of the design could even be solved forward; check the bounds of "
                 "`vary` and the operating points.")
     parts = []
-    for st, sol in results:
+    for st, _, sol in results:
         gv = sol["g"].full().ravel()
         worst, wv = None, 0.0
         for j, tag in enumerate(tags):
@@ -533,6 +494,6 @@ def _infeasible_message(results, tags, lbg, ubg) -> str:
                 worst, wv = tag, viol
         where = (f"; most violated: {worst[0]!r}" + (f" at point {worst[1]}" if worst[1] is not None
                                                      else "") + f" (by {wv:.3g})") if worst else ""
-        parts.append(f"{st['return_status']}{where}")
+        parts.append(f"{st}{where}")
     return ("the design problem has no feasible solution or IPOPT failed at every start: "
             + "; ".join(parts) + ". Loosen that constraint, widen the bounds of `vary`, or add starts.")

@@ -1,10 +1,86 @@
-"""Exception types raised by rodnlp.
+"""Exception and warning types, and the typed statuses they carry.
 
 Every error a user can meet is one of these, so that a caller can catch
-``rodnlp.RodnlpError`` and never has to know about CasADi or IPOPT internals.
+``rodnlp.RodnlpError`` and never has to know about CasADi or IPOPT internals.  What
+failed is a :class:`Stage`, how a solver ended a :class:`SolverStatus`; both are string
+enumerations (``err.stage == "verification"`` holds), so they print and compare as the
+plain words the messages use.
 """
 
 from __future__ import annotations
+
+from enum import Enum
+
+__all__ = ["RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus",
+           "AccuracyWarning", "StabilityWarning"]
+
+
+class _StrEnum(str, Enum):
+    """A string enumeration that formats as its value (like ``enum.StrEnum`` of 3.11)."""
+
+    __str__ = str.__str__
+    __format__ = str.__format__
+
+
+class Stage(_StrEnum):
+    """What failed in a :class:`SolveError`."""
+
+    NEWTON = "newton"
+    """The condensed Newton iteration (:mod:`rodnlp.newton`)."""
+    ROOTFINDER = "rootfinder"
+    """CasADi's Newton rootfinder."""
+    IPOPT = "ipopt"
+    """IPOPT, in a forward solve or in a design."""
+    VERIFICATION = "verification"
+    """A converged answer failed the checks (frame orthonormality)."""
+    CONTINUATION = "continuation"
+    """A continuation path: step halving exhausted, a fold, a corrector that diverged."""
+    SWITCHING = "switching"
+    """Switching onto a branch that leaves a branch point."""
+    STABILITY = "stability"
+    """The eigenvalue solve of the linearised dynamics."""
+    REFERENCE = "solve_bvp"
+    """The independent scipy reference solver (tests and studies)."""
+
+
+class SolverStatus(_StrEnum):
+    """How a solver of the collocation system (or of a design NLP) ended.
+
+    Newton statuses are rodnlp's own; the IPOPT ones are IPOPT's return statuses, so that
+    they can be compared and printed without string literals scattered in the code.
+    """
+
+    SUCCESS = "success"
+    STEP_SMALL = "step_small"
+    CONVERGED = "converged"
+    SINGULAR_JACOBIAN = "singular_jacobian"
+    LINE_SEARCH_FAILED = "line_search_failed"
+    MAX_ITERATIONS = "max_iteration_reached"
+    SOLVE_SUCCEEDED = "Solve_Succeeded"
+    SOLVED_TO_ACCEPTABLE_LEVEL = "Solved_To_Acceptable_Level"
+    INFEASIBLE = "Infeasible_Problem_Detected"
+    MAXIMUM_ITERATIONS_EXCEEDED = "Maximum_Iterations_Exceeded"
+    RESTORATION_FAILED = "Restoration_Failed"
+    ERROR_IN_STEP_COMPUTATION = "Error_In_Step_Computation"
+    INVALID_NUMBER = "Invalid_Number_Detected"
+    NOT_ENOUGH_DEGREES_OF_FREEDOM = "Not_Enough_Degrees_Of_Freedom"
+    INVALID_OPTION = "Invalid_Option"
+    USER_INTERRUPT = "User_Requested_Stop"
+    OTHER = "other"
+
+    @classmethod
+    def parse(cls, text: object) -> "SolverStatus":
+        """The status named by a solver's own status string (``OTHER`` if unknown)."""
+        try:
+            return cls(str(text))
+        except ValueError:
+            return cls.OTHER
+
+    @property
+    def ok(self) -> bool:
+        """True for the statuses that report a converged solution."""
+        return self in (SolverStatus.SUCCESS, SolverStatus.STEP_SMALL, SolverStatus.CONVERGED,
+                        SolverStatus.SOLVE_SUCCEEDED, SolverStatus.SOLVED_TO_ACCEPTABLE_LEVEL)
 
 
 class RodnlpError(Exception):
@@ -15,7 +91,17 @@ class InputError(RodnlpError, ValueError):
     """An argument is invalid (wrong type, NaN, out of range, unknown name).
 
     The message names the argument, the value received and what was expected.
+
+    Attributes
+    ----------
+    argument : str or None
+        The name of the offending argument, field or key (e.g. ``"lam"``), so that a
+        caller (a file reader, the CLI) can point at it without parsing the message.
     """
+
+    def __init__(self, message: str, *, argument: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
 
 
 class SolveError(RodnlpError, RuntimeError):
@@ -23,17 +109,26 @@ class SolveError(RodnlpError, RuntimeError):
 
     Attributes
     ----------
-    stage : str
-        What failed: ``"newton"``, ``"ipopt"``, ``"verification"`` or ``"continuation"``.
+    stage : Stage
+        What failed (compares equal to its value, e.g. ``"verification"``).
     scene : object
         The scene that was being solved (may be ``None``).
     details : dict
         Solver statistics and residual figures, for diagnosis.
     """
 
-    def __init__(self, message: str, *, stage: str, scene: object = None,
+    def __init__(self, message: str, *, stage: Stage | str, scene: object = None,
                  details: dict | None = None) -> None:
         super().__init__(message)
-        self.stage = stage
+        self.stage = Stage(stage)
         self.scene = scene
         self.details = dict(details or {})
+
+
+class AccuracyWarning(UserWarning):
+    """The error estimate exceeds the requested tolerance at the finest mesh allowed."""
+
+
+class StabilityWarning(UserWarning):
+    """The equilibrium returned is unstable (the message names the branch point and the
+    stable alternative, where there is one)."""

@@ -15,10 +15,18 @@ The d n x d n solves of all intervals are one batched numpy call.  This is the s
 Newton step as on the full system (same equations, same Jacobian), at a fraction of the
 cost of a general sparse LU of the whole system.  A backtracking line search on the
 max-norm of the residual guards the first iterations.
+
+The linear algebra has one contract: :meth:`CondensedNewton.factorise` returns a
+:class:`CondensedLU` of J (optionally with the stage blocks shifted, for the eigenvalue
+solves of :mod:`rodnlp.stability`), which solves any number of right-hand sides and
+reports the condition estimate and the sign of det J when asked;
+:meth:`CondensedNewton.solve_linear` wraps one factorisation and one solve in a
+:class:`LinearSolution`.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -26,8 +34,10 @@ import numpy as np
 from scipy.linalg import lapack
 
 from . import model as M
+from .errors import SolverStatus
 
-__all__ = ["CondensedNewton", "NewtonResult", "FastFunction"]
+__all__ = ["CondensedNewton", "CondensedLU", "LinearSolution", "NewtonResult", "FastFunction",
+           "condensed_newton"]
 
 
 class FastFunction:
@@ -36,7 +46,8 @@ class FastFunction:
     Converting DM outputs with ``.full()`` cost more than the whole Newton step here
     (6 ms of 10 at N = 24, d = 5); the Function buffer API writes straight into numpy
     memory.  Outputs are densified; each result array has the transposed (C-order) shape
-    of the column-major CasADi matrix, i.e. ``(ncol, nrow)``.
+    of the column-major CasADi matrix, i.e. ``(ncol, nrow)``.  The arrays are reused by
+    the next call: copy what must outlive it.
     """
 
     def __init__(self, f: ca.Function) -> None:
@@ -58,17 +69,109 @@ class FastFunction:
         return self.res
 
 
-@dataclass
+@dataclass(frozen=True)
 class NewtonResult:
+    """The end of one Newton run: the iterate, iterations, status and max-norm residual."""
+
     w: np.ndarray
     iterations: int
     success: bool
-    status: str
+    status: SolverStatus
     residual: float
+    det_sign: float | None = None
+    """Sign of det J at the last factorised iterate (None if no step was taken)."""
+
+
+@dataclass(frozen=True)
+class LinearSolution:
+    """The solution of J X = rhs, shape (n_w, m), with the figures asked for.
+
+    ``rcond`` is the LAPACK 1-norm reciprocal condition estimate of the condensed matrix
+    after row and column equilibration (None unless asked); ``det_sign`` the sign of det J
+    up to a factor fixed by the layout.
+    """
+
+    x: np.ndarray
+    rcond: float | None = None
+    det_sign: float | None = None
+
+
+class CondensedLU:
+    """One condensed factorisation of J = dG/dw (or of J with shifted stage blocks).
+
+    Built by :meth:`CondensedNewton.factorise`; :meth:`solve` takes any number of
+    right-hand sides.  The stage blocks J_Z,k are solved together with the first
+    right-hand side (one LAPACK ``dgesv`` per interval); later ones reuse their LU factors.
+    """
+
+    def __init__(self, cn: "CondensedNewton", stage_lu: list, A_k: np.ndarray, a0: np.ndarray | None,
+                 band: np.ndarray, piv: np.ndarray, scale: tuple[np.ndarray, np.ndarray] | None,
+                 anorm: float | None, det_sign: float) -> None:
+        self._cn, self._stage_lu, self._A, self._a0 = cn, stage_lu, A_k, a0
+        self._lu, self._piv, self._scale, self._anorm = band, piv, scale, anorm
+        self.det_sign = det_sign
+        """Sign of det J, up to a factor fixed by the layout (the same along a branch): the
+        product of the signs of det J_Z,k and of the condensed matrix, read off their LU
+        factors; it flips where a real eigenvalue of J crosses zero."""
+
+    @functools.cached_property
+    def rcond(self) -> float:
+        """Reciprocal 1-norm condition estimate of the equilibrated condensed matrix.
+
+        It vanishes where J is singular (folds, branch points): the condensed matrix is
+        the Schur complement of J for the well-conditioned stage blocks.  Only available
+        when the factorisation was made with ``equilibrate=True``.
+        """
+        if self._anorm is None:
+            raise RuntimeError("rcond needs a factorisation made with equilibrate=True")
+        cn = self._cn
+        rc, _ = lapack.dgbcon(cn.kl, cn.ku, self._lu, self._piv, self._anorm)
+        return float(rc)
+
+    def _stage(self, rc: np.ndarray) -> np.ndarray:
+        """J_Z,k^{-1} rc_k for all intervals from the stored LU factors; rc shape (N, d n, m)."""
+        out = np.empty_like(rc)
+        for k, (lu, piv) in enumerate(self._stage_lu):
+            out[k], _ = lapack.dgetrs(lu, piv, rc[k])
+        return out
+
+    def solve(self, rhs: np.ndarray, *, _a_k: np.ndarray | None = None) -> np.ndarray:
+        """Solve J X = rhs; ``rhs`` shape (n_w,) or (n_w, m) in the row order of G, the result
+        in the order of w with the same shape."""
+        vec = rhs.ndim == 1
+        rhs = rhs.reshape(-1, 1) if vec else rhs
+        cn = self._cn
+        N, d, n, off, m = cn.N, cn.d, cn.n, cn.off, rhs.shape[1]
+        a_k = self._stage(rhs[cn.rows_colloc]) if _a_k is None else _a_k     # (N, dn, m)
+        phi = np.einsum("j,kjnc->knc", cn.Dz, a_k.reshape(N, d, n, m)) + rhs[cn.rows_cont]
+        b = np.zeros((cn.size, m))
+        i = 0
+        for rows in (cn.rows_root, cn.rows_spring):
+            b[i: i + rows.size] = rhs[rows]
+            i += rows.size
+        b[i: i + N * n] = phi.reshape(N * n, m)
+        i += N * n
+        b[i: i + cn.m1] = rhs[cn.rows_tip]
+        if self._scale is not None:
+            b *= self._scale[0][:, None]
+        u, info = lapack.dgbtrs(self._lu, cn.kl, cn.ku, b, self._piv, overwrite_b=True)
+        if self._scale is not None:
+            u = u * self._scale[1][:, None]
+        dalpha = u[0] if off else np.zeros(m)
+        dX = u[off:].reshape(N + 1, n, m)
+        dZ = (a_k + np.einsum("kmn,knc->kmc", self._A, dX[:N])).reshape(N, d, n, m)
+        blocks_w = np.concatenate([dX[:N, None], dZ], axis=1).reshape(N * (d + 1), n, m)
+        out = np.concatenate([blocks_w, dX[N:]], axis=0).reshape(-1, m)
+        out = np.vstack([out, dalpha.reshape(1, m)]) if off else out
+        return out[:, 0] if vec else out
+
+    def first_solution(self, rhs: np.ndarray) -> np.ndarray:
+        """Solve for the right-hand side the factorisation was made with (no stage inverse)."""
+        return self.solve(rhs, _a_k=self._a0)
 
 
 class CondensedNewton:
-    """Newton solver for one Transcription; built once, called with (w0, p)."""
+    """Newton solver and condensed linear algebra for one Transcription; built once."""
 
     def __init__(self, tr, *, abstol: float = 1e-13, steptol: float = 1e-13,
                  max_iter: int = 40) -> None:
@@ -108,11 +211,11 @@ class CondensedNewton:
         # rows of G: root conditions, per interval (d n collocation, n continuity), tip, spring
         nr = int(root.numel())
         base = nr + np.arange(N)[:, None] * (d + 1) * n
-        self._rows_root = np.arange(nr)
-        self._rows_colloc = base + np.arange(d * n)[None, :]
-        self._rows_cont = base + d * n + np.arange(n)[None, :]
-        self._rows_tip = nr + N * (d + 1) * n + np.arange(self.m1)
-        self._rows_spring = np.array([tr.n_w - 1]) if v.spring else np.array([], int)
+        self.rows_root = np.arange(nr)
+        self.rows_colloc = base + np.arange(d * n)[None, :]
+        self.rows_cont = base + d * n + np.arange(n)[None, :]
+        self.rows_tip = nr + N * (d + 1) * n + np.arange(self.m1)
+        self.rows_spring = np.array([tr.n_w - 1]) if v.spring else np.array([], int)
         # banded positions of the continuity blocks: rows i0 + k n + m, columns off + k n + c
         i0 = self.m0
         k, m, c = np.meshgrid(np.arange(N), np.arange(n), np.arange(n), indexing="ij")
@@ -121,9 +224,11 @@ class CondensedNewton:
         kk, mm = np.meshgrid(np.arange(N), np.arange(n), indexing="ij")
         self._eye_rows = (i0 + kk * n + mm).ravel()
         self._eye_cols = (self.off + (kk + 1) * n + mm).ravel()
+        self._g_last: np.ndarray | None = None
 
     # -- helpers ------------------------------------------------------------
-    def _split(self, w: np.ndarray):
+    def split(self, w: np.ndarray):
+        """(node states (N+1, n), stage states (N, d, n), alpha) of a vector w."""
         d, N, n = self.d, self.N, self.n
         S = self.tr.states(w)                                   # (N (d+1) + 1, n)
         blocks = S[: N * (d + 1)].reshape(N, d + 1, n)
@@ -132,59 +237,60 @@ class CondensedNewton:
         alpha = float(w[-1]) if self.off else 0.0
         return Xn, Z, alpha
 
-    def _join(self, Xn, Z, alpha):
-        N, d, n = self.N, self.d, self.n
-        blocks = np.concatenate([Xn[:N, None, :], Z], axis=1).reshape(N * (d + 1), n)
-        return self.tr.pack(np.vstack([blocks, Xn[-1:]]), alpha)
-
     def _residual_norm(self, w, p) -> float:
         g = self.G(w, p)[0]
         self._g_last = g.ravel().copy()
         return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
 
-    # -- one Newton step ----------------------------------------------------
-    def step(self, w: np.ndarray, p: np.ndarray, g: np.ndarray | None = None) -> np.ndarray:
-        """The full Newton correction of w: the solution of J dw = -G(w) on the whole system."""
-        if g is None:
-            g = self.G(w, p)[0].ravel()
-        return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1))[:, 0]
+    # -- the linear algebra -------------------------------------------------
+    def factorise(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray | None = None, *,
+                  equilibrate: bool = False, stage_shift: np.ndarray | None = None) -> CondensedLU:
+        """Condensed LU factorisation of J(w, p) = dG/dw.
 
-    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, rcond: bool = False,
-                     detsign: bool = False):
-        """Solve J(w, p) X = rhs for the collocation Jacobian J = dG/dw, by condensation.
-
-        ``rhs`` has shape (n_w, m), rows in the order of G; the result (n_w, m) is in the
-        order of w.  One batched factorisation serves all m columns (sensitivities use this
-        with the m = 6 columns of -dG/dp).  With ``rcond`` it returns (X, rcond), rcond the
-        LAPACK 1-norm reciprocal condition estimate of the condensed matrix, equilibrated
-        by rows and columns: it vanishes
-        where J is singular (folds, branch points), because the condensed matrix is the
-        Schur complement of J for the well-conditioned stage blocks.  With ``detsign`` it
-        returns (X, sign) with sign = sign(det J) up to a factor fixed by the layout (the
-        same along a branch): the product of the signs of det J_Z,k and of the condensed
-        matrix; it flips where a real eigenvalue crosses zero (folds, branch points).
+        Parameters
+        ----------
+        rhs : ndarray (n_w, m), optional
+            A first right-hand side, solved with the stage blocks in the same batched call
+            (the cheapest path; :meth:`CondensedLU.first_solution` returns its solution).
+        equilibrate : bool
+            Scale rows and columns of the condensed matrix first, so that ``rcond`` measures
+            nearness to singularity and not the spread of the state magnitudes (forces grow
+            like C_Y).  Solutions are unscaled afterwards.
+        stage_shift : ndarray (N, d n, d n), optional
+            Added to the stage blocks J_Z,k: the factorisation is then of J + S with S
+            acting within each interval's stage unknowns and rows (the inertia and damping
+            terms of :mod:`rodnlp.stability` live there).
         """
         d, N, n, off = self.d, self.N, self.n, self.off
-        m = rhs.shape[1]
-        Xn, Z, alpha = self._split(w)
+        Xn, Z, alpha = self.split(w)
         P = np.tile(np.asarray(p, float).reshape(-1, 1), (1, N))
         _, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P.T)
         # column-major CasADi blocks -> (N, rows, cols)
         JX = JX.reshape(N, n, d * n).transpose(0, 2, 1)
-        JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1)
-        rc = rhs[self._rows_colloc]                                    # (N, dn, m)
-        sol = np.linalg.solve(JZ, np.concatenate([rc, -JX], axis=2))
-        zsign = float(np.prod(np.linalg.slogdet(JZ)[0])) if detsign else 1.0
-        a_k, A_k = sol[:, :, :m], sol[:, :, m:]                        # (N, dn, m), (N, dn, n)
-        Dz = self.Dz
-        Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", Dz, A_k.reshape(N, d, n, n))
-        phi = np.einsum("j,kjnc->knc", Dz, a_k.reshape(N, d, n, m)) + rhs[self._rows_cont]
+        JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1).copy()
+        if stage_shift is not None:
+            JZ += stage_shift
+        m = 0 if rhs is None else rhs.shape[1]
+        stacked = -JX if rhs is None else np.concatenate([rhs[self.rows_colloc], -JX], axis=2)
+        # one dgesv per interval: as fast as numpy's batched solve here, and it keeps the LU
+        # factors (for further right-hand sides) and the sign of each det J_Z,k
+        sol = np.empty_like(stacked)
+        stage_lu = []
+        flips = 0
+        for k in range(N):
+            lu_k, piv_k, sol[k], info = lapack.dgesv(JZ[k], stacked[k])
+            if info != 0:
+                raise np.linalg.LinAlgError(f"singular stage block {k} (dgesv info {info})")
+            stage_lu.append((lu_k, piv_k))
+            flips += int(np.count_nonzero(lu_k.diagonal() < 0)) + \
+                int(np.count_nonzero(piv_k != np.arange(d * n)))
+        a0, A_k = (sol[:, :, :m], sol[:, :, m:]) if m else (None, sol)
+        Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", self.Dz, A_k.reshape(N, d, n, n))
 
-        # banded condensed system, unknowns u = [dalpha?, dX_0, ..., dX_N]
+        # banded condensed matrix, unknowns u = [dalpha?, dX_0, ..., dX_N], in LAPACK band
+        # storage with kl spare rows on top for the LU fill-in
         size, kl, ku = self.size, self.kl, self.ku
-        # LAPACK band storage with kl spare rows on top for the LU fill-in
         ab = np.zeros((2 * kl + ku + 1, size))
-        b = np.zeros((size, m))
         top = kl + ku
 
         def put(row: int, col: int, val) -> None:
@@ -192,78 +298,83 @@ class CondensedNewton:
 
         outs = self.root(Xn[0], alpha, p)
         # root outputs: residual (1, r), Jacobian wrt X_0 stored (n, r), wrt alpha (1, r)
-        blocks = [(outs[1].T, outs[2].ravel(), self._rows_root)]
+        blocks = [(outs[1].T, outs[2].ravel())]
         if off:
-            blocks.append((outs[4].T, outs[5].ravel(), self._rows_spring))
+            blocks.append((outs[4].T, outs[5].ravel()))
         i = 0
-        for jx, ja, rows in blocks:
+        for jx, ja in blocks:
             for q in range(jx.shape[0]):
                 for c in np.flatnonzero(jx[q]):
                     put(i, off + c, jx[q, c])
                 if off:
                     put(i, 0, ja[q])
-                b[i] = rhs[rows[q]]
                 i += 1
         # continuity rows: dX_{k+1} - Phi_k dX_k = phi_k
         ab[top + self._phi_rows - self._phi_cols, self._phi_cols] = -Phi.ravel()
         ab[top + self._eye_rows - self._eye_cols, self._eye_cols] = 1.0
-        b[i: i + N * n] = phi.reshape(N * n, m)
         i += N * n
         # tip rows: the first m1 states of X_N vanish
         for q in range(self.m1):
             put(i + q, off + N * n + q, 1.0)
-            b[i + q] = rhs[self._rows_tip[q]]
-        if rcond:
-            # Equilibrate rows and columns first, so that the condition estimate measures
-            # nearness to singularity, not the spread of the state magnitudes (forces grow
-            # like C_Y).  The solution is unscaled afterwards.
+        scale, anorm = None, None
+        if equilibrate:
             bi, j = np.nonzero(ab)
-            i = bi - top + j
+            r = bi - top + j
             mag = np.abs(ab[bi, j])
             rs = np.zeros(size)
-            np.maximum.at(rs, i, mag)
+            np.maximum.at(rs, r, mag)
             rs = 1.0 / np.where(rs > 0, rs, 1.0)
             cs = np.zeros(size)
-            np.maximum.at(cs, j, mag * rs[i])
+            np.maximum.at(cs, j, mag * rs[r])
             cs = 1.0 / np.where(cs > 0, cs, 1.0)
-            ab[bi, j] *= rs[i] * cs[j]
-            b *= rs[:, None]
+            ab[bi, j] *= rs[r] * cs[j]
+            scale = (rs, cs)
             anorm = float(np.abs(ab).sum(axis=0).max())
         lu, piv, info = lapack.dgbtrf(ab, kl, ku, overwrite_ab=True)
         if info != 0:
             raise np.linalg.LinAlgError(f"singular condensed Jacobian (dgbtrf info {info})")
-        u, info = lapack.dgbtrs(lu, kl, ku, b, piv, overwrite_b=True)
-        if rcond:
-            u = u * cs[:, None]
-        dalpha = u[0] if off else np.zeros(m)
-        dX = u[off:].reshape(N + 1, n, m)
-        dZ = (a_k + np.einsum("kmn,knc->kmc", A_k, dX[:N])).reshape(N, d, n, m)
-        blocks_w = np.concatenate([dX[:N, None], dZ], axis=1).reshape(N * (d + 1), n, m)
-        out = np.concatenate([blocks_w, dX[N:]], axis=0).reshape(-1, m)
-        out = np.vstack([out, dalpha.reshape(1, m)]) if off else out
-        if detsign:
-            diag = lu[kl + ku]
-            swaps = int(np.count_nonzero(piv != np.arange(size)))
-            sign = zsign * float(np.prod(np.sign(diag))) * (-1.0) ** swaps
-            return out, sign
-        if not rcond:
-            return out
-        rc, _ = lapack.dgbcon(kl, ku, lu, piv, anorm)
-        return out, float(rc)
+        flips += int(np.count_nonzero(lu[kl + ku] < 0)) + int(np.count_nonzero(piv != np.arange(size)))
+        return CondensedLU(self, stage_lu, A_k, a0, lu, piv, scale, anorm, -1.0 if flips % 2 else 1.0)
+
+    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, *,
+                     rcond: bool = False) -> LinearSolution:
+        """Solve J(w, p) X = rhs for the collocation Jacobian J = dG/dw, by condensation.
+
+        ``rhs`` has shape (n_w, m), rows in the order of G; the solution (n_w, m) is in the
+        order of w.  One batched factorisation serves all m columns (sensitivities use this
+        with the m = 6 columns of -dG/dp).  ``rcond`` adds the condition estimate (see
+        :meth:`factorise`); the sign of det J comes with every factorisation.
+        """
+        fac = self.factorise(w, p, rhs, equilibrate=rcond)
+        return LinearSolution(fac.first_solution(rhs), fac.rcond if rcond else None, fac.det_sign)
+
+    def step(self, w: np.ndarray, p: np.ndarray, g: np.ndarray | None = None) -> np.ndarray:
+        """The full Newton correction of w: the solution of J dw = -G(w) on the whole system."""
+        if g is None:
+            g = self.G(w, p)[0].ravel()
+        return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1)).x[:, 0]
 
     def __call__(self, w0: np.ndarray, p: np.ndarray) -> NewtonResult:
         w = np.array(w0, dtype=float)
         p = np.asarray(p, dtype=float)
         res = self._residual_norm(w, p)
+        sign = None
+
+        def done(it: int, ok: bool, status: SolverStatus) -> NewtonResult:
+            return NewtonResult(w, it, ok, status, res, sign)
+
         for it in range(1, self.max_iter + 1):
             if res <= self.abstol:
-                return NewtonResult(w, it - 1, True, "success", res)
+                return done(it - 1, True, SolverStatus.SUCCESS)
+            rhs = -self._g_last.reshape(-1, 1)
             try:
-                dw = self.step(w, p, self._g_last)
+                fac = self.factorise(w, p, rhs)
+                dw = fac.first_solution(rhs)[:, 0]
             except (np.linalg.LinAlgError, ValueError):
-                return NewtonResult(w, it, False, "singular_jacobian", res)
+                return done(it, False, SolverStatus.SINGULAR_JACOBIAN)
+            sign = fac.det_sign
             if not np.all(np.isfinite(dw)):
-                return NewtonResult(w, it, False, "singular_jacobian", res)
+                return done(it, False, SolverStatus.SINGULAR_JACOBIAN)
             t = 1.0
             while True:
                 w_new = w + t * dw
@@ -276,11 +387,17 @@ class CondensedNewton:
             scale = 1.0 + np.max(np.abs(w))
             small = np.max(np.abs(t * dw))
             if small <= self.steptol * scale:
-                return NewtonResult(w, it, True, "step_small", res)
+                return done(it, True, SolverStatus.STEP_SMALL)
             # A full step this small leaves an error of order |dw|^2 (quadratic
             # convergence): accept it without one more Jacobian if the residual agrees.
             if t == 1.0 and small <= 1e-8 * scale and res <= 1e-11 * scale:
-                return NewtonResult(w, it, True, "converged", res)
+                return done(it, True, SolverStatus.CONVERGED)
             if t < 1e-3 and res_new >= res_old:
-                return NewtonResult(w, it, False, "line_search_failed", res)
-        return NewtonResult(w, self.max_iter, False, "max_iteration_reached", res)
+                return done(it, False, SolverStatus.LINE_SEARCH_FAILED)
+        return done(self.max_iter, False, SolverStatus.MAX_ITERATIONS)
+
+
+@functools.lru_cache(maxsize=64)
+def condensed_newton(tr) -> CondensedNewton:
+    """The condensed Newton solver of a transcription, built once and cached."""
+    return CondensedNewton(tr)

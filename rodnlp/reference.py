@@ -1,13 +1,24 @@
 """An independent solver of the same rod problem with ``scipy.integrate.solve_bvp``.
 
-This is the Python counterpart of the paper's MATLAB ``bvp4c`` (4th-order collocation
-with residual control), written from the equations of the paper separately from the
-CasADi model, for cross-checks in the tests and as the peer in the benchmarks.  It is
-not used by the solver.  It needs scipy (``pip install rodnlp[test]``).
+It is written from the mechanics, not from :mod:`rodnlp.model`, in a different form, so
+that comparing the two checks the equations as well as the discretisation:
 
-The state is the full 3-D model with the centreline and a quadrature state for R:
-``Nx Ny T kx ky tau c11 c12 c13 c31 c32 c33 x y z Rint`` (16 rows).  Unlike the CasADi
-model, the drag uses sin(theta) = sqrt(max(1 - c31^2, 0)) exactly as printed (Eq. 24).
+* the balance laws as vectors in the **fixed** frame, ``n' + f = 0`` and
+  ``m' + r' x n = 0`` (n, m the internal force and moment; the model integrates their
+  material-frame components, Eqs. 24-29);
+* the rotation of the section as a **unit quaternion** q (the model carries direction
+  cosines), with ``q' = q (0, kappa) / 2``, kappa = (kappa_x, kappa_y, tau) the material
+  curvatures, obtained from the constitutive law ``m = sum_i B_i kappa_i d_i``,
+  B = ((EI)_x, (EI)_y, GJ) / (EI)_y = (1/lam, 1, 1/eta) (NOTES.md);
+* the Taylor drag ``f = C_Y |n(e_X)| n(e_X)``, ``n(a) = a - (a . d_3) d_3`` with the
+  printed ``|n(e_X)| = sin(theta) = sqrt(1 - c31^2)`` (Eq. 24), and the weight ``W e_Z``;
+* root frame ``R_Y(alpha_s) R_Z(psi0)`` as a quaternion product, spring ``k_s alpha_s =
+  m(0) . e_Y`` (Eq. 3), free end ``n(1) = m(1) = 0``.
+
+State (15 rows): ``n (3), m (3), q (4), r (3), R_int (1)`` and, for a spring root, the
+parameter alpha_s.  This is the Python counterpart of the paper's MATLAB ``bvp4c``
+(4th-order collocation with residual control), used for cross-checks in the tests and as
+the peer in the benchmarks; it needs scipy (a dependency of rodnlp).
 """
 
 from __future__ import annotations
@@ -17,43 +28,68 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, SolveError
+from .errors import SolveError, Stage
 from .scene import Scene
 
 __all__ = ["BVPResult", "solve_bvp_scene", "sweep_bvp"]
 
 
-def _rhs(s, y, scene: Scene):
-    Nx, Ny, T, kx, ky, tau, c11, c12, c13, c31, c32, c33 = y[:12]
-    lam, eta, cy, w = scene.lam, scene.eta, scene.cauchy, scene.weight
-    c21 = c32 * c13 - c33 * c12
-    c22 = c33 * c11 - c31 * c13
-    c23 = c31 * c12 - c32 * c11
-    st = np.sqrt(np.maximum(1.0 - c31 ** 2, 0.0))
-    return np.vstack([
-        Ny * tau - T * ky - cy * st * c11 - w * c13,
-        T * kx - Nx * tau - cy * st * c21 - w * c23,
-        Nx * ky - Ny * kx - w * c33,
-        (lam - lam / eta) * ky * tau + lam * Ny,
-        (1 / eta - 1 / lam) * kx * tau - Nx,
-        (eta / lam - eta) * kx * ky,
-        tau * c21 - ky * c31, tau * c22 - ky * c32, tau * c23 - ky * c33,
-        ky * c11 - kx * c21, ky * c12 - kx * c22, ky * c13 - kx * c23,
-        c31, c32, c33, st ** 3,
+def _rotation(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (3, 3, m) of quaternions q = (w, x, y, z), shape (4, m); their
+    columns are the directors d_1 = e_x, d_2 = e_y, d_3 = e_z in the fixed frame."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def _quat_mul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
+
+
+def _root_quaternion(alpha: float, psi: float) -> np.ndarray:
+    """q of R_Y(alpha) R_Z(psi)."""
+    qy = np.array([math.cos(alpha / 2), 0.0, math.sin(alpha / 2), 0.0])
+    qz = np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)])
+    return _quat_mul(qy, qz)
+
+
+def _curvatures(m: np.ndarray, Rm: np.ndarray, scene: Scene) -> np.ndarray:
+    """Material curvatures (kappa_x, kappa_y, tau) from the fixed-frame moment: m . d_i / B_i."""
+    B = np.array([1.0 / scene.lam, 1.0, 1.0 / scene.eta])
+    return np.einsum("im,ijm->jm", m, Rm) / B[:, None]
+
+
+def _rhs(s, y, scene: Scene):
+    n, m, q, = y[0:3], y[3:6], y[6:10]
+    Rm = _rotation(q)
+    d3 = Rm[:, 2]
+    kap = _curvatures(m, Rm, scene)
+    eX = np.array([1.0, 0.0, 0.0])[:, None]
+    c31 = d3[0]
+    normal = eX - c31 * d3
+    sin_t = np.sqrt(np.maximum(1.0 - c31 ** 2, 0.0))
+    f = scene.cauchy * sin_t * normal
+    f[2] += scene.weight
+    dn = -f
+    dm = -np.cross(d3, n, axis=0)
+    dq = 0.5 * _quat_mul(q, np.vstack([np.zeros_like(kap[0]), kap]))
+    return np.vstack([dn, dm, dq, d3, sin_t ** 3])
 
 
 def _bc(ya, yb, p, scene: Scene):
     a = p[0] if p.size else 0.0
-    psi = math.radians(scene.psi0)
-    res = [ya[6] - math.cos(a) * math.cos(psi), ya[7] - math.sin(psi),
-           ya[8] + math.sin(a) * math.cos(psi), ya[9] - math.sin(a), ya[10], ya[11] - math.cos(a),
-           ya[12], ya[13], ya[14], ya[15], *yb[:6]]
+    q0 = _root_quaternion(a, math.radians(scene.psi0))
+    res = [*(ya[6:10] - q0), *ya[10:14], *yb[0:6]]
     if p.size:
-        # spring root, Eq. 3: k_s alpha = M_Y(0) = (kx/lam) c12 + ky c22 + (tau/eta) c32
-        c22 = ya[11] * ya[6] - ya[9] * ya[8]
-        my = ya[3] / scene.lam * ya[7] + ya[4] * c22 + ya[5] / scene.eta * ya[10]
-        res.append(scene.root_stiffness * a - my)
+        res.append(scene.root_stiffness * a - ya[4])          # k_s alpha = m(0) . e_Y (Eq. 3)
     return np.array(res)
 
 
@@ -78,20 +114,17 @@ class BVPResult:
 
 
 def _straight(scene: Scene, s: np.ndarray) -> np.ndarray:
-    y = np.zeros((16, s.size))
-    psi = math.radians(scene.psi0)
-    y[2] = scene.weight * (1 - s)
-    y[6], y[7], y[11], y[14], y[15] = math.cos(psi), math.sin(psi), 1.0, s, s
+    y = np.zeros((14, s.size))
+    y[2] = scene.weight * (1 - s)                 # n = W (1 - s) e_Z: tension from the weight
+    y[6:10] = _root_quaternion(0.0, math.radians(scene.psi0))[:, None]
+    y[12], y[13] = s, s
     return y
 
 
 def solve_bvp_scene(scene: Scene, guess: BVPResult | None = None, *, tol: float = 1e-8,
                     max_nodes: int = 100_000) -> BVPResult:
     """Solve one scene with scipy's solve_bvp, from ``guess`` or the straight rod."""
-    try:
-        from scipy.integrate import solve_bvp
-    except ImportError:  # pragma: no cover - scipy is a test dependency
-        raise InputError("rodnlp.reference needs scipy: pip install 'rodnlp[test]'") from None
+    from scipy.integrate import solve_bvp
     spring = not scene.rigid_root
     if guess is None:
         s = np.linspace(0.0, 1.0, 21)
@@ -105,13 +138,13 @@ def solve_bvp_scene(scene: Scene, guess: BVPResult | None = None, *, tol: float 
                     s, y0, p=p0, tol=tol, max_nodes=max_nodes)
     if sol.status != 0:
         raise SolveError(f"solve_bvp failed at C_Y = {scene.cauchy:g}: {sol.message}",
-                         stage="solve_bvp", scene=scene)
+                         stage=Stage.REFERENCE, scene=scene)
     y0, y1 = sol.y[:, 0], sol.y[:, -1]
     a = float(sol.p[0]) if spring else 0.0
-    c23 = y0[9] * y0[7] - y0[10] * y0[6]
-    mz = y0[3] / scene.lam * y0[8] + y0[4] * c23 + y0[5] / scene.eta * y0[11]
-    return BVPResult(R=float(y1[15]), x_tip=float(y1[12]), y_tip=float(y1[13]), z_tip=float(y1[14]),
-                     root_torque=float(mz), root_twist=float(y0[5]), alpha_s=a,
+    R0 = _rotation(y0[6:10, None])
+    tau0 = _curvatures(y0[3:6, None], R0, scene)[2, 0]
+    return BVPResult(R=float(y1[13]), x_tip=float(y1[10]), y_tip=float(y1[11]), z_tip=float(y1[12]),
+                     root_torque=float(y0[5]), root_twist=float(tau0), alpha_s=a,
                      nodes=int(sol.x.size), sol=sol)
 
 

@@ -1,4 +1,5 @@
-"""Sensitivity reports: readable tables, CSV, Markdown and figures (used by the CLI)."""
+"""The reporting layer: every file a command writes (CSV, JSON, Markdown, PNG) and the
+text it prints.  The CLI only parses arguments, calls the public API and these."""
 
 from __future__ import annotations
 
@@ -11,9 +12,11 @@ import pandas as pd
 
 from .scene import Scene, Specimen
 from .sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
-from .solvers import Equilibrium
+from .equilibrium import Equilibrium
 
-__all__ = ["sensitivity_report", "sensitivity_sweep_report"]
+__all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
+           "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
+           "collect_report"]
 
 _FMT = "{: .4g}".format
 
@@ -131,3 +134,111 @@ def _plot(df: pd.DataFrame, specimen: Specimen | None, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+# ---------------------------------------------------------------------------
+# Files and printed summaries of the other commands (the CLI only parses and prints)
+# ---------------------------------------------------------------------------
+def _num(v) -> str:
+    return f"{v:.6g}"
+
+
+def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
+    """The printed summary of one equilibrium (SI figures too for a specimen)."""
+    text = eq.summary()
+    if specimen is not None:
+        U = specimen.speed(eq.scene.cauchy)
+        text += (f"\n  specimen {specimen.name} at U = {U:.4g} m/s: drag {specimen.drag(eq.R, U):.6g} N, "
+                 f"root torque {specimen.torque(eq.root_torque):.6g} N m, tip "
+                 f"({specimen.length_mm(eq.x_tip):.3f}, {specimen.length_mm(eq.y_tip):.3f}, "
+                 f"{specimen.length_mm(eq.z_tip):.3f}) mm")
+    return text
+
+
+def write_profile(eq: Equilibrium, path: str) -> str:
+    """Write the profile along s (:meth:`Equilibrium.profile`) to a CSV; returns a line to print."""
+    eq.profile().to_csv(path, index=False)
+    return f"profile written to {path}"
+
+
+def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
+    """About ten rows of a sweep, its size, time and largest error estimate."""
+    dim = "U" in df
+    cols = ["U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"] if dim else []
+    show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols]
+    step = max(1, len(df) // 10)
+    lines = [show.iloc[list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])]
+             .to_string(index=False, float_format=_num)]
+    err = df.filter(like="err_").to_numpy()
+    est = f", largest estimated error {np.nanmax(err):.1e}" if err.size else ""
+    lines.append(f"{len(df)} points in {seconds:.2f} s (model {df['model'][0]}{est})")
+    if out:
+        lines.append(f"table written to {out}")
+    return "\n".join(lines)
+
+
+def write_sweep_plot(df: pd.DataFrame, path: str, title: str) -> str:
+    from .plots import plot_sweep
+    plot_sweep(df, path, title=title)
+    return f"figure written to {path}"
+
+
+def design_report(res, outdir: str, seconds: float) -> str:
+    """Write design.json, equilibria.csv, constraints.csv and bounds.csv; return the summary."""
+    import json
+    os.makedirs(outdir, exist_ok=True)
+    rows = []
+    for i, eq in enumerate(res.equilibria):
+        r = eq.row()
+        r["point"] = i
+        rows.append(r)
+    pd.DataFrame(rows).to_csv(os.path.join(outdir, "equilibria.csv"), index=False)
+    res.constraints.to_csv(os.path.join(outdir, "constraints.csv"), index=False)
+    res.bounds.to_csv(os.path.join(outdir, "bounds.csv"), index=False)
+    stats = {k: (str(v) if k == "status" else v) for k, v in res.stats.items()}
+    with open(os.path.join(outdir, "design.json"), "w") as fh:
+        json.dump({"design": res.design, "objective": res.objective, "stats": stats}, fh, indent=2)
+    return (res.summary() + f"\ndone in {seconds:.1f} s; written design.json, equilibria.csv, "
+            f"constraints.csv, bounds.csv to {outdir}")
+
+
+def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, seconds: float) -> str:
+    """Write branches.csv, special_points.csv and bifurcation.png of a bifurcation diagram."""
+    from .plots import plot_bifurcation
+    os.makedirs(outdir, exist_ok=True)
+    br, sp = diagram.table(), diagram.special_table()
+    if specimen is not None:
+        br["U"] = [specimen.speed(c) for c in br.cauchy]
+        sp["U"] = [specimen.speed(c) for c in sp.cauchy]
+    br.to_csv(os.path.join(outdir, "branches.csv"), index=False)
+    sp.to_csv(os.path.join(outdir, "special_points.csv"), index=False)
+    plot_bifurcation(br, sp, os.path.join(outdir, "bifurcation.png"), specimen=specimen, title=title)
+    lines = [sp.to_string(index=False, float_format=lambda v: f"{v:.8g}") if len(sp) else "no branch point"]
+    for k, g in br.groupby("branch"):
+        last = g.iloc[-1]
+        lines.append(f"branch {k}: {len(g)} points, ends at C_Y = {last.cauchy:.6g}: R = {last.R:.6g}, "
+                     f"y_tip = {last.y_tip:.6g}")
+    lines.append(f"done in {seconds:.1f} s; written branches.csv, special_points.csv, "
+                 f"bifurcation.png to {outdir}")
+    return "\n".join(lines)
+
+
+def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: float) -> str:
+    """Write critical.csv and critical.png of a critical map."""
+    from .plots import plot_critical
+    os.makedirs(outdir, exist_ok=True)
+    m.to_csv(os.path.join(outdir, "critical.csv"), index=False)
+    plot_critical(m, os.path.join(outdir, "critical.png"), cauchy_max)
+    table = m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=_num)
+    return (table + f"\ndone in {seconds:.1f} s; NaN = no branch point below C_Y = {cauchy_max:g}; "
+            f"written critical.csv, critical.png to {outdir}")
+
+
+def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
+    """Write the joined table of a study folder (default ``folder/study.csv``)."""
+    path = out or os.path.join(folder, "study.csv")
+    df.to_csv(path, index=False)
+    fdir = os.path.join(folder, "failed")
+    nf = len(os.listdir(fdir)) if os.path.isdir(fdir) else 0
+    return (f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
+            + (f"; {nf} failed task(s) in {folder}/failed/" if nf else ""))

@@ -16,11 +16,12 @@ import time
 import numpy as np
 import pandas as pd
 
-from .continuation import sweep
+from .bifurcation import bifurcation_diagram
+from .numerics import golden_section
 from .plots import plt
 from .scene import Scene, specimen
 from .sensitivity import equivalent, loglog_vogel, sensitivities, torsion_length
-from .solvers import solve
+from .solvers import solve, sweep
 
 __all__ = ["reproduce"]
 
@@ -40,10 +41,10 @@ def _say(msg: str) -> None:
 
 def _r3_branches_90() -> pd.DataFrame:
     """R3 at psi0 = 90: the symmetric branch and the two asymmetric ones (rodnlp branch)."""
-    from .bifurcation import bifurcation_diagram
     r3 = specimen("R3")
-    br, sp = bifurcation_diagram(r3.scene(cauchy=r3.cauchy(5.0), psi0=90.0), r3.cauchy(5.0),
-                                 max(1000.0, r3.cauchy(65.0)), 80)
+    diagram = bifurcation_diagram(r3.scene(cauchy=r3.cauchy(5.0), psi0=90.0), r3.cauchy(5.0),
+                                  max(1000.0, r3.cauchy(65.0)), 80)
+    br, sp = diagram.table(), diagram.special_table()
     br["U"] = [r3.speed(c) for c in br.cauchy]
     br["drag_N"] = [r3.drag(R, u) for R, u in zip(br.R, br.U)]
     br["torque_Nm"] = [r3.torque(t) for t in br.root_torque]
@@ -249,20 +250,7 @@ def _pitchfork() -> tuple[float, float]:
         eq = solve(r3.scene(cauchy=c, psi0=90.0), guess=eq, **FAST)
         return sensitivities(eq, table=False).rcond
 
-    g = (math.sqrt(5) - 1) / 2
-    a, b = lo, hi
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = rc(c), rc(d)
-    while b - a > 1e-6:
-        if fc < fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = rc(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = rc(d)
-    cy = 0.5 * (a + b)
+    cy = golden_section(rc, lo, hi, tol=1e-6)
     return cy, r3.speed(cy)
 
 

@@ -24,13 +24,13 @@ G_ACCEL = 9.81
 def _real(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise InputError naming ``name``."""
     if isinstance(value, bool):
-        raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.")
+        raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.", argument=name)
     try:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise InputError(f"`{name}` must be a real number, got {value!r}.") from None
+        raise InputError(f"`{name}` must be a real number, got {value!r}.", argument=name) from None
     if math.isnan(out):
-        raise InputError(f"`{name}` must be a number, got NaN.")
+        raise InputError(f"`{name}` must be a number, got NaN.", argument=name)
     return out
 
 
@@ -40,7 +40,7 @@ def _check(name: str, value: object, *, lo: float | None = None, hi: float | Non
     """Validate one real argument against an interval; return it as a float."""
     v = _real(name, value)
     if finite and math.isinf(v):
-        raise InputError(f"`{name}` must be finite, got {v!r}.")
+        raise InputError(f"`{name}` must be finite, got {v!r}.", argument=name)
     bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
     bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
     if bad_lo or bad_hi:
@@ -49,7 +49,7 @@ def _check(name: str, value: object, *, lo: float | None = None, hi: float | Non
         lo_s = "-inf" if lo is None else f"{lo:g}"
         hi_s = "inf" if hi is None else f"{hi:g}"
         extra = f" ({what})" if what else ""
-        raise InputError(f"`{name}` must lie in {left}{lo_s}, {hi_s}{right}{extra}, got {v!r}.")
+        raise InputError(f"`{name}` must lie in {left}{lo_s}, {hi_s}{right}{extra}, got {v!r}.", argument=name)
     return v
 
 
@@ -93,7 +93,7 @@ class Scene:
         ks = _real("root_stiffness", self.root_stiffness)
         if not ks > 0.0:
             raise InputError("`root_stiffness` must be > 0 (k_s L/(EI)_y; use math.inf for a rigid "
-                             f"clamp), got {ks!r}.")
+                             f"clamp), got {ks!r}.", argument='root_stiffness')
         set_(self, "root_stiffness", ks)
 
     @property
@@ -158,7 +158,7 @@ class Specimen:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise InputError(f"`name` must be a non-empty string, got {self.name!r}.")
+            raise InputError(f"`name` must be a non-empty string, got {self.name!r}.", argument='name')
         set_ = object.__setattr__
         for fname in ("L", "d", "EI_y", "eta", "rho", "C_D", "g"):
             set_(self, fname, _check(fname, getattr(self, fname), lo=0.0, lo_open=True))
@@ -167,7 +167,7 @@ class Specimen:
         set_(self, "mass", _check("mass", self.mass, lo=0.0))
         ks = _real("root_stiffness", self.root_stiffness)
         if not ks > 0.0:
-            raise InputError(f"`root_stiffness` must be > 0 N m/rad (math.inf: rigid clamp), got {ks!r}.")
+            raise InputError(f"`root_stiffness` must be > 0 N m/rad (math.inf: rigid clamp), got {ks!r}.", argument='root_stiffness')
         set_(self, "root_stiffness", ks)
 
     # -- derived rigidities -------------------------------------------------
@@ -205,7 +205,7 @@ class Specimen:
     def scene(self, U: float | None = None, psi0: float = 0.0, *, cauchy: float | None = None) -> Scene:
         """The dimensionless scene of this specimen at speed ``U`` (or at ``cauchy``)."""
         if (U is None) == (cauchy is None):
-            raise InputError("give exactly one of `U` (m/s) and `cauchy`.")
+            raise InputError("give exactly one of `U` (m/s) and `cauchy`.", argument="U")
         cy = self.cauchy(U) if U is not None else _check("cauchy", cauchy, lo=0.0)
         ks = self.root_stiffness * self.L / self.EI_y
         return Scene(cauchy=cy, lam=self.lam, eta=self.eta, weight=self.weight,
@@ -238,6 +238,6 @@ def specimen(name: str, **changes: float) -> Specimen:
     key = str(name).strip().upper()
     if key not in SPECIMENS:
         raise InputError(f"unknown specimen {name!r}; built-in specimens are "
-                         f"{', '.join(sorted(SPECIMENS))}.")
+                         f"{', '.join(sorted(SPECIMENS))}.", argument="name")
     sp = SPECIMENS[key]
     return dataclasses.replace(sp, **changes) if changes else sp

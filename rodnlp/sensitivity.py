@@ -17,21 +17,22 @@ to a specimen's physical inputs, and a condition estimate that flags singular po
 
 from __future__ import annotations
 
-import functools
 import math
+from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 import pandas as pd
 
-from . import model as M
-from .collocation import OUTPUTS, Transcription, param_vector, transcription
+from .collocation import OUTPUTS, param_vector
+from .core import lift, param_jacobians
+from .equilibrium import Equilibrium
 from .errors import InputError
+from .newton import condensed_newton
 from .scene import Scene, Specimen
-from .solvers import Equilibrium, solve_w, to_variant
+from .solvers import sweep
 
-__all__ = ["sensitivities", "Sensitivity", "equivalent", "SCENE_INPUTS", "SPECIMEN_INPUTS",
-           "SINGULAR_RCOND"]
+__all__ = ["sensitivities", "sensitivity_sweep", "Sensitivity", "equivalent", "torsion_length",
+           "loglog_vogel", "SCENE_INPUTS", "SPECIMEN_INPUTS", "SINGULAR_RCOND"]
 
 SCENE_INPUTS = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
 """Dimensionless inputs (psi0 in degrees, root_stiffness = k_s L/(EI)_y)."""
@@ -45,33 +46,19 @@ reported as singular (fold or branch point) and its derivatives are withheld (Na
 Calibration: regular points of R3 have rcond 1e-5 to 3e-3; at psi0 = 90 it falls
 linearly to zero at the pitchfork (C_Y = 32.55), below 1e-7 within about 0.02 of it."""
 
-
-# ---------------------------------------------------------------------------
-# Jacobians of the transcription, built once per transcription
-# ---------------------------------------------------------------------------
-@functools.lru_cache(maxsize=32)
-def _jacobians(tr: Transcription):
-    from .newton import FastFunction
-    w, p = tr._w, tr._p
-    y = tr.outputs(w, p)
-    f = ca.Function("sens_jac", [w, p], [ca.jacobian(tr._g, p), ca.jacobian(y, w),
-                                         ca.jacobian(y, p)])
-    return FastFunction(f)
-
-
-def sensitivity_variant(v: M.Variant) -> M.Variant:
-    return M.Variant(spatial=True, weight=True, spring=v.spring, positions=v.positions)
-
-
-def lift(eq: Equilibrium) -> tuple[Transcription, np.ndarray]:
-    """The solution on the 3-D model with weight terms (same mesh), re-solved there."""
-    target = sensitivity_variant(eq.variant)
-    if eq.variant == target:
-        return eq.transcription, eq.w
-    dst = transcription(target, eq.disc)
-    w0 = to_variant(eq.transcription, eq.w, dst)
-    w, _ = solve_w(dst, eq.scene, w0, "auto")
-    return dst, w
+# d ln(scene parameter) / d ln(physical input), rows SCENE_INPUTS[:4] + root_stiffness
+_DLN = {
+    "cauchy": {"U": 2, "L": 3, "d": 1, "EI_y": -1, "rho": 1, "C_D": 1},
+    "lam": {"EI_y": 1, "EI_x": -1},
+    "eta": {"EI_y": 1, "GJ": -1},
+    "weight": {"mass": 1, "L": 2, "EI_y": -1},
+    "root_stiffness": {"L": 1, "EI_y": -1},
+}
+# explicit d ln(SI output) / d ln(physical input) of the conversions: drag = R rho C_D d L U^2 / 2,
+# torque = t EI_y / L, tips = tip L 1e3
+_EXPLICIT = {"drag_N": {"rho": 1, "C_D": 1, "d": 1, "L": 1, "U": 2},
+             "torque_Nm": {"EI_y": 1, "L": -1},
+             "x_tip_mm": {"L": 1}, "y_tip_mm": {"L": 1}, "z_tip_mm": {"L": 1}}
 
 
 def equivalent(scene: Scene) -> dict:
@@ -94,78 +81,53 @@ def torsion_length(scene: Scene, root_torque: float) -> float:
     return psi / (scene.eta * t) if t > 0 else math.inf
 
 
+@dataclass(frozen=True, eq=False)
 class Sensitivity:
     """Derivatives of every output with respect to every input at one equilibrium.
 
     Attributes
     ----------
     eq : Equilibrium
-    values : dict
-        Output values (dimensionless; SI ones too for a specimen).
     jacobian : DataFrame
-        d(output)/d(input), outputs as rows (OUTPUTS), inputs as columns (SCENE_INPUTS).
+        d(output)/d(input), outputs as rows (OUTPUTS), inputs as columns (SCENE_INPUTS);
+        NaN at a singular point.
     rcond : float
         Reciprocal condition estimate (1-norm) of the condensed collocation Jacobian.
     singular : bool
-        rcond < SINGULAR_RCOND: a fold or branch point; the derivatives are not meaningful.
+        rcond < SINGULAR_RCOND: a fold or branch point; the derivatives are withheld.
+    vogel : float
+        The exact local Vogel exponent 2 d ln R / d ln C_Y (NaN at a singular point).
+    values : dict
+        Output values (dimensionless; SI ones too for a specimen).
+    specimen : Specimen or None
+    log_derivatives : DataFrame or None
+        For a specimen: d(output) / d ln(physical input), SI outputs included.
+    inputs_physical : dict
+        For a specimen: the physical inputs' values.
+    unstable : bool or None
+        True when the equilibrium is known to be unstable (a statically unstable branch:
+        its derivatives describe an equilibrium a real rod would leave).
     """
 
-    def __init__(self, eq: Equilibrium, jac: np.ndarray, rcond: float,
-                 specimen: Specimen | None = None) -> None:
-        self.eq, self.rcond, self.specimen = eq, rcond, specimen
-        self.singular = bool(rcond < SINGULAR_RCOND)
-        self.values = dict(eq.values)
-        self.jacobian = pd.DataFrame(jac, index=list(OUTPUTS), columns=list(SCENE_INPUTS))
-        self.vogel = 2.0 * eq.scene.cauchy / eq.R * jac[0, 0] if eq.R > 0 else math.nan
-        if specimen is not None:
-            self._chain_rule(specimen)
+    eq: Equilibrium
+    jacobian: pd.DataFrame
+    rcond: float
+    singular: bool
+    vogel: float
+    values: dict
+    specimen: Specimen | None = None
+    log_derivatives: pd.DataFrame | None = field(default=None, repr=False)
+    inputs_physical: dict = field(default_factory=dict)
+    unstable: bool | None = None
 
-    # -- specimen inputs ----------------------------------------------------
-    def _chain_rule(self, sp: Specimen) -> None:
-        sc, J = self.eq.scene, self.jacobian
-        U = sp.speed(sc.cauchy)
-        # d ln(scene parameter) / d ln(physical input)
-        dln = {
-            "cauchy": {"U": 2, "L": 3, "d": 1, "EI_y": -1, "rho": 1, "C_D": 1},
-            "lam": {"EI_y": 1, "EI_x": -1},
-            "eta": {"EI_y": 1, "GJ": -1},
-            "weight": {"mass": 1, "L": 2, "EI_y": -1},
-            "root_stiffness": {"L": 1, "EI_y": -1},
-        }
-        phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "EI_x": sp.EI_x, "GJ": sp.GJ,
-                "mass": sp.mass, "rho": sp.rho, "C_D": sp.C_D, "psi0": sc.psi0}
-        scene_val = {"cauchy": sc.cauchy, "lam": sc.lam, "eta": sc.eta, "weight": sc.weight,
-                     "root_stiffness": sc.root_stiffness}
-        # d y / d ln x = sum_q (dy/dq) q (d ln q / d ln x)
-        dy_dlnx = {}
-        for out in OUTPUTS:
-            row = {}
-            for x in SPECIMEN_INPUTS:
-                if x == "psi0":
-                    row[x] = J.loc[out, "psi0"] * sc.psi0
-                    continue
-                tot = 0.0
-                for q, m in dln.items():
-                    if x in m and not (q == "root_stiffness" and math.isinf(scene_val[q])):
-                        tot += J.loc[out, q] * scene_val[q] * m[x]
-                row[x] = tot
-            dy_dlnx[out] = row
-        # SI outputs: drag = R rho C_D d L U^2 / 2, torque = t EI_y / L, tips = tip L 1e3
-        explicit = {"drag_N": {"rho": 1, "C_D": 1, "d": 1, "L": 1, "U": 2},
-                    "torque_Nm": {"EI_y": 1, "L": -1},
-                    "x_tip_mm": {"L": 1}, "y_tip_mm": {"L": 1}, "z_tip_mm": {"L": 1}}
-        factor = {"drag_N": sp.drag_scale * U ** 2, "torque_Nm": sp.EI_y / sp.L,
-                  "x_tip_mm": sp.L * 1e3, "y_tip_mm": sp.L * 1e3, "z_tip_mm": sp.L * 1e3}
-        for si, base in SI_OUTPUTS.items():
-            val = self.values[base] * factor[si]
-            self.values[si] = val
-            dy_dlnx[si] = {x: factor[si] * dy_dlnx[base][x] + val * explicit[si].get(x, 0.0)
-                           for x in SPECIMEN_INPUTS}
-        self.physical = pd.DataFrame(
-            {x: {o: (dy_dlnx[o][x] / phys[x] if phys[x] != 0 else math.nan) for o in dy_dlnx}
-             for x in SPECIMEN_INPUTS})
-        self._dlnx = pd.DataFrame(dy_dlnx).T[list(SPECIMEN_INPUTS)]
-        self.inputs_physical = phys
+    @property
+    def physical(self) -> pd.DataFrame | None:
+        """For a specimen: d(output) / d(physical input), outputs as rows."""
+        if self.log_derivatives is None:
+            return None
+        phys = self.inputs_physical
+        return pd.DataFrame({x: self.log_derivatives[x] / phys[x] if phys[x] != 0 else math.nan
+                             for x in SPECIMEN_INPUTS})
 
     # -- tables -------------------------------------------------------------
     def table(self) -> pd.DataFrame:
@@ -182,24 +144,51 @@ class Sensitivity:
             for out in (o for o in OUTPUTS if o not in skip):
                 v = self.values[out]
                 for x in SCENE_INPUTS:
-                    d = float(self.jacobian.loc[out, x])
+                    d = float(self.jacobian.at[out, x])
                     xv = sc[x]
                     el = d * xv / v if (v != 0 and xv != 0 and math.isfinite(xv)) else math.nan
                     rows.append(dict(output=out, input=x, value=v, input_value=xv,
                                      derivative=d, elasticity=el))
         else:
-            for out in (o for o in self._dlnx.index if o not in skip):
+            dl = self.log_derivatives
+            for out in (o for o in dl.index if o not in skip):
                 v = self.values[out]
                 for x in SPECIMEN_INPUTS:
                     xv = self.inputs_physical[x]
-                    dl = float(self._dlnx.loc[out, x])
-                    d = dl / xv if xv != 0 else math.nan
-                    el = dl / v if v != 0 and xv != 0 else math.nan
+                    g = float(dl.at[out, x])
+                    d = g / xv if xv != 0 else math.nan
+                    el = g / v if v != 0 and xv != 0 else math.nan
                     rows.append(dict(output=out, input=x, value=v, input_value=xv,
                                      derivative=d, elasticity=el))
         df = pd.DataFrame(rows)
-        df.attrs.update(rcond=self.rcond, singular=self.singular, vogel=self.vogel)
+        df.attrs.update(rcond=self.rcond, singular=self.singular, vogel=self.vogel,
+                        unstable=self.unstable)
         return df
+
+
+def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.DataFrame, dict, dict]:
+    """d(output)/d ln(physical input) for the dimensionless and SI outputs, by the chain rule
+    through the scene parameters: d y / d ln x = sum_q (dy/dq) q (d ln q / d ln x)."""
+    sc = eq.scene
+    U = sp.speed(sc.cauchy)
+    phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "EI_x": sp.EI_x, "GJ": sp.GJ,
+            "mass": sp.mass, "rho": sp.rho, "C_D": sp.C_D, "psi0": sc.psi0}
+    qs = [q for q in _DLN if not (q == "root_stiffness" and sc.rigid_root)]
+    D = np.array([[_DLN[q].get(x, 0.0) for x in SPECIMEN_INPUTS] for q in qs])      # (nq, 10)
+    qv = np.array([getattr(sc, q) for q in qs])
+    cols = [SCENE_INPUTS.index(q) for q in qs]
+    dl = (jac[:, cols] * qv[None, :]) @ D                                         # (7, 10)
+    dl[:, SPECIMEN_INPUTS.index("psi0")] = jac[:, SCENE_INPUTS.index("psi0")] * sc.psi0
+    values = dict(eq.values)
+    factor = {"drag_N": sp.drag_scale * U ** 2, "torque_Nm": sp.EI_y / sp.L,
+              "x_tip_mm": sp.L * 1e3, "y_tip_mm": sp.L * 1e3, "z_tip_mm": sp.L * 1e3}
+    rows = {o: dl[i] for i, o in enumerate(OUTPUTS)}
+    for si, base in SI_OUTPUTS.items():
+        val = values[base] * factor[si]
+        values[si] = val
+        expl = np.array([_EXPLICIT[si].get(x, 0.0) for x in SPECIMEN_INPUTS])
+        rows[si] = factor[si] * rows[base] + val * expl
+    return pd.DataFrame(rows, index=list(SPECIMEN_INPUTS)).T, values, phys
 
 
 def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
@@ -215,7 +204,7 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
         GJ, mass, rho, C_D, psi0) and add the SI outputs (drag_N, torque_Nm, *_tip_mm).
     table : bool
         Return the tidy DataFrame (columns output, input, value, input_value, derivative,
-        elasticity; ``attrs`` carry rcond, singular, vogel); False returns the
+        elasticity; ``attrs`` carry rcond, singular, vogel, unstable); False returns the
         :class:`Sensitivity` object.
 
     Notes
@@ -234,23 +223,31 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     0.125
     """
     if not isinstance(eq, Equilibrium):
-        raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.")
+        raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.",
+                         argument="eq")
     if specimen is not None and not isinstance(specimen, Specimen):
-        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.")
+        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
+                         argument="specimen")
     tr, w = lift(eq)
     p = param_vector(eq.scene)
-    Gp, yw, yp = (a.T.copy() for a in _jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)
-    dwdp, rcond = tr.newton().solve_linear(w, p, -Gp, rcond=True)
-    jac = yp + yw @ dwdp                                      # (7, 6) wrt PARAMS
-    jac[:, 4] *= math.pi / 180.0                              # per degree of psi0
+    Gp, yw, yp = (a.T.copy() for a in param_jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)
+    sol = condensed_newton(tr).solve_linear(w, p, -Gp, rcond=True)
+    jac = yp + yw @ sol.x                                       # (7, 6) wrt PARAMS
+    jac[:, 4] *= math.pi / 180.0                                # per degree of psi0
     c = p[5]
-    jac[:, 5] = -c * c * jac[:, 5]                            # d/dk_s = -c^2 d/dc
-    s = Sensitivity(eq, jac, rcond, specimen)
-    if s.singular:
-        s.jacobian.loc[:, :] = math.nan
-        s.vogel = math.nan
-        if specimen is not None:
-            s._dlnx.loc[:, :] = math.nan
+    jac[:, 5] = -c * c * jac[:, 5]                              # d/dk_s = -c^2 d/dc
+    singular = bool(sol.rcond < SINGULAR_RCOND)
+    if singular:
+        jac[:, :] = math.nan
+    vogel = 2.0 * eq.scene.cauchy / eq.R * jac[0, 0] if eq.R > 0 else math.nan
+    unstable = eq.stats.get("stable")
+    unstable = None if unstable is None else not unstable
+    if specimen is not None:
+        dl, values, phys = _chain_rule(eq, jac, specimen)
+    else:
+        dl, values, phys = None, dict(eq.values), {}
+    s = Sensitivity(eq, pd.DataFrame(jac, index=list(OUTPUTS), columns=list(SCENE_INPUTS)),
+                    float(sol.rcond), singular, vogel, values, specimen, dl, phys, unstable)
     return s.table() if table else s
 
 
@@ -277,7 +274,6 @@ def sensitivity_sweep(target, cauchy=None, *, speed=None, psi0=None, **kwargs) -
     ``EI_eq_ratio``, ``cauchy_eq`` (C_Y*, Eq. 41), ``torsion_length`` (Eq. 42), ``rcond``
     and ``singular``.  For a Specimen the inputs are the physical ones.
     """
-    from .continuation import sweep
     spec = target if isinstance(target, Specimen) else None
     extra: list[dict] = []
     user_cb = kwargs.pop("callback", None)

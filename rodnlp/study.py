@@ -71,7 +71,7 @@ class Study:
 
 
 def _bad(path: str, key: str, msg: str) -> InputError:
-    return InputError(f"{path}: `{key}`: {msg}")
+    return InputError(f"{path}: `{key}`: {msg}", argument=key)
 
 
 def _numbers(path, key, v, *, nonempty=True) -> list[float]:
@@ -145,8 +145,7 @@ def load_study(path: str) -> Study:
             try:
                 Scene(cauchy=1.0, **fields)
             except InputError as e:
-                key = re.search(r"`(\w+)`", str(e))
-                raise _bad(path, f"grid.{key.group(1) if key else 'grid'}", str(e)) from None
+                raise _bad(path, f"grid.{e.argument or 'grid'}", str(e)) from None
             tasks.append(fields)
     if kind == "speed" and "specimens" not in grid:
         raise _bad(path, "sweep.speed", "a speed sweep needs grid.specimens.")
@@ -182,7 +181,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
 
     Never raises for a solver failure: the error is written to ``failed/`` and returned.
     """
-    from .continuation import sweep
+    from .solvers import sweep
     t0 = time.process_time()
     part = os.path.join(outdir, "parts", f"task_{task_id}.csv")
     failed = os.path.join(outdir, "failed", f"task_{task_id}.json")

@@ -18,9 +18,10 @@ from _timing import cpu  # studies/ is the script folder
 def run(repeats: int) -> None:
     sc = rodnlp.specimen("R3").scene(cauchy=0.1, psi0=90.0)
     bifurcation_diagram(sc, 0.1, 1000.0, 20)          # build the solvers once
-    t, (br, sp) = cpu(lambda: bifurcation_diagram(sc, 0.1, 1000.0, 80), repeats)
+    t, diagram = cpu(lambda: bifurcation_diagram(sc, 0.1, 1000.0, 80), repeats)
+    br, sp = diagram.table(), diagram.special_table()
     fine = rodnlp.Discretisation(7, 64, 3.0)
-    _, sp_fine = bifurcation_diagram(sc, 0.1, 1000.0, 80, disc=fine)
+    sp_fine = bifurcation_diagram(sc, 0.1, 1000.0, 80, disc=fine).special_table()
     r3 = rodnlp.specimen("R3")
     print(f"R3 psi0 = 90, C_Y 0.1-1000: {len(br)} points on {br.branch.nunique()} branches, "
           f"{len(sp)} branch points, {t:.2f} s CPU (median of {repeats})")

@@ -22,6 +22,7 @@ import rodnlp
 from _timing import cpu  # studies/ is the script folder
 from rodnlp.collocation import transcription
 from rodnlp.model import variant_for
+from rodnlp.newton import condensed_newton
 from rodnlp.reference import sweep_bvp
 
 KEYS = ("R", "x_tip", "y_tip", "z_tip")
@@ -45,11 +46,12 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
     ref = rodnlp.sweep(sc, cauchy=cs, disc=ref_disc, error_estimate=False, tol=None)
 
     # build time of the default solvers (not part of the per-point time)
-    rodnlp.collocation._build.cache_clear()
+    transcription.cache_clear()
+    condensed_newton.cache_clear()
     t0 = time.process_time()
     for disc in (rodnlp.Discretisation(), rodnlp.Discretisation().refined()):
         tr = transcription(variant_for(sc), disc)
-        tr.newton()
+        condensed_newton(tr)
     build = time.process_time() - t0
 
     rows = []

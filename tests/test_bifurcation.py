@@ -13,7 +13,8 @@ from conftest import R3
 
 @pytest.fixture(scope="module")
 def r3_90():
-    return bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80)
+    d = bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80)
+    return d.table(), d.special_table()
 
 
 def test_r3_pitchfork_and_higher_branch_points(r3_90):
@@ -31,9 +32,9 @@ def test_r3_pitchfork_and_higher_branch_points(r3_90):
 
 def test_reversed_branch_finds_the_same_point(r3_90):
     _, sp = r3_90
-    _, _, back = branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(60.0, 10.0, 25))
+    back = branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(60.0, 10.0, 25)).special
     assert len(back) == 1
-    assert back[0]["cauchy"] == pytest.approx(sp.cauchy[0], rel=1e-8)
+    assert back[0].value == pytest.approx(sp.cauchy[0], rel=1e-8)
 
 
 def test_switching_gives_two_mirror_branches(r3_90):
@@ -54,8 +55,8 @@ def test_switching_gives_two_mirror_branches(r3_90):
 @pytest.mark.parametrize("scene", [dict(psi0=0.0, **R3), dict(psi0=90.0, lam=1.0, eta=1.2, weight=3.716)])
 def test_no_branch_point_when_planar(scene):
     """psi0 = 0 or lam = 1, solved with the full 3-D model: det J never changes sign."""
-    _, _, sp = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True)
-    assert sp == []
+    br = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True)
+    assert br.special == ()
 
 
 @pytest.mark.parametrize("eta", [1.0, 4.0])
@@ -63,9 +64,9 @@ def test_lateral_torsional_buckling_limit(eta):
     """W = 0, lam = 0.001: the pitchfork tends to the cantilever's lateral-torsional buckling
     under a uniform load at the centroid, C_Y,crit = 12.85 / sqrt(eta) (NOTES.md); measured
     0.19% and 0.11% above it (lam is not exactly 0)."""
-    _, _, sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
-                             np.geomspace(1.0, 30.0, 25))
-    assert sp[0]["cauchy"] == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
+    sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
+                       np.geomspace(1.0, 30.0, 25)).special
+    assert sp[0].value == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
 
 
 def test_arclength_passes_folds_and_finds_them_again():
@@ -75,19 +76,21 @@ def test_arclength_passes_folds_and_finds_them_again():
     again (golden-section location of the parameter's extremum, to 1e-8)."""
     from rodnlp.bifurcation import arclength
     sc = rodnlp.Scene(lam=0.01, eta=0.1, weight=0.0, psi0=85.0)
-    br, sp = arclength(sc, "cauchy", 10.0, 130.0)
+    branch = arclength(sc, "cauchy", 10.0, 130.0)
+    br, sp = branch.table, branch.special_table()
     folds = sp[sp.kind == "fold"].cauchy.to_numpy()
     assert len(folds) == 2 and folds[0] == pytest.approx(120.88296, rel=1e-6) and folds[1] < folds[0]
     assert br.cauchy.iloc[-1] >= 130.0
     last = br.iloc[-1]
-    _, back = arclength(sc, "cauchy", float(last.cauchy), 100.0, start_w=last._w, ds_first=1e-3)
+    back = arclength(sc, "cauchy", float(last.cauchy), 100.0, start_w=branch.states[-1],
+                     ds_first=1e-3).special_table()
     assert np.min(np.abs(back[back.kind == "fold"].cauchy.to_numpy() - folds[0])) < 1e-8 * folds[0]
 
 
 def test_arclength_locates_the_r3_pitchfork(r3_90):
     from rodnlp.bifurcation import arclength
     _, sp = r3_90
-    _, arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0)
+    arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0).special_table()
     assert list(arc.kind) == ["branch point"]
     assert arc.cauchy[0] == pytest.approx(sp.cauchy[0], rel=1e-8)
 
@@ -100,9 +103,9 @@ def test_critical_map_tracks_the_first_branch_point():
     m = critical_map([0.001, 0.2], etas, cauchy_max=100.0)
     assert (m[m.lam == 0.001].how.tolist()) == ["swept", "tracked", "tracked"]
     for r in m[m.how == "tracked"].itertuples():
-        _, _, sp = branch_points(rodnlp.Scene(lam=r.lam, eta=r.eta, weight=0.0, psi0=90.0),
-                                 np.geomspace(0.1, 100.0, 40))
-        assert r.cauchy_crit == pytest.approx(sp[0]["cauchy"], rel=1e-8)
+        sp = branch_points(rodnlp.Scene(lam=r.lam, eta=r.eta, weight=0.0, psi0=90.0),
+                           np.geomspace(0.1, 100.0, 40)).special
+        assert r.cauchy_crit == pytest.approx(sp[0].value, rel=1e-8)
     ltb = m[m.lam == 0.001]
     assert np.allclose(ltb.cauchy_crit * np.sqrt(ltb.eta) / 12.85, 1.0, atol=5e-3)
     assert math.isnan(m[(m.lam == 0.2) & (m.eta == 0.5)].cauchy_crit.iloc[0])   # none below 100
@@ -114,12 +117,12 @@ def test_branch_point_in_another_parameter():
     crossing is located to 1e-8 by bisection in ln eta and, at that eta, the C_Y location
     gives back C_Y = 20 to 1e-7."""
     from rodnlp.bifurcation import arclength
-    br, sp = arclength(rodnlp.Scene(cauchy=20.0, psi0=90.0, lam=0.21, weight=0.0), "eta", 0.3, 3.0,
-                       ds=0.1)
+    sp = arclength(rodnlp.Scene(cauchy=20.0, psi0=90.0, lam=0.21, weight=0.0), "eta", 0.3, 3.0,
+                   ds=0.1).special_table()
     assert list(sp.kind) == ["branch point"]
     r = sp.iloc[0]
     assert r.lo <= r.eta <= r.hi and (r.hi - r.lo) / r.eta < 1e-8
     # cross-check against the C_Y location at that eta
-    _, _, c = branch_points(rodnlp.Scene(psi0=90.0, lam=0.21, eta=float(r.eta), weight=0.0),
-                            np.geomspace(5.0, 60.0, 25))
-    assert c[0]["cauchy"] == pytest.approx(20.0, rel=1e-7)
+    c = branch_points(rodnlp.Scene(psi0=90.0, lam=0.21, eta=float(r.eta), weight=0.0),
+                      np.geomspace(5.0, 60.0, 25)).special
+    assert c[0].value == pytest.approx(20.0, rel=1e-7)

@@ -71,14 +71,15 @@ def test_condensed_newton_step_equals_full_newton_step():
     """One condensed step is the full-system Newton step: J dw = -G(w), J from CasADi."""
     import casadi as ca
     from rodnlp.collocation import param_vector
+    from rodnlp.newton import condensed_newton
     for scene in (dict(cauchy=60.0, psi0=40.0, **R3), dict(cauchy=20.0, psi0=30.0, lam=0.4, root_stiffness=1.5)):
         sc = rodnlp.Scene(**scene)
         eq = rodnlp.solve(sc, error_estimate=False)
         tr, p = eq.transcription, param_vector(sc)
         w = eq.w * (1 + 1e-3 * np.sin(np.arange(eq.w.size)))
-        J = ca.Function("J", [tr._w, tr._p], [ca.jacobian(tr._g, tr._w)])(w, p).full()
+        J = ca.Function("J", [tr.w_sym, tr.p_sym], [ca.jacobian(tr.g_sym, tr.w_sym)])(w, p).full()
         full = np.linalg.solve(J, -tr.G(w, p).full().ravel())
-        cond = tr.newton().step(w, p)
+        cond = condensed_newton(tr).step(w, p)
         assert np.abs(cond - full).max() < 1e-10 * np.abs(full).max()
 
 

@@ -1,0 +1,113 @@
+"""A small, safe expression language for design objectives and constraints.
+
+Constraints read like ``"z_tip >= 0.5"``, ``"abs(root_twist) <= 2"``, ``"z_tip[1] >= 0.6"``
+(only at operating point 1) or ``"1/lam - 1 <= 3"`` (on design variables).  The left side
+may use numbers, the allowed names, ``+ - * / **``, ``abs sqrt log exp`` and ``name[i]``;
+nothing else is evaluated (the text is parsed with :mod:`ast`, never ``eval``'d).  A
+compiled expression is a function ``f(env, i)`` where ``env(name, i)`` returns the value of
+a name at operating point ``i`` (CasADi symbols in the design NLP, numbers in tests).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .errors import InputError
+
+__all__ = ["Constraint", "parse_constraint", "compile_expression", "names_used"]
+
+_BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
+           ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b,
+           ast.Pow: lambda a, b: a ** b}
+_FUNCS = {"abs": ca.fabs, "sqrt": ca.sqrt, "log": ca.log, "exp": ca.exp}
+
+
+def compile_expression(text: str, names: set[str], what: str = "constraint") -> Callable:
+    """Parse ``text`` into a function ``f(env, i)``, allowing the given names, numbers,
+    + - * / **, abs/sqrt/log/exp and name[k] (the value at operating point k).
+
+    Raises InputError (argument ``constraints``) naming the text and what is wrong.
+    """
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise InputError(f"{what} {text!r} is not a valid expression.", argument="constraints") from None
+
+    def build(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and \
+                not isinstance(node.value, bool):
+            v = float(node.value)
+            return lambda env, i: v
+        if isinstance(node, ast.Name):
+            if node.id not in names:
+                raise InputError(f"{what} {text!r}: unknown name {node.id!r}; known: "
+                                 f"{', '.join(sorted(names))}.", argument="constraints")
+            return lambda env, i, n=node.id: env(n, i)
+        if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
+            idx = node.slice
+            if not (isinstance(idx, ast.Constant) and isinstance(idx.value, int)):
+                raise InputError(f"{what} {text!r}: an index must be a whole number.",
+                                 argument="constraints")
+            inner = build(node.value)
+            return lambda env, i, k=idx.value, f=inner: f(env, k)
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            a, b, op = build(node.left), build(node.right), _BINOPS[type(node.op)]
+            return lambda env, i: op(a(env, i), b(env, i))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            a = build(node.operand)
+            s = -1.0 if isinstance(node.op, ast.USub) else 1.0
+            return lambda env, i: s * a(env, i)
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and \
+                node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords:
+            a, fn = build(node.args[0]), _FUNCS[node.func.id]
+            return lambda env, i: fn(a(env, i))
+        raise InputError(f"{what} {text!r}: only numbers, names, + - * / **, and "
+                         "abs/sqrt/log/exp are allowed.", argument="constraints")
+
+    return build(tree.body)
+
+
+def names_used(text: str) -> tuple[set[str], set[int]]:
+    """The names an expression uses, and the operating-point indices it names."""
+    tree = ast.parse(text.strip(), mode="eval")
+    used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    idx = {n.slice.value for n in ast.walk(tree)
+           if isinstance(n, ast.Subscript) and isinstance(n.slice, ast.Constant)}
+    return used, idx
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A parsed constraint ``lhs <= bound`` or ``lhs >= bound``."""
+
+    text: str
+    lhs: str
+    sense: str
+    """``"<="`` or ``">="``."""
+    bound: float
+
+
+def parse_constraint(text: str) -> Constraint:
+    """Split ``"expr <= number"`` / ``"expr >= number"`` (the expression is compiled later,
+    against the names the problem knows)."""
+    if not isinstance(text, str):
+        raise InputError(f"each constraint must be a string like 'z_tip >= 0.5', got {text!r}.",
+                         argument="constraints")
+    for sense in ("<=", ">="):
+        if sense in text:
+            lhs, rhs = text.split(sense, 1)
+            try:
+                bound = float(rhs)
+            except ValueError:
+                raise InputError(f"constraint {text!r}: the right-hand side must be a number.",
+                                 argument="constraints") from None
+            if not math.isfinite(bound):
+                raise InputError(f"constraint {text!r}: the bound must be finite.", argument="constraints")
+            return Constraint(text.strip(), lhs.strip(), sense, bound)
+    raise InputError(f"constraint {text!r} must contain '<=' or '>=' (e.g. 'z_tip >= 0.5').",
+                     argument="constraints")
