@@ -36,7 +36,8 @@ import numpy as np
 import pandas as pd
 
 from .collocation import OUTPUTS, Transcription, param_vector
-from .core import (coordinate, det_sign, finer, g_and_dparam, parameter, resample, solve_from)
+from .core import (coordinate, corrector_method, det_sign, finer, g_and_dparam, parameter, resample,
+                   solve_from)
 from .errors import SolveError, Stage
 from .newton import condensed_newton
 from .numerics import bisect, golden_section
@@ -268,7 +269,7 @@ class Path:
             t = (x - lo.x) / (hi.x - lo.x)
             guess = lo.w + t * (hi.w - lo.w) if self._smooth(lo, hi) else lo.w
             try:
-                w, st = solve_from(self.tr, self.scene_at(x), guess, self.method)
+                w, st = solve_from(self.tr, self.scene_at(x), guess, corrector_method(self.tr, self.method))
             except SolveError:
                 return False
             pt = PathPoint(x, w, self.sign_at(w, x, st))
@@ -425,9 +426,10 @@ class Natural:
         """One step to the coordinate x; the accepted point and solver stats, or None."""
         prev = path.last
         sc = path.scene_at(x)
+        method = corrector_method(path.tr, path.method)
         for w0 in self.predict(path, x):
             try:
-                w, stats = solve_from(path.tr, sc, w0, path.method)
+                w, stats = solve_from(path.tr, sc, w0, method)
             except SolveError as e:
                 if e.stage == Stage.VERIFICATION:
                     raise

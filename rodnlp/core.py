@@ -28,7 +28,7 @@ from .errors import AccuracyWarning, InputError, SolveError, SolverStatus, Stage
 from .newton import FastFunction, condensed_newton
 from .scene import Scene
 
-__all__ = ["METHODS", "RESIDUAL_TOL", "ORTHO_TOL", "MAX_INTERVALS", "DEFAULT_TOL",
+__all__ = ["primary", "corrector_method", "METHODS", "RESIDUAL_TOL", "ORTHO_TOL", "MAX_INTERVALS", "DEFAULT_TOL",
            "check_method", "check_disc", "check_tol", "solve_from", "solve_verified", "finish",
            "finer", "straight_guess", "resample", "to_variant", "lift", "full_variant",
            "det_sign", "param_jacobians", "g_and_dparam", "CONTINUABLE"]
@@ -146,14 +146,23 @@ def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Atte
     return _Attempt(w if res <= RESIDUAL_TOL else None, method, it, status, res, sign)
 
 
+def primary(tr: Transcription) -> str:
+    """The first solver ``auto`` tries: the planar model has 4 states, where CasADi's sparse
+    LU beats the condensation overhead (2x in studies/speed_vs_error.py); the 3-D model is
+    2-3x faster condensed."""
+    return "newton" if tr.variant.spatial else "rootfinder"
+
+
+def corrector_method(tr: Transcription, method: str) -> str:
+    """The solver of a continuation corrector: ``auto`` without the IPOPT fallback.  From a
+    close predictor IPOPT rarely succeeds where Newton failed, and its 200 iterations made a
+    failed step 15x dearer; a failed step is halved instead."""
+    return primary(tr) if method == "auto" else method
+
+
 def _attempts(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> list[_Attempt]:
     """Try the method(s); the last attempt in the list is the one that counts."""
-    if method == "auto":
-        # the planar model has 4 states: there CasADi's sparse LU beats the condensation
-        # overhead (2x in studies/speed_vs_error.py); the 3-D model is 2-3x faster condensed
-        order = ("newton" if tr.variant.spatial else "rootfinder", "ipopt")
-    else:
-        order = (method,)
+    order = (primary(tr), "ipopt") if method == "auto" else (method,)
     tries = []
     for m in order:
         a = _run(tr, w0, p, m)

@@ -81,10 +81,14 @@ def test_solve_and_sweep_reject():
 
 def test_failed_solve_raises_with_advice():
     """A solve that cannot converge (C_Y = 1e5 straight from a nearly unloaded guess) raises
-    SolveError saying what failed (both solvers, with status) and what to try."""
+    SolveError saying what failed (both solvers, with status) and what to try.  A coarse mesh
+    keeps the failing IPOPT run (200 iterations) cheap: 0.3 s instead of 10 s."""
+    coarse = rodnlp.Discretisation(2, 4, 1.0)
     sc = rodnlp.Scene(cauchy=1e5, psi0=45.0, lam=0.01, eta=100.0)
-    far = rodnlp.solve(sc.replace(cauchy=0.01))
+    far = rodnlp.solve(sc.replace(cauchy=0.01), disc=coarse, tol=None)
     with pytest.raises(rodnlp.SolveError, match="did not converge at C_Y = 100000.*newton: "
                        "[a-z_]+ after.*ipopt: Maximum_Iterations_Exceeded.*Try a sweep") as info:
-        rodnlp.solve(sc, guess=far)
-    assert info.value.stage == "ipopt"
+        rodnlp.solve(sc, guess=far, disc=coarse, tol=None)
+    assert info.value.stage == rodnlp.Stage.IPOPT == "ipopt"
+    assert [t["status"] for t in info.value.details["tries"]][-1] == \
+        rodnlp.SolverStatus.MAXIMUM_ITERATIONS_EXCEEDED

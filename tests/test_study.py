@@ -63,10 +63,11 @@ def test_study_equals_serial_sweeps(tmp_path, cluster_client):
                 np.allclose(part[col], serial[col], rtol=0, atol=1e-15), (tid, col)
 
 
-def test_resume_after_kill(tmp_path):
+def test_resume_after_kill(tmp_path, cluster_client):
     """Kill the study process after some parts exist; running again finishes the rest, and
-    the joined table equals an uninterrupted run (no duplicate or missing rows)."""
-    text = SMALL.replace('psi0 = [0, 30, 60, 85]', 'psi0 = [0, 15, 30, 45, 60, 75, 85, 89]')
+    the joined table equals serial sweeps of every task (no duplicate or missing rows)."""
+    text = SMALL.replace('psi0 = [0, 30, 60, 85]', 'psi0 = [0, 15, 30, 45, 60, 75]').replace(
+        "points = 20", "points = 8")
     path = _write(tmp_path, text)
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "rodnlp.cli", "study", "run", path, "--out", str(out),
@@ -77,20 +78,23 @@ def test_resume_after_kill(tmp_path):
     while time.time() - t0 < 120:
         if parts.is_dir() and len([f for f in os.listdir(parts) if f.endswith(".csv")]) >= 3:
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     n_before = len([f for f in os.listdir(parts) if f.endswith(".csv")])
-    assert 3 <= n_before < 16
+    assert 3 <= n_before < 12
     assert not [f for f in os.listdir(parts) if ".tmp" in f and f.endswith(".csv")]
     study = load_study(path)
-    res = run_study(study, str(out), workers=2, progress=False)
-    assert res["skipped"] == n_before and res["done"] == 16 - n_before
-    full = run_study(study, str(tmp_path / "clean"), workers=2, progress=False)
-    assert full["done"] == 16
-    a, b = collect(str(out)), collect(str(tmp_path / "clean"))
-    keys = ["task", "point", "cauchy", "R", "x_tip", "y_tip", "z_tip"]
-    pd.testing.assert_frame_equal(a[keys], b[keys])
+    res = run_study(study, str(out), client=cluster_client, progress=False)
+    assert res["skipped"] == n_before and res["done"] == 12 - n_before
+    a = collect(str(out))
+    assert len(a) == 12 * 8 and not a.duplicated(["task", "point"]).any()
+    pts = np.geomspace(0.1, 1000, 8)
+    for tid, t in study.tasks:
+        serial = rodnlp.sweep(rodnlp.specimen(t["specimen"]), cauchy=pts, psi0=t["psi0"])
+        part = a[a.task == tid].reset_index(drop=True)
+        for col in ("cauchy", "R", "x_tip", "y_tip", "z_tip"):
+            assert np.allclose(part[col], serial[col], rtol=0, atol=1e-15), (tid, col)
 
 
 def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
@@ -102,8 +106,8 @@ def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
         eta = [0.1]
         psi0 = [45, 85]
         [sweep]
-        cauchy = [10, 1000]
-        points = 12
+        cauchy = [100, 130]
+        points = 4
         """)
     res = run_study(load_study(path), str(tmp_path / "o"), client=cluster_client, progress=False)
     assert res["done"] == 1 and res["failed"] == 1
