@@ -304,7 +304,7 @@ def to_variant(src: Transcription, w: np.ndarray, dst: Transcription) -> np.ndar
     positions carried over, y = 0 from a planar model).  A start for a Newton solve on dst."""
     if src.variant == dst.variant:
         return resample(src, w, dst) if src is not dst else np.array(w, dtype=float)
-    X = src.dense(w, dst.points())
+    X = src.states(w) if src.disc == dst.disc else src.dense(w, dst.points())
     q = M.physical(src.variant, X.T)
     m = X.shape[0]
     cols = []

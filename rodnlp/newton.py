@@ -165,6 +165,39 @@ class CondensedLU:
         out = np.vstack([out, dalpha.reshape(1, m)]) if off else out
         return out[:, 0] if vec else out
 
+    def restricted(self, rows: np.ndarray, cols: np.ndarray):
+        """The map v -> (J^{-1} F v) restricted to some stage unknowns, built once.
+
+        F puts, in every interval k, the entries v_k (shape (r, m)) into the collocation
+        rows ``rows`` of the interval's stage block (indices in [0, d n)); the result keeps,
+        in every interval, the stage unknowns ``cols`` (indices in [0, d n)), shape
+        (N, c, m).  The eigenvalue solves of :mod:`rodnlp.stability` act only on such
+        stage-local terms (inertia, damping), so their Arnoldi vectors live on these few
+        unknowns and each application costs one banded back-substitution.
+        """
+        cn = self._cn
+        N, d, n = cn.N, cn.d, cn.n
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        unit = np.zeros((d * n, rows.size))
+        unit[rows, np.arange(rows.size)] = 1.0
+        S = self._stage(np.broadcast_to(unit, (N, d * n, rows.size)).copy())       # (N, dn, r)
+        S_phi = np.einsum("j,kjnr->knr", cn.Dz, S.reshape(N, d, n, rows.size))      # (N, n, r)
+        S_sel, A_sel = S[:, cols, :], self._A[:, cols, :]
+        i0 = cn.m0                                            # first continuity row
+        lu, piv, kl, ku, off, size = self._lu, self._piv, cn.kl, cn.ku, cn.off, cn.size
+        if self._scale is not None:
+            raise RuntimeError("restricted solves need a factorisation without equilibration")
+
+        def apply(v: np.ndarray) -> np.ndarray:
+            m = v.shape[2]
+            b = np.zeros((size, m))
+            b[i0: i0 + N * n] = np.einsum("knr,krm->knm", S_phi, v).reshape(N * n, m)
+            u, _ = lapack.dgbtrs(lu, kl, ku, b, piv, overwrite_b=True)
+            dX = u[off:off + N * n].reshape(N, n, m)
+            return np.einsum("kcr,krm->kcm", S_sel, v) + np.einsum("kcn,knm->kcm", A_sel, dX)
+
+        return apply
+
     def first_solution(self, rhs: np.ndarray) -> np.ndarray:
         """Solve for the right-hand side the factorisation was made with (no stage inverse)."""
         return self.solve(rhs, _a_k=self._a0)

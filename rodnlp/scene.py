@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-__all__ = ["Scene", "Specimen", "SPECIMENS", "specimen"]
+__all__ = ["Scene", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
 
 G_ACCEL = 9.81
 """Gravitational acceleration used for the weight number W = m g L^2 / (EI)_y, in m/s^2."""
 
 
-def _real(name: str, value: object) -> float:
+def check_real(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise InputError naming ``name``."""
     if isinstance(value, bool):
         raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.", argument=name)
@@ -34,11 +34,11 @@ def _real(name: str, value: object) -> float:
     return out
 
 
-def _check(name: str, value: object, *, lo: float | None = None, hi: float | None = None,
+def check_range(name: str, value: object, *, lo: float | None = None, hi: float | None = None,
            lo_open: bool = False, hi_open: bool = False, finite: bool = True,
            what: str = "") -> float:
     """Validate one real argument against an interval; return it as a float."""
-    v = _real(name, value)
+    v = check_real(name, value)
     if finite and math.isinf(v):
         raise InputError(f"`{name}` must be finite, got {v!r}.", argument=name)
     bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
@@ -80,17 +80,17 @@ class Scene:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "cauchy", _check("cauchy", self.cauchy, lo=0.0, hi=1e7,
+        set_(self, "cauchy", check_range("cauchy", self.cauchy, lo=0.0, hi=1e7,
                                     what="the Cauchy number C_Y"))
-        set_(self, "lam", _check("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
+        set_(self, "lam", check_range("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
                                  what="lambda = (EI)_y/(EI)_x; swap the axes if it is above 1"))
-        set_(self, "eta", _check("eta", self.eta, lo=0.0, lo_open=True, hi=1e6,
+        set_(self, "eta", check_range("eta", self.eta, lo=0.0, lo_open=True, hi=1e6,
                                  what="eta = (EI)_y/GJ"))
-        set_(self, "weight", _check("weight", self.weight, lo=0.0, hi=1e4,
+        set_(self, "weight", check_range("weight", self.weight, lo=0.0, hi=1e4,
                                     what="the weight number W"))
-        set_(self, "psi0", _check("psi0", self.psi0, lo=0.0, hi=90.0,
+        set_(self, "psi0", check_range("psi0", self.psi0, lo=0.0, hi=90.0,
                                   what="degrees; other angles follow by symmetry"))
-        ks = _real("root_stiffness", self.root_stiffness)
+        ks = check_real("root_stiffness", self.root_stiffness)
         if not ks > 0.0:
             raise InputError("`root_stiffness` must be > 0 (k_s L/(EI)_y; use math.inf for a rigid "
                              f"clamp), got {ks!r}.", argument='root_stiffness')
@@ -118,6 +118,47 @@ class Scene:
     def as_dict(self) -> dict[str, float]:
         """The six fields as a plain dict."""
         return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Inertia and fluid damping of the linearised dynamics (:mod:`rodnlp.stability`).
+
+    Lengths in L, time in T = sqrt(mu L^4 / (EI)_y), mu the mass per unit length.
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> rodnlp.Dynamics()          # Euler-Bernoulli bending, quasi-static torsion, undamped
+    Dynamics(j_x=0.0, j_y=0.0, j_z=0.0, mass_number=0.0)
+    >>> round(rodnlp.specimen("R3").dynamics().mass_number, 4)
+    0.0281
+    """
+
+    j_x: float = 0.0
+    """Mass moment of inertia per unit length for rotation about e_x, units mu L^2."""
+    j_y: float = 0.0
+    """Same about e_y."""
+    j_z: float = 0.0
+    """Polar mass moment of inertia per unit length, units mu L^2 (0: quasi-static torsion)."""
+    mass_number: float = 0.0
+    """M_a = rho C_D d L / (2 mu), fluid to structure mass per unit length: the fluid
+    damping of the dynamics is sqrt(C_Y M_a) (0: undamped)."""
+
+    def __post_init__(self) -> None:
+        for name in ("j_x", "j_y", "j_z", "mass_number"):
+            object.__setattr__(self, name, check_range(name, getattr(self, name), lo=0.0, hi=1e3))
+
+    @classmethod
+    def circle(cls, d_over_L: float, mass_number: float = 0.0) -> "Dynamics":
+        """A solid circular section of diameter d: j_x = j_y = (d/L)^2 / 16, j_z = (d/L)^2 / 8."""
+        r = check_range("d_over_L", d_over_L, lo=0.0, hi=1.0, lo_open=True)
+        return cls(r * r / 16.0, r * r / 16.0, r * r / 8.0, mass_number)
+
+    @property
+    def rotary(self) -> bool:
+        """True when any rotary inertia is given."""
+        return self.j_x > 0 or self.j_y > 0 or self.j_z > 0
 
 
 @dataclass(frozen=True)
@@ -161,11 +202,11 @@ class Specimen:
             raise InputError(f"`name` must be a non-empty string, got {self.name!r}.", argument='name')
         set_ = object.__setattr__
         for fname in ("L", "d", "EI_y", "eta", "rho", "C_D", "g"):
-            set_(self, fname, _check(fname, getattr(self, fname), lo=0.0, lo_open=True))
-        set_(self, "lam", _check("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
+            set_(self, fname, check_range(fname, getattr(self, fname), lo=0.0, lo_open=True))
+        set_(self, "lam", check_range("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
                                  what="(EI)_y/(EI)_x"))
-        set_(self, "mass", _check("mass", self.mass, lo=0.0))
-        ks = _real("root_stiffness", self.root_stiffness)
+        set_(self, "mass", check_range("mass", self.mass, lo=0.0))
+        ks = check_real("root_stiffness", self.root_stiffness)
         if not ks > 0.0:
             raise InputError(f"`root_stiffness` must be > 0 N m/rad (math.inf: rigid clamp), got {ks!r}.", argument='root_stiffness')
         set_(self, "root_stiffness", ks)
@@ -191,22 +232,36 @@ class Specimen:
         """Drag of the rigid bar per U^2: (1/2) rho C_D d L, N s^2/m^2 (Eq. 20)."""
         return 0.5 * self.rho * self.C_D * self.d * self.L
 
+    @property
+    def time_unit(self) -> float:
+        """T = sqrt(mu L^4 / (EI)_y) in s, mu = mass / L: the time unit of the dynamics."""
+        return math.sqrt(self.mass / self.L * self.L ** 4 / self.EI_y)
+
+    @property
+    def mass_number(self) -> float:
+        """M_a = rho C_D d L / (2 mu), mu = mass / L (fluid to structure mass per length)."""
+        return self.rho * self.C_D * self.d * self.L ** 2 / (2.0 * self.mass)
+
+    def dynamics(self) -> Dynamics:
+        """The specimen's dynamics: a solid circular section of its diameter, its mass number."""
+        return Dynamics.circle(self.d / self.L, self.mass_number)
+
     # -- conversions --------------------------------------------------------
     def cauchy(self, U: float) -> float:
         """Cauchy number for flow speed ``U`` (m/s), Eq. 19."""
-        u = _check("U", U, lo=0.0, what="flow speed in m/s")
+        u = check_range("U", U, lo=0.0, what="flow speed in m/s")
         return self.C_D * self.rho * u ** 2 * self.L ** 3 * self.d / (2.0 * self.EI_y)
 
     def speed(self, cauchy: float) -> float:
         """Flow speed (m/s) for Cauchy number ``cauchy``; the inverse of :meth:`cauchy`."""
-        c = _check("cauchy", cauchy, lo=0.0)
+        c = check_range("cauchy", cauchy, lo=0.0)
         return math.sqrt(2.0 * self.EI_y * c / (self.C_D * self.rho * self.L ** 3 * self.d))
 
     def scene(self, U: float | None = None, psi0: float = 0.0, *, cauchy: float | None = None) -> Scene:
         """The dimensionless scene of this specimen at speed ``U`` (or at ``cauchy``)."""
         if (U is None) == (cauchy is None):
             raise InputError("give exactly one of `U` (m/s) and `cauchy`.", argument="U")
-        cy = self.cauchy(U) if U is not None else _check("cauchy", cauchy, lo=0.0)
+        cy = self.cauchy(U) if U is not None else check_range("cauchy", cauchy, lo=0.0)
         ks = self.root_stiffness * self.L / self.EI_y
         return Scene(cauchy=cy, lam=self.lam, eta=self.eta, weight=self.weight,
                      psi0=psi0, root_stiffness=ks)

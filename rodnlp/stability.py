@@ -1,0 +1,461 @@
+"""Vibration and stability of an equilibrium: the dynamic Kirchhoff rod linearised about it.
+
+Model (derivation in ``docs/stability.md``).  In the units of the static problem (lengths
+L, forces (EI)_y/L^2, moments (EI)_y/L) and the time unit ``T = sqrt(mu L^4 / (EI)_y)``
+(mu the mass per unit length), the balance laws with inertia are
+
+    N' + f = r_tt,        M' + e_z x N = d/dt (J omega),
+
+J = diag(j_x, j_y, j_z) in the material frame, the section's mass moments of inertia per
+unit length in units of mu L^2.  The fluid force is the quasi-steady Taylor drag on the
+relative velocity, ``f = C_Y |n(e_X - eps v)| n(e_X - eps v) + W e_Z`` with
+``n(a) = a - (a . e_z) e_z``, v = r_t and eps = L / (U T).  Linearised about a static
+state, a perturbation ~ exp(sigma t) obeys
+
+    (J_s - sigma^2 M - sigma C) dw = 0,
+
+J_s the Jacobian of the static collocation equations of the 3-D model with position states
+(so sigma = 0 is exactly the det J test function of the branch points), M the inertia:
+``r_tt . e_i`` in the force rows and ``j_i theta_i / B_i`` in the curvature rows (theta
+the small rotation of the section, B = (1/lam, 1, 1/eta)), and C the fluid damping
+``sqrt(C_Y M_a) e_i . D n(r_t)`` in the force rows, ``D = |n0| I + n0 n0^T / |n0|``,
+n0 = n(e_X).  The damping is fixed by one group, the **mass number**
+``M_a = rho C_D d L / (2 mu)`` (fluid to structure mass per unit length; C_Y eps =
+sqrt(C_Y M_a)); ``M_a = 0`` is the undamped rod.  Weight is a dead load: it enters only
+through the rotation of the frame, which J_s already holds.
+
+Both M and C act only on the stage unknowns of each collocation interval, so the
+eigenvalues nearest 0 are found by shift-invert Arnoldi (ARPACK) on the few stage
+unknowns they touch, each step one banded back-substitution of the condensed factorisation
+of J_s (:meth:`rodnlp.newton.CondensedLU.restricted`).
+
+Stability: no eigenvalue with positive real part among the computed ones (undamped: no
+real sigma^2 > 0 and no complex sigma^2), cross-checked with the sign of det J_s, whose
+parity counts the real positive eigenvalues.  With ``j_z = 0`` (quasi-static torsion,
+the default for a Scene) a torsional mode can have an infinite growth rate (its eigenvalue
+leaves through infinity when the twist of the section at frozen centreline is itself
+unstable); the parity check catches it and reports it as ``quasi-static torsion``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+import scipy.sparse.linalg as spla
+
+from . import model as M
+from .collocation import Transcription, param_vector, transcription
+from .core import full_variant, solve_from, straight_guess, to_variant
+from .equilibrium import Equilibrium
+from .errors import InputError, SolveError, Stage
+from .newton import condensed_newton
+from .scene import Dynamics, Scene, Specimen
+
+__all__ = ["Dynamics", "Modes", "Stability", "modes", "stability", "MODE_KINDS", "GROWTH_TOL"]
+
+MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
+"""Kinds of mode, by the share of elastic energy: (1/lam) dkappa_x^2 (bending about e_x),
+dkappa_y^2 (about e_y), (1/eta) dtau^2 (torsion); ``coupled`` when no share reaches 3/4."""
+GROWTH_TOL = 1e-7
+"""An eigenvalue is unstable when Re(sigma) > GROWTH_TOL max(1, |sigma|) (the undamped
+stable eigenvalues have |Re sigma| ~ 1e-12 |sigma|)."""
+
+_POS = (12, 13, 14)      # x y z in the state of the 3-D model with positions
+_EX = (6, 7, 8)          # c11 c12 c13
+_EZ = (9, 10, 11)        # c31 c32 c33
+
+
+# ---------------------------------------------------------------------------
+# The linearisation
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Linear:
+    """J_s factorised, and the stage-local inertia and damping maps."""
+
+    tr: Transcription
+    w: np.ndarray
+    fac: object
+    rows: np.ndarray            # stage-block rows M and C write (indices in [0, d n))
+    cols: np.ndarray            # stage-block unknowns they read
+    Mloc: np.ndarray            # (N, d nr, d nc) block-diagonal over the d stages, times h_k
+    Cloc: np.ndarray
+    det_sign: float
+
+
+def _frames(Z: np.ndarray):
+    """Rows e_x, e_y, e_z of the stage frames; Z (..., 15) 3-D model states."""
+    ex, ez = Z[..., 6:9], Z[..., 9:12]
+    return ex, np.cross(ez, ex), ez
+
+
+def _linearise(eq: Equilibrium, dyn: Dynamics) -> _Linear:
+    v = full_variant(eq.variant, positions=True)
+    tr = transcription(v, eq.disc)
+    p = param_vector(eq.scene)
+    w = to_variant(eq.transcription, np.asarray(eq.w), tr)
+    cn = condensed_newton(tr)
+    g = cn.G(w, p)[0]
+    if not np.max(np.abs(g)) <= 1e-11 * (1.0 + np.max(np.abs(w))):   # the mapping is exact; else polish
+        w, _ = solve_from(tr, eq.scene, w, "newton")
+    fac = cn.factorise(w, p)
+    N, d, n = cn.N, cn.d, cn.n
+    Xn, Z, _ = cn.split(w)                                 # Z: (N, d, n)
+    ex, ey, ez = _frames(Z)
+    E = np.stack([ex, ey, ez], axis=-2)                    # (N, d, 3, 3): rows e_x, e_y, e_z
+    rot = dyn.rotary
+    r_loc = np.array(list(range(3)) + ([3, 4, 5] if rot else []))
+    c_loc = np.array(list(_POS) + (list(_EX) + list(_EZ) if rot else []))
+    nr, nc = r_loc.size, c_loc.size
+    Mb = np.zeros((N, d, nr, nc))
+    Cb = np.zeros((N, d, nr, nc))
+    Mb[:, :, 0:3, 0:3] = E                                 # r_tt . e_i
+    if rot:
+        lam, eta = eq.scene.lam, eq.scene.eta
+        # theta_x = -e_y . d e_z, theta_y = e_x . d e_z, theta_z = e_y . d e_x; rows kappa: j_i theta_i / B_i
+        Mb[:, :, 3, 6:9] = -lam * dyn.j_x * ey
+        Mb[:, :, 4, 6:9] = dyn.j_y * ex
+        Mb[:, :, 5, 3:6] = eta * dyn.j_z * ey
+    damp = math.sqrt(eq.scene.cauchy * dyn.mass_number)
+    if damp > 0:
+        n0 = np.zeros_like(ez)
+        n0[..., 0] = 1.0
+        n0 = n0 - ez[..., 0:1] * ez
+        nn = np.sqrt(ez[..., 1] ** 2 + ez[..., 2] ** 2 + M.DELTA)[..., None, None]
+        D = nn * np.eye(3) + np.einsum("kji,kjl->kjil", n0, n0) / nn
+        Pn = np.eye(3) - np.einsum("kji,kjl->kjil", ez, ez)
+        Cb[:, :, 0:3, 0:3] = damp * np.einsum("kjab,kjbc,kjcd->kjad", E, D, Pn)
+    h = tr.h[:, None, None, None]
+    Mb, Cb = Mb * h, Cb * h
+
+    def blockdiag(B):
+        out = np.zeros((N, d * nr, d * nc))
+        for j in range(d):
+            out[:, j * nr:(j + 1) * nr, j * nc:(j + 1) * nc] = B[:, j]
+        return out
+
+    rows = (np.arange(d)[:, None] * n + r_loc[None, :]).ravel()
+    cols = (np.arange(d)[:, None] * n + c_loc[None, :]).ravel()
+    return _Linear(tr, w, fac, rows, cols, blockdiag(Mb), blockdiag(Cb), fac.det_sign)
+
+
+@functools.lru_cache(maxsize=32)
+def _reference_sign(tr: Transcription) -> float:
+    """Sign of det J_s of the unloaded straight rod (stable) on this transcription: the
+    reference of the parity check (the layout factor of the sign)."""
+    sc = Scene(cauchy=0.0, lam=0.5, eta=1.0, weight=1.0, psi0=30.0,
+               root_stiffness=1.0 if tr.variant.spring else math.inf)
+    p = param_vector(sc)
+    w, _ = solve_from(tr, sc, straight_guess(tr, p), "newton")
+    return condensed_newton(tr).factorise(w, p).det_sign
+
+
+# ---------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Stability:
+    """Whether an equilibrium would be kept.
+
+    Attributes
+    ----------
+    stable : bool
+        No eigenvalue of the linearised dynamics with positive growth among the computed
+        ones, and no hidden one (parity of det J).
+    n_unstable : int
+        Unstable modes found (a real eigenvalue, a complex pair, or a quasi-static
+        torsional mode each count one).
+    kind : str
+        ``"stable"``, ``"divergence"`` (a real eigenvalue > 0), ``"flutter"`` (a complex
+        pair with positive real part), ``"quasi-static torsion"`` (infinite growth with
+        j_z = 0, see the module docstring); the worst one if several.
+    growth : float
+        Largest growth rate Re(sigma) (inf for quasi-static torsion), time unit T.
+    least_stable : dict
+        The row of the modes table with the largest growth.
+    omega_1 : float
+        Lowest circular frequency |Im sigma| of an oscillating mode (units 1/T).
+    """
+
+    stable: bool
+    n_unstable: int
+    kind: str
+    growth: float
+    least_stable: dict
+    omega_1: float
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """The eigenvalues of the linearised dynamics nearest 0, and their mode shapes.
+
+    Attributes
+    ----------
+    table : DataFrame
+        One row per mode, ordered by |sigma|: ``mode``, ``sigma_re``, ``sigma_im``,
+        ``growth`` (= Re sigma), ``omega`` (= |Im sigma|), ``damping_ratio``
+        (-Re sigma / |sigma|), ``kind`` (:data:`MODE_KINDS`, or ``divergence`` for a real
+        eigenvalue with no oscillation is still classified by energy), the energy shares
+        ``share_bx``, ``share_by``, ``share_t``, and ``frequency_hz`` for a specimen.
+    eigenvalues : ndarray of complex, the sigma of the rows.
+    stability : Stability
+    dynamics : Dynamics
+    """
+
+    eq: Equilibrium
+    dynamics: Dynamics
+    table: pd.DataFrame
+    eigenvalues: np.ndarray
+    stability: Stability
+    vectors: np.ndarray = field(repr=False)
+    transcription: Transcription = field(repr=False)
+
+    def shape(self, mode: int = 0, s: np.ndarray | int = 101) -> pd.DataFrame:
+        """Mode shape of row ``mode``: centreline displacement (ux, uy, uz) and section rotation
+        (theta_x, theta_y, theta_z, fixed frame) along s, real part, scaled to max |u| = 1
+        (max |theta| = 1 for a pure torsion mode)."""
+        if not 0 <= mode < len(self.table):
+            raise InputError(f"`mode` must be in [0, {len(self.table) - 1}], got {mode!r}.", argument="mode")
+        s = np.linspace(0.0, 1.0, int(s)) if np.isscalar(s) else np.asarray(s, float)
+        tr = self.transcription
+        x = self.vectors[:, mode]
+        w0 = self._w0
+        out = {"s": s}
+        for part, name in ((np.real, "re"), (np.imag, "im")):
+            X = tr.dense(part(x), s)
+            W = tr.dense(w0, s)
+            ex, ey, ez = _frames(W)
+            dex, dez = X[:, 6:9], X[:, 9:12]
+            th = ((-np.sum(ey * dez, 1))[:, None] * ex + np.sum(ex * dez, 1)[:, None] * ey
+                  + np.sum(ey * dex, 1)[:, None] * ez)
+            out[name] = (X[:, 12:15], th)
+        u, th = out["re"]
+        if np.max(np.abs(u)) < 1e-9 * max(np.max(np.abs(th)), 1e-300):
+            u, th = out["re"] if np.max(np.abs(out["re"][1])) >= np.max(np.abs(out["im"][1])) else out["im"]
+            scale = np.max(np.abs(th))
+        else:
+            if np.max(np.abs(out["im"][0])) > np.max(np.abs(u)):
+                u, th = out["im"]
+            scale = np.max(np.abs(u))
+        scale = scale if scale > 0 else 1.0
+        cols = {"s": s}
+        for i, k in enumerate("xyz"):
+            cols[f"u{k}"] = u[:, i] / scale
+        for i, k in enumerate("xyz"):
+            cols[f"theta_{k}"] = th[:, i] / scale
+        return pd.DataFrame(cols)
+
+    @property
+    def _w0(self) -> np.ndarray:
+        return to_variant(self.eq.transcription, np.asarray(self.eq.w), self.transcription)
+
+
+# ---------------------------------------------------------------------------
+# The eigenvalue solve
+# ---------------------------------------------------------------------------
+def _check_dynamics(dynamics, specimen) -> Dynamics:
+    if dynamics is None:
+        return specimen.dynamics() if specimen is not None else Dynamics()
+    if not isinstance(dynamics, Dynamics):
+        raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
+                         argument="dynamics")
+    return dynamics
+
+
+def _eigs(lin: _Linear, n_modes: int, seed: int = 7):
+    """The eigenvalues sigma nearest 0 of J_s - sigma^2 M - sigma C for about ``n_modes``
+    modes, with the reduced vectors q (the stage unknowns M and C read), by shift-invert
+    Arnoldi at 0.
+
+    Undamped (C = 0): nu = 1 / sigma^2 are the eigenvalues of q -> R M q (R = the restricted
+    J_s^{-1}), one per mode, sigma = +-nu^(-1/2).  Damped: the companion form on (q, sigma q),
+    mu = 1/sigma, two eigenvalues per oscillating mode.
+    """
+    R = lin.fac.restricted(lin.rows, lin.cols)
+    N, dr, dc = lin.Mloc.shape
+    D = N * dc
+    Ml, Cl = lin.Mloc, lin.Cloc
+    damped = bool(np.any(Cl))
+
+    def cols(z):
+        z = np.asarray(z)
+        cplx = np.iscomplexobj(z)
+        return (np.stack([z.real, z.imag], axis=1) if cplx else z.reshape(-1, 1)), cplx
+
+    def back(out, cplx):
+        return out[:, 0] + 1j * out[:, 1] if cplx else out[:, 0]
+
+    if damped:
+        def op(z):
+            zz, cplx = cols(z)
+            q, y = zz[:D].reshape(N, dc, -1), zz[D:].reshape(N, dc, -1)
+            f = np.einsum("krc,kcm->krm", Cl, q) + np.einsum("krc,kcm->krm", Ml, y)
+            return back(np.concatenate([R(f).reshape(D, -1), zz[:D]], axis=0), cplx)
+        size, k = 2 * D, 2 * n_modes + 2
+    else:
+        def op(z):
+            zz, cplx = cols(z)
+            f = np.einsum("krc,kcm->krm", Ml, zz.reshape(N, dc, -1))
+            return back(R(f).reshape(D, -1), cplx)
+        size, k = D, n_modes + 2
+    L = spla.LinearOperator((size, size), matvec=op, dtype=float)
+    k = min(k, size - 2)
+    v0 = np.random.default_rng(seed).standard_normal(size)
+    try:
+        ev, V = spla.eigs(L, k=k, which="LM", v0=v0, ncv=min(size - 1, max(2 * k + 1, 20)),
+                          tol=1e-13, maxiter=5000)
+    except spla.ArpackNoConvergence as e:
+        raise SolveError(f"the eigenvalue solve (ARPACK) did not converge ({e}); try fewer modes "
+                         "or a finer Discretisation.", stage=Stage.STABILITY) from None
+    keep = np.abs(ev) > 1e-14 * np.max(np.abs(ev))
+    ev, V = ev[keep], V[:D, keep]
+    if damped:
+        return 1.0 / ev, V
+    # each nu gives the pair sigma = +-nu^(-1/2): keep both (the selection keeps one of each
+    # conjugate pair, and both real ones of a divergence)
+    sig = np.sqrt(1.0 / ev.astype(complex))
+    return np.concatenate([sig, -sig]), np.concatenate([V, V], axis=1)
+
+
+def _full_vectors(lin: _Linear, sig: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The full perturbations dw of the modes: dw = J_s^{-1} F (sigma C + sigma^2 M) q (one
+    solve with the real and imaginary parts of every mode as right-hand sides)."""
+    cn = condensed_newton(lin.tr)
+    N, dr, dc = lin.Mloc.shape
+    qq = q.reshape(N, dc, -1)
+    f = sig[None, None, :] * np.einsum("krc,kcm->krm", lin.Cloc, qq) + \
+        (sig ** 2)[None, None, :] * np.einsum("krc,kcm->krm", lin.Mloc, qq)       # (N, dr, m)
+    m = sig.size
+    rhs = np.zeros((lin.tr.n_w, 2 * m))
+    rhs[cn.rows_colloc[:, lin.rows]] = np.concatenate([f.real, f.imag], axis=2)
+    x = lin.fac.solve(rhs)
+    return x[:, :m] + 1j * x[:, m:]
+
+
+def _shares(lin: _Linear, x: np.ndarray, scene: Scene) -> np.ndarray:
+    """Elastic energy shares (bending about e_x, about e_y, torsion) of mode vectors x."""
+    cn = condensed_newton(lin.tr)
+    N, d, n = cn.N, cn.d, cn.n
+    B = lin.tr.B
+    h = lin.tr.h
+    out = []
+    for xi in x.T:
+        S = lin.tr.states(xi)[: N * (d + 1)].reshape(N, d + 1, n)[:, 1:, :]   # stage values
+        wq = h[:, None] * B[None, :]
+        e = np.array([np.sum(wq * np.abs(S[:, :, 3]) ** 2) / scene.lam,
+                      np.sum(wq * np.abs(S[:, :, 4]) ** 2),
+                      np.sum(wq * np.abs(S[:, :, 5]) ** 2) / scene.eta])
+        out.append(e / e.sum() if e.sum() > 0 else e)
+    return np.array(out).reshape(-1, 3)
+
+
+def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
+          specimen: Specimen | None = None) -> Modes:
+    """The lowest modes of vibration of the rod about an equilibrium, and its stability.
+
+    Parameters
+    ----------
+    eq : Equilibrium
+    n : int
+        Number of modes (one per conjugate pair; a real eigenvalue is one mode), >= 1.
+    dynamics : Dynamics, optional
+        Rotary inertia and mass number.  Default: for a specimen its solid circular
+        section and M_a = rho C_D d L / (2 mu); otherwise ``Dynamics()`` (no rotary inertia,
+        quasi-static torsion, undamped).
+    specimen : Specimen, optional
+        Adds ``frequency_hz`` (omega / (2 pi T), T = sqrt(mu L^4 / (EI)_y)).
+
+    Returns
+    -------
+    Modes
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> m = rodnlp.modes(rodnlp.solve(rodnlp.Scene(cauchy=0.0)), n=2)
+    >>> round(float(m.table.omega[0]), 5)          # clamped-free beam, (beta_1 L)^2
+    3.51602
+    """
+    if not isinstance(eq, Equilibrium):
+        raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.", argument="eq")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 200:
+        raise InputError(f"`n` must be a whole number in [1, 200], got {n!r}.", argument="n")
+    if specimen is not None and not isinstance(specimen, Specimen):
+        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
+                         argument="specimen")
+    dyn = _check_dynamics(dynamics, specimen)
+    lin = _linearise(eq, dyn)
+    ref = _reference_sign(lin.tr)
+    k = int(n)
+    for _ in range(3):
+        sig, q = _eigs(lin, k)
+        sig, q = _select(sig, q)
+        n_real_unstable = int(np.sum((np.abs(sig.imag) <= 1e-9 * np.abs(sig)) & _unstable(sig)))
+        hidden = (lin.det_sign != ref) != (n_real_unstable % 2 == 1)
+        if not hidden or dyn.j_z == 0.0:
+            break
+        k *= 2          # an unstable real eigenvalue beyond the computed ones: look further
+    # the n modes nearest 0, and every unstable one found beyond them
+    order = np.argsort(np.abs(sig), kind="stable")
+    extra = [i for i in order[int(n):] if _unstable(sig[i:i + 1])[0]]
+    order = np.concatenate([order[: int(n)], np.array(extra, int)]).astype(int)
+    sig, q = sig[order], q[:, order]
+    x = _full_vectors(lin, sig, q)
+    shares = _shares(lin, x, eq.scene)
+    rows = []
+    T = specimen.time_unit if specimen is not None else None
+    for i, (s, sh) in enumerate(zip(sig, shares)):
+        kind = MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled"
+        r = dict(mode=i, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
+                 omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
+                 kind=kind, share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]),
+                 unstable=bool(_unstable(np.array([s]))[0]))
+        if T is not None:
+            r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
+        rows.append(r)
+    st = _stability(rows, sig, hidden, dyn.j_z == 0.0)
+    table = pd.DataFrame(rows)
+    return Modes(eq, dyn, table, sig, st, x, lin.tr)
+
+
+def _unstable(sig: np.ndarray) -> np.ndarray:
+    return sig.real > GROWTH_TOL * np.maximum(1.0, np.abs(sig))
+
+
+def _select(sig: np.ndarray, q: np.ndarray):
+    """One eigenvalue of each conjugate pair (Im >= 0), real ones all; sorted by |sigma|."""
+    real = np.abs(sig.imag) <= 1e-9 * np.maximum(1.0, np.abs(sig))
+    keep = real | (sig.imag > 0)
+    sig = np.where(real, sig.real + 0j, sig)
+    sig, q = sig[keep], q[:, keep]
+    o = np.argsort(np.abs(sig), kind="stable")
+    return sig[o], q[:, o]
+
+
+def _stability(rows: list[dict], sig: np.ndarray, hidden: bool, quasi_static: bool) -> Stability:
+    unstable = [r for r in rows if r["unstable"]]
+    osc = [r["omega"] for r in rows if r["omega"] > GROWTH_TOL * max(1.0, abs(complex(r["sigma_re"], r["omega"])))]
+    omega_1 = float(min(osc)) if osc else math.nan
+    if hidden:
+        # the parity of det J says an unstable real mode is missing from the computed ones:
+        # with j_z = 0 the quasi-static torsional mode of infinite growth, otherwise one
+        # beyond the modes computed
+        kind = "quasi-static torsion" if quasi_static else "divergence"
+        g = math.inf if quasi_static else math.nan
+        least = {"mode": -1, "growth": g, "omega": 0.0, "kind": kind}
+        return Stability(False, len(unstable) + 1, kind, g, least, omega_1)
+    if not unstable:
+        least = max(rows, key=lambda r: r["growth"]) if rows else {}
+        return Stability(True, 0, "stable", float(least.get("growth", math.nan)), least, omega_1)
+    worst = max(unstable, key=lambda r: r["growth"])
+    kind = "flutter" if worst["omega"] > GROWTH_TOL * max(1.0, abs(worst["growth"])) else "divergence"
+    return Stability(False, len(unstable), kind, float(worst["growth"]), worst, omega_1)
+
+
+def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
+              specimen: Specimen | None = None) -> Stability:
+    """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes)."""
+    return modes(eq, n, dynamics=dynamics, specimen=specimen).stability

@@ -1,0 +1,144 @@
+"""Linearised dynamics about an equilibrium against what is known independently."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import rodnlp
+from rodnlp.bifurcation import branch_points
+from rodnlp.stability import modes, stability
+
+from conftest import R3
+
+
+def _beam_roots(n):
+    """(beta_k L)^2 of the clamped-free beam: roots of cos b cosh b = -1, to machine precision."""
+    f = lambda b: math.cos(b) * math.cosh(b) + 1.0          # noqa: E731
+    return np.array([brentq(f, (k - 0.5) * math.pi - 0.6, (k - 0.5) * math.pi + 0.6, xtol=1e-15) ** 2
+                     for k in range(1, n + 1)])
+
+
+def _sigma2(row):
+    """sigma^2 of a mode row (negative for an oscillation, positive for a divergence)."""
+    return row.growth ** 2 - row.omega ** 2
+
+
+def test_unloaded_rod_closed_forms():
+    """C_Y = 0, W = 0: bending about e_y at (beta_n L)^2, about e_x the same / sqrt(lam), torsion
+    at (2n - 1)(pi/2)/sqrt(eta j_z).  Default mesh: measured within 4e-10 (bending, the third
+    mode) and 1e-13 (torsion), so 1e-8 leaves room."""
+    lam, eta, jz = 0.5, 2.0, 0.01
+    eq = rodnlp.solve(rodnlp.Scene(cauchy=0.0, lam=lam, eta=eta))
+    t = modes(eq, n=10, dynamics=rodnlp.Dynamics(j_z=jz)).table
+    beam = _beam_roots(3)
+    by = t[t.kind == "bending about e_y"].omega.to_numpy()[:3]
+    bx = t[t.kind == "bending about e_x"].omega.to_numpy()[:3]
+    tz = t[t.kind == "torsion"].omega.to_numpy()[:2]
+    assert by == pytest.approx(beam, rel=1e-8)
+    assert bx == pytest.approx(beam / math.sqrt(lam), rel=1e-8)
+    assert tz == pytest.approx([(2 * k - 1) * math.pi / 2 / math.sqrt(eta * jz) for k in (1, 2)], rel=1e-10)
+    assert np.all(np.abs(t.growth) < 1e-9 * t.omega)          # undamped: on the imaginary axis
+    assert (t.damping_ratio.abs() < 1e-9).all()
+
+
+@pytest.mark.parametrize("degree, Ns", [(3, [4, 8, 16])])
+def test_frequencies_converge_at_order_2d(degree, Ns):
+    """The third bending frequency converges at order 2d (measured ratios 57, 61 for d = 3)."""
+    ref = _beam_roots(3)[2]
+    errs = []
+    for N in Ns:
+        eq = rodnlp.solve(rodnlp.Scene(cauchy=0.0, lam=0.5), disc=rodnlp.Discretisation(degree, N, 1.0),
+                          tol=None)
+        t = modes(eq, n=6).table
+        errs.append(abs(t[t.kind == "bending about e_y"].omega.iloc[2] / ref - 1))
+    slope = np.polyfit(np.log(1.0 / np.array(Ns)), np.log(errs), 1)[0]
+    assert slope == pytest.approx(2 * degree, abs=0.3), errs
+
+
+def _hanging_frequencies(W, n):
+    """Independent shooting for the heavy hanging rod: w'''' - (W (1 - s) w')' = omega^2 w,
+    w(0) = w'(0) = 0, w''(1) = w'''(1) = 0."""
+    def end(om):
+        def rhs(s, y):
+            w, w1, w2, w3 = y[:4], y[4:8], y[8:12], y[12:16]
+            # y = (w, w', w'', w''') for two shots; w'''' = omega^2 w + W (1 - s) w'' - W w'
+            return np.concatenate([w1, w2, w3, om ** 2 * w + W * (1 - s) * w2 - W * w1])
+        y0 = np.zeros(16)
+        y0[8], y0[13] = 1.0, 1.0           # shot 1: w''(0) = 1; shot 2: w'''(0) = 1
+        y = solve_ivp(rhs, (0, 1), y0, rtol=1e-12, atol=1e-14, method="DOP853").y[:, -1]
+        w2, w3 = y[8:12], y[12:16]
+        return w2[0] * w3[1] - w2[1] * w3[0]
+    grid = np.linspace(0.5, 80.0, 120)
+    vals = [end(g) for g in grid]
+    roots = [brentq(end, a, b, xtol=1e-13) for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:])
+             if fa * fb < 0]
+    return np.array(roots[:n])
+
+
+@pytest.mark.parametrize("W", [1.0, 5.0, 20.0])
+def test_heavy_hanging_rod(W):
+    """No flow, own weight (tension W (1 - s)): the in-plane frequencies against shooting."""
+    eq = rodnlp.solve(rodnlp.Scene(cauchy=0.0, lam=0.5, eta=1.0, weight=W))
+    t = modes(eq, n=8).table
+    ours = t[t.kind == "bending about e_y"].omega.to_numpy()[:3]
+    assert ours == pytest.approx(_hanging_frequencies(W, 3), rel=1e-8)
+    assert ours[0] > _beam_roots(1)[0]                      # tension stiffens
+
+
+@pytest.fixture(scope="module")
+def r3_90_points():
+    return branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(10.0, 300.0, 40)).special
+
+
+def test_lowest_eigenvalue_crosses_zero_at_the_branch_points(r3_90_points):
+    """At both branch points of R3's symmetric psi0 = 90 branch (C_Y = 32.557, 179.13) the
+    smallest |sigma^2| changes sign and vanishes linearly (sigma^2 ~ C_Y - C*)."""
+    assert [bp.value for bp in r3_90_points] == pytest.approx([32.5572, 179.1356], rel=1e-5)
+    for bp in r3_90_points:
+        s2 = []
+        for f in (1 - 1e-3, 1 - 5e-4, 1 + 5e-4, 1 + 1e-3):
+            eq = rodnlp.solve(rodnlp.Scene(cauchy=bp.value * f, psi0=90.0, **R3), error_estimate=False)
+            t = modes(eq, n=6).table
+            s2.append(min((_sigma2(r) for r in t.itertuples()), key=abs))
+        assert s2[0] < 0 < s2[3] and s2[1] < 0 < s2[2]
+        assert s2[0] / s2[1] == pytest.approx(2.0, rel=2e-2) and s2[3] / s2[2] == pytest.approx(2.0, rel=2e-2)
+
+
+@pytest.mark.parametrize("eta", [1.0, 4.0])
+def test_zero_crossing_at_lateral_torsional_buckling(eta):
+    """lam = 0.001, W = 0: the divergence appears at the buckling load 12.85/sqrt(eta) (the det J
+    branch point, 0.1-0.2 % above the lam -> 0 limit)."""
+    sc = rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0)
+    bp = branch_points(sc, np.geomspace(1.0, 30.0, 25)).special[0].value
+    assert bp == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
+    below = stability(rodnlp.solve(sc.replace(cauchy=bp * 0.999), error_estimate=False))
+    above = stability(rodnlp.solve(sc.replace(cauchy=bp * 1.001), error_estimate=False))
+    assert below.stable and not above.stable and above.kind == "divergence"
+
+
+def test_r3_symmetric_branch_stable_below_the_pitchfork_only(r3_90_points):
+    c1, c2 = (bp.value for bp in r3_90_points)
+    for c in (1.0, 10.0, 30.0, 32.5):
+        assert stability(rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), error_estimate=False)).stable
+    for c in (32.6, 40.0, 60.0, 100.0, 178.0, 180.0, 300.0):
+        st = stability(rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), error_estimate=False))
+        assert not st.stable and st.kind in ("divergence", "quasi-static torsion"), c
+        assert st.n_unstable == (1 if c < c2 else 2), c
+
+
+def test_damping_moves_every_stable_eigenvalue_left():
+    """With the mass number of R3 (0.028) every eigenvalue of a stable equilibrium has a
+    negative real part (undamped they sit on the imaginary axis)."""
+    r3 = rodnlp.specimen("R3")
+    eq = rodnlp.solve(r3.scene(U=15.0, psi0=45.0))
+    m = modes(eq, n=6, specimen=r3)
+    assert m.stability.stable
+    assert (m.table.growth < -1e-3).all() and (m.table.damping_ratio > 0).all()
+    und = modes(eq, n=6, dynamics=rodnlp.Dynamics(*[getattr(r3.dynamics(), k) for k in ("j_x", "j_y", "j_z")]))
+    assert (und.table.growth.abs() < 1e-9 * und.table.omega).all()
+    assert (m.table.frequency_hz > 0).all()
+    T = math.sqrt(r3.mass / r3.L * r3.L ** 4 / r3.EI_y)
+    assert m.table.frequency_hz[0] == pytest.approx(m.table.omega[0] / (2 * math.pi * T), rel=1e-14)
