@@ -69,7 +69,7 @@ def branch_points(scene: Scene, cauchy, *, disc: Discretisation | None = None,
     """
     pts = _check_monotonic(cauchy)
     first = solve(scene.replace(cauchy=float(pts[0])), disc=disc, error_estimate=False, tol=None,
-                  full_model=full_model)
+                  full_model=full_model, follow="connected", check_stability=False)
     path = Path(first.transcription, scene, method="auto", refine=False, track_sign=True)
     path.start(float(pts[0]), first.w)
     return _follow(path, pts)
@@ -155,7 +155,8 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
                          argument="param")
     sc0 = scene.replace(**{param: start})
     if start_w is None:
-        eq0 = solve(sc0, disc=disc, error_estimate=False, tol=None, full_model=True, positions=False)
+        eq0 = solve(sc0, disc=disc, error_estimate=False, tol=None, full_model=True, positions=False,
+                    follow="connected", check_stability=False)
         tr, w0 = lift(eq0) if eq0.variant.positions else (eq0.transcription, np.array(eq0.w))
     else:   # a point of a previous arclength run (3-D model with weight, same mesh)
         v = full_variant(M.variant_for(sc0), positions=True)

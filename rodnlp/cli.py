@@ -6,13 +6,14 @@ import argparse
 import math
 import sys
 import time
+import warnings
 
 import numpy as np
 
 from . import __version__, report
 from .collocation import Discretisation
 from .core import METHODS
-from .errors import InputError, RodnlpError, SolveError
+from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
 from .scene import SPECIMENS, Scene, specimen
 from .solvers import solve, sweep
 
@@ -311,7 +312,16 @@ def main(argv: list[str] | None = None) -> int:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
                 "critical": _cmd_critical, "study": _cmd_study}
-        return cmds[args.command](args, ap)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", StabilityWarning)
+            warnings.simplefilter("always", AccuracyWarning)
+            code = cmds[args.command](args, ap)
+        for w in caught:
+            if issubclass(w.category, (StabilityWarning, AccuracyWarning)):
+                print(f"rodnlp: warning: {w.message}", file=sys.stderr)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return code
     except InputError as e:
         print(f"rodnlp: error: {e}", file=sys.stderr)
         return 2

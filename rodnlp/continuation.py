@@ -14,10 +14,10 @@ transcription.  Two strategies share its stepping loop and its step control:
 Every step is checked (:meth:`Path.accept`): a corrector that needs many iterations or
 moves further than the step itself is rejected (it may have jumped to another
 equilibrium), and, when the path tracks the test function (``track_sign``), so is a
-step across which the sign of det J changes unless the change is a genuine crossing:
-the sign change is bracketed by bisection from the accepted side, and it is a crossing
-only if the states on both sides of the final bracket join continuously (a jump to
-another branch leaves a gap).  Special points -- branch points (a crossing without a
+step across which the sign of det J changes unless the step is short (``BP_STEP``):
+halving a step that jumped to another branch removes the change, halving one across a
+genuine crossing keeps it, down to a short step that is accepted and the crossing
+located.  Special points -- branch points (a crossing without a
 turn of the parameter), folds (the parameter turns back) -- are located apart from the
 stepping (:func:`locate_branch_point`, :func:`locate_fold`) and recorded with their
 bracket.  Branch switching at a pitchfork (:func:`switch_branch`) starts the new branch
@@ -45,7 +45,7 @@ from .scene import Scene
 
 __all__ = ["Path", "PathPoint", "Natural", "Arclength", "Branch", "SpecialPoint", "MAX_HALVINGS",
            "MAX_STEP_ITERATIONS", "locate_branch_point", "locate_fold", "switch_branch",
-           "null_vector", "point_row", "BP_RTOL"]
+           "null_vector", "point_row", "BP_RTOL", "BP_STEP"]
 
 MAX_HALVINGS = 12
 """How many times a failed continuation step may be halved before the path gives up."""
@@ -54,8 +54,10 @@ MAX_STEP_ITERATIONS = 10
 BP_RTOL = 1e-10
 """Branch points are located to this width in the continuation coordinate (relative to
 max(1, |x|))."""
-_JUMP_BRACKET = 1e-4
-"""A sign change of det J is first bracketed to this width, then judged: crossing or jump."""
+BP_STEP = 1e-3
+"""A step across which det J changes sign is accepted only if it is at most this long in the
+continuation coordinate (relative to max(1, |x|)); longer ones are halved (see
+:meth:`Path.crossing`)."""
 
 
 # ---------------------------------------------------------------------------
@@ -245,52 +247,22 @@ class Path:
     def crossing(self, new: PathPoint) -> bool | None:
         """Judge a sign change of det J between the last point and ``new``.
 
-        None if the sign did not change; True if it is a crossing (a branch point the path
-        passes continuously, located and recorded); False if it is a jump to another
-        equilibrium (the step must be rejected).
+        None if the sign did not change.  A step longer than ``BP_STEP`` (relative) across
+        which the sign changes is rejected (False): it may have jumped to another branch, and
+        halving it either removes the change (it was a jump) or keeps it on ever shorter steps
+        (a genuine crossing).  On a short step the crossing is located (True); if the location
+        fails (the two ends are not on one branch) the step is rejected too.
         """
         a = self.last
         if not self.track_sign or a.sign is None or new.sign is None or new.sign == a.sign:
             return None
-        found = self._bracket(a, new, _JUMP_BRACKET)
-        if found is None:
+        if abs(new.x - a.x) > BP_STEP * max(1.0, abs(a.x)):
             return False
-        self.special.append(locate_branch_point(self, *found))
+        try:
+            self.special.append(locate_branch_point(self, a, new))
+        except SolveError:
+            return False
         return True
-
-    def _bracket(self, a: PathPoint, b: PathPoint, width: float):
-        """Bisect the sign change between a (accepted) and b, each midpoint solved by
-        continuation from the nearer end on a's side.  Returns the bracket (lo, hi) as
-        points if the two sides join continuously, None for a jump."""
-        ends = [a, b]
-
-        def left(x: float) -> bool:
-            lo, hi = ends
-            t = (x - lo.x) / (hi.x - lo.x)
-            guess = lo.w + t * (hi.w - lo.w) if self._smooth(lo, hi) else lo.w
-            try:
-                w, st = solve_from(self.tr, self.scene_at(x), guess, corrector_method(self.tr, self.method))
-            except SolveError:
-                return False
-            pt = PathPoint(x, w, self.sign_at(w, x, st))
-            on_left = pt.sign == lo.sign
-            ends[0 if on_left else 1] = pt
-            return on_left
-
-        bisect(left, a.x, b.x, tol=width * max(1.0, abs(a.x)))
-        return tuple(ends) if self._smooth(*ends) else None
-
-    def _smooth(self, a: PathPoint, b: PathPoint) -> bool:
-        """Do two nearby states lie on one smooth branch?  Their difference is compared with
-        the branch's slope: the secant of the accepted history, or 10 per unit of x."""
-        gap = np.max(np.abs(a.w - b.w))
-        if len(self.hist) >= 2 and self.hist[-1].x != self.hist[-2].x:
-            p, q = self.hist[-2], self.hist[-1]
-            slope = np.max(np.abs(q.w - p.w)) / abs(q.x - p.x)
-        else:
-            slope = 10.0
-        scale = 1.0 + np.max(np.abs(a.w))
-        return gap <= 10.0 * max(slope, 1.0) * abs(b.x - a.x) + 1e-8 * scale
 
     # -- the stepping loop -----------------------------------------------------
     def _run(self, strategy, control) -> list[PathPoint]:

@@ -29,7 +29,7 @@ PSI_ALL = (0, 15, 30, 45, 60, 75, 85, 90)
 TABLE3_PAPER = {0: (-0.76, -0.72, -0.70), 15: (-0.76, -0.72, -0.72), 30: (-0.76, -0.72, -0.72),
                 45: (-0.76, -0.72, -0.72), 60: (-0.74, -0.70, -0.70), 75: (-0.74, -0.68, -0.68),
                 90: (-0.76, -0.68, -0.68)}
-FAST = dict(error_estimate=False, tol=None)   # default mesh: < 1e-8 over this range (README)
+FAST = dict(error_estimate=False, tol=None, stability=False)   # default mesh: < 1e-8 over this range (README)
 MISSING_90 = ("psi0 = 90: Figs. 11 (twist profile) and 12 (torsion length) and the Fig. 5 "
               "shapes show the symmetric branch only; Figs. 6-8 and Table 3 have the asymmetric "
               "branches too. Pseudo-arclength continuation through folds is not in rodnlp yet.")
@@ -147,7 +147,7 @@ def _twist_profiles(out: str) -> pd.DataFrame:
         eq = None
         for cstar in (1.0, 5.0, 10.0, 30.0, 100.0, 300.0):
             sc = r3.scene(cauchy=cstar * ratio, psi0=psi)
-            eq = solve(sc, guess=eq) if eq is not None else solve(sc)
+            eq = solve(sc, guess=eq, check_stability=False) if eq is not None else solve(sc)
             prof = eq.profile(np.linspace(0, 1, 201))
             a.plot(prof.s, prof.tau, label=f"C_Y* = {cstar:g}")
             rows += [dict(psi0=psi, cauchy_eq=cstar, s=s, tau=t) for s, t in zip(prof.s, prof.tau)]
@@ -218,7 +218,7 @@ def _shapes(out: str) -> None:
     fig, ax = plt.subplots(2, 3, figsize=(12, 7), sharey=True)
     for j, psi in enumerate((0.0, 45.0, 90.0)):
         for U in (10.0, 20.0, 30.0):
-            eq = solve(r3.scene(U=U, psi0=psi))
+            eq = solve(r3.scene(U=U, psi0=psi), check_stability=False, follow="connected")
             prof = eq.profile(101)
             L = r3.L * 1e3
             ax[0, j].plot(prof.y * L, prof.z * L, label=f"U = {U:g}")
@@ -243,11 +243,12 @@ def _pitchfork() -> tuple[float, float]:
     condition estimate (golden section; the estimate falls to zero at the singular point)."""
     r3 = specimen("R3")
     lo, hi = 25.0, 40.0
-    eq = solve(r3.scene(cauchy=lo, psi0=90.0))
+    eq = solve(r3.scene(cauchy=lo, psi0=90.0), check_stability=False)
 
     def rc(c):
         nonlocal eq
-        eq = solve(r3.scene(cauchy=c, psi0=90.0), guess=eq, **FAST)
+        eq = solve(r3.scene(cauchy=c, psi0=90.0), guess=eq, error_estimate=False, tol=None,
+                   check_stability=False)
         return sensitivities(eq, table=False).rcond
 
     cy = golden_section(rc, lo, hi, tol=1e-6)
@@ -256,6 +257,15 @@ def _pitchfork() -> tuple[float, float]:
 
 def reproduce(out: str = "report") -> float:
     """Write all figures, CSVs and report.md to ``out``; return the CPU seconds it took."""
+    import warnings
+
+    from .errors import StabilityWarning
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)   # the figures say where curves are unstable
+        return _reproduce(out)
+
+
+def _reproduce(out: str) -> float:
     os.makedirs(out, exist_ok=True)
     t0, c0 = time.perf_counter(), time.process_time()
     steps = [("Figs. 6-8: R3 against U, 8 angles", _r3_speed_sweeps),

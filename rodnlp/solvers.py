@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -23,8 +24,10 @@ from .continuation import Path
 from .core import (CONTINUABLE, DEFAULT_TOL, METHODS, check_disc, check_method, check_tol, finish,
                    full_variant, lift, solve_from, solve_verified, straight_guess, to_variant)
 from .equilibrium import Equilibrium
-from .errors import InputError
-from .scene import Scene, Specimen
+from .errors import InputError, StabilityWarning
+from .follow import Follower
+from .scene import Dynamics, Scene, Specimen
+from .stability import stability_at
 
 __all__ = ["solve", "sweep", "continue_in", "ramp", "METHODS", "RAMP_FROM", "RAMP_FACTOR"]
 
@@ -34,28 +37,66 @@ RAMP_FACTOR = 1.5
 """Ratio of successive C_Y in the ramp of a cold solve."""
 
 
-def ramp(tr: Transcription, scene: Scene, method: str,
-         refine: bool = True) -> tuple[Transcription, np.ndarray, dict]:
-    """Reach a scene by continuation from C_Y = RAMP_FROM (the cold start of :func:`solve`)."""
+def ramp(tr: Transcription, scene: Scene, method: str, refine: bool = True, *, side: int = 1,
+         dynamics: Dynamics | None = None, follow: str = "stable") -> tuple[Transcription, np.ndarray, dict, Follower]:
+    """Reach a scene by continuation from C_Y = RAMP_FROM (the cold start of :func:`solve`),
+    following the stable branch (:class:`rodnlp.follow.Follower`): the rod near C_Y = 1 is
+    taken as stable (it hangs in tension, nearly straight), stability is checked after every
+    branch point crossed, and past a pitchfork the ``side`` branch is taken."""
     c0 = min(RAMP_FROM, scene.cauchy)
     start = scene.replace(cauchy=c0)
     w, stats = solve_from(tr, start, straight_guess(tr, param_vector(start)), method)
-    path = Path(tr, scene, method=method, refine=refine)
-    path.start(c0, w)
+    fol = Follower(tr, scene, method=method, refine=refine, side=side, dynamics=dynamics, check_every=0,
+                   switch=follow == "stable")
+    fol.start(c0, w, check=False)
+    fol.stable = True
     n = max(2, int(math.ceil(math.log(scene.cauchy / c0) / math.log(RAMP_FACTOR))))
     iters, cpu = stats["iterations"], stats["cpu_s"]
     targets = np.geomspace(c0, scene.cauchy, n + 1)[1:]
     targets[-1] = scene.cauchy
     for c in targets:
-        w, stats = path.natural_to(float(c))
+        w, stats = fol.to(float(c))
         iters, cpu = iters + stats["iterations"], cpu + stats["cpu_s"]
-    return path.tr, w, dict(stats, iterations=iters, cpu_s=cpu, ramp_steps=n + path.halvings)
+    return fol.tr, w, dict(stats, iterations=iters, cpu_s=cpu, ramp_steps=n + fol.path.halvings), fol
+
+
+def _check_side(side) -> int:
+    if side not in (1, -1) or isinstance(side, bool):
+        raise InputError(f"`side` must be +1 or -1 (the branch taken past a pitchfork), got {side!r}.",
+                         argument="side")
+    return int(side)
+
+
+def _check_dyn(dynamics, specimen=None) -> Dynamics:
+    if dynamics is None:
+        return specimen.dynamics() if specimen is not None else Dynamics()
+    if not isinstance(dynamics, Dynamics):
+        raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
+                         argument="dynamics")
+    return dynamics
+
+
+def _with_stability(eq: Equilibrium, dynamics: Dynamics, context: str = "") -> Equilibrium:
+    """eq with stats stable / stability / growth, and a StabilityWarning if it is unstable."""
+    st = stability_at(eq.transcription, eq.scene, np.asarray(eq.w), dynamics)
+    eq = eq.replace(stats=dict(eq.stats, stable=st.stable, stability=st.kind, growth=st.growth,
+                               omega_1=st.omega_1))
+    if not st.stable:
+        hint = {"flutter": "no stable equilibrium is near: the rod would oscillate (flutter)",
+                "quasi-static torsion": "the twist of the section is unstable (with j_z = 0 its "
+                                        "growth rate is infinite; give Dynamics(j_z=...) to resolve it)"}
+        warnings.warn(f"the equilibrium at C_Y = {eq.scene.cauchy:g} is unstable ({st.kind}, "
+                      f"{st.n_unstable} unstable mode(s), growth {st.growth:.3g}); "
+                      + (context or hint.get(st.kind, "a real rod would leave it")) + ".",
+                      StabilityWarning, stacklevel=3)
+    return eq
 
 
 def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "auto",
           guess: Equilibrium | None = None, error_estimate: bool = True,
           tol: float | None = DEFAULT_TOL, full_model: bool = False,
-          positions: bool = False) -> Equilibrium:
+          positions: bool = False, side: int = 1, dynamics: Dynamics | None = None,
+          check_stability: bool = True, follow: str = "stable") -> Equilibrium:
     """Static equilibrium of the rod for one scene.
 
     Parameters
@@ -74,8 +115,10 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         Warm start: resampled if its discretisation differs, mapped onto this scene's
         model if its variant differs.  Without one, the straight rod is the start for
         C_Y <= 1; above that the load is ramped up from C_Y = 1 in steps of 1.5x (halved on
-        failure), so that the answer is on the branch that grows continuously from the
-        unloaded rod.
+        failure; a step across which det J changes sign is checked for a jump to another
+        branch), so that the answer is the stable equilibrium a slowly increasing load
+        reaches: the branch that grows from the unloaded rod while that is stable, and past
+        a pitchfork where it loses stability the branch that leaves it on ``side``.
     error_estimate : bool
         Also solve with degree d + 1 on the same mesh and report the differences as
         ``eq.error`` (the error of the degree-d answer, which is returned).
@@ -89,6 +132,20 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         (for checks; the default picks the smallest exact model).
     positions : bool
         Carry the centreline as states rather than computing it by quadrature.
+    side : {+1, -1}
+        The branch taken past a pitchfork: +1 the one whose tip goes to y > 0.  The mirror
+        image is an equilibrium too (``eq.branch["mirror"]``).
+    dynamics : Dynamics, optional
+        Inertia and damping of the stability check (default ``Dynamics()``: no rotary
+        inertia, quasi-static torsion, undamped).
+    check_stability : bool
+        Solve the eigenvalue problem of the linearised dynamics at the answer (about the cost
+        of one warm solve): ``eq.stats`` gets ``stable``, ``stability`` (the kind of loss),
+        ``growth`` and ``omega_1``, and an unstable answer gives a StabilityWarning.
+    follow : {"stable", "connected"}
+        ``"connected"`` keeps the ramp of a cold solve on the branch connected to the
+        unloaded rod even where it is unstable (the symmetric branch at psi0 = 90 past its
+        pitchfork, for a bifurcation diagram); the default ``"stable"`` switches.
 
     Returns
     -------
@@ -119,10 +176,17 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     if guess is not None and not isinstance(guess, Equilibrium):
         raise InputError(f"`guess` must be an Equilibrium, got {type(guess).__name__}.",
                          argument="guess")
+    side = _check_side(side)
+    dyn = _check_dyn(dynamics)
+    if follow not in ("stable", "connected"):
+        raise InputError(f"`follow` must be 'stable' or 'connected', got {follow!r}.", argument="follow")
+    branch, context = {}, ""
     if guess is not None:
         w0 = guess.w if (guess.variant == variant and guess.disc == disc) else \
             to_variant(guess.transcription, guess.w, tr)
         tr, w, stats = solve_verified(tr, scene, w0, method, refine=tol is not None)
+        context = ("it was reached from the given guess; a cold solve (no guess) follows the "
+                   "stable branch from the unloaded rod")
     elif scene.cauchy <= RAMP_FROM:
         tr, w, stats = solve_verified(tr, scene, straight_guess(tr, param_vector(scene)), method,
                                       refine=tol is not None)
@@ -130,8 +194,15 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         # Above small loads the equations have other, unphysical solutions (a soft spring
         # root wound round, say) that Newton from the straight rod can land on; ramping the
         # load from C_Y = RAMP_FROM keeps to the branch that grows from the unloaded rod.
-        tr, w, stats = ramp(tr, scene, method, refine=tol is not None)
-    return finish(tr, scene, w, stats, method=method, error_estimate=error_estimate, tol=tol)
+        tr, w, stats, fol = ramp(tr, scene, method, refine=tol is not None, side=side, dynamics=dyn,
+                                 follow=follow)
+        branch = fol.branch
+        lost = [c for c in fol.changes if c.kind != "restabilised"]
+        if lost:
+            context = (f"the branch from the unloaded rod lost stability at C_Y = {lost[-1].value:.6g} "
+                       f"({lost[-1].kind}) and no stable branch leaves that point")
+    eq = finish(tr, scene, w, stats, method=method, error_estimate=error_estimate, tol=tol, branch=branch)
+    return _with_stability(eq, dyn, context) if check_stability else eq
 
 
 def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
@@ -167,8 +238,17 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
           error_estimate: bool = True, tol: float | None = DEFAULT_TOL,
           progress: bool | None = None,
           out: str | os.PathLike | None = None,
-          callback: Callable[[Equilibrium], None] | None = None) -> pd.DataFrame:
+          callback: Callable[[Equilibrium], None] | None = None,
+          side: int = 1, dynamics: Dynamics | None = None, stability: bool = True,
+          check_every: int = 12, omega_1: bool = False) -> pd.DataFrame:
     """Continuation sweep in C_Y (or in flow speed U for a specimen), one row per point.
+
+    The sweep follows the stable equilibrium a slowly varied load reaches
+    (:class:`rodnlp.follow.Follower`): it never jumps between branches (a step across which
+    det J changes sign is halved until it is a located branch point or no longer changes),
+    and past a pitchfork where its branch loses stability it goes on along the ``side``
+    branch.  Where no stable branch continues (flutter, say) it goes on along the unstable
+    one, marks those rows ``stable = False`` and warns once (StabilityWarning).
 
     Parameters
     ----------
@@ -189,14 +269,31 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
         keeps every point finished before the interruption.
     callback : callable, optional
         Called with each Equilibrium as it is found.
+    side, dynamics
+        As in :func:`rodnlp.solve` (for a specimen the default dynamics are its own:
+        solid circular section, its mass number).
+    stability : bool
+        Track stability (the ``stable`` column); False gives the branch connected to the
+        first point without eigenvalue solves.
+    check_every : int
+        Solve the eigenvalue problem every this many points besides the first one and those
+        after a branch point (a change found between two checks is located by bisection
+        and the rows between are corrected).  The default costs under 10 % of a sweep.
+    omega_1 : bool
+        Solve the eigenvalue problem at every point and add the lowest circular frequency
+        ``omega_1`` (units sqrt((EI)_y / (mu L^4)); ``f1_hz`` for a specimen).
 
     Returns
     -------
     DataFrame
         Columns ``cauchy, R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s``,
-        the scene fields, ``err_*`` error estimates, solver statistics, and for a
+        the scene fields, ``err_*`` error estimates, solver statistics, ``stable`` and
+        ``branch`` ("connected" or "side +1" / "side -1" after a pitchfork), and for a
         specimen also ``U, drag_N, torque_Nm, x_tip_mm, y_tip_mm, z_tip_mm``.
-        ``attrs``: ``halvings`` and ``rejected_steps`` of the continuation.
+        ``attrs``: ``halvings`` and ``rejected_steps`` of the continuation, ``special``
+        (branch points crossed and located changes of stability, as rows: kind, cauchy,
+        lo, hi, branch; ``pandas.DataFrame(df.attrs["special"])`` tabulates them),
+        ``stability_checks`` (eigenvalue solves made).
 
     Examples
     --------
@@ -228,26 +325,46 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
                          f"got {type(target).__name__}.", argument="target")
 
     tol = check_tol(tol)
+    side = _check_side(side)
+    dyn = _check_dyn(dynamics, spec)
     first = solve(base, disc=disc, method=method, error_estimate=False,
-                  tol=DEFAULT_TOL if tol is not None else None)
-    path = Path(first.transcription, base, method=method, refine=tol is not None)
-    path.start(float(pts[0]), first.w)
+                  tol=DEFAULT_TOL if tol is not None else None, side=side, dynamics=dyn,
+                  check_stability=False, follow="stable" if stability else "connected")
+    fol = Follower(first.transcription, base, method=method, refine=tol is not None, side=side,
+                   dynamics=dyn, check_every=(1 if omega_1 else check_every) if stability else 0,
+                   switch=stability)
+    fol.start(float(pts[0]), first.w, check=stability)
+    fol.branch = dict(first.branch)
     bar = _progress(len(pts), progress)
-    rows = []
+    rows: list[dict] = []
     fname = os.fspath(out) if out is not None else None
+    n_changes = 0
     try:
         for i, c in enumerate(pts):
             sc = base.replace(cauchy=float(c))
-            w, stats = (first.w, first.stats) if i == 0 else path.natural_to(float(c))
-            eq = finish(path.tr, sc, w, stats, method=method, error_estimate=error_estimate, tol=tol)
-            path.rebase(eq.transcription, eq.w)
+            w, stats = (first.w, first.stats) if i == 0 else fol.to(float(c))
+            if stability and i == len(pts) - 1 and i > 0 and fol.last_check.value != float(c):
+                fol.check(float(c), w)          # the end of a sweep is always checked
+            eq = finish(fol.tr, sc, w, stats, method=method, error_estimate=error_estimate, tol=tol,
+                        branch=fol.branch)
+            fol.rebase(eq.transcription, eq.w)
             row = eq.row()
+            if stability:
+                row["stable"] = fol.stable
+                row["branch"] = f"side {fol.branch['side']:+d}" if fol.branch else "connected"
+                if omega_1:
+                    row["omega_1"] = fol.last_check.stability.omega_1
             if spec is not None:
                 row.update(_dimensional(spec, eq))
+                if stability and omega_1:
+                    row["f1_hz"] = row["omega_1"] / (2 * math.pi * spec.time_unit)
             rows.append(row)
+            rewrite = False
+            for ch in fol.changes[n_changes:]:
+                rewrite |= _mark(rows, ch, float(pts[0]))
+            n_changes = len(fol.changes)
             if fname is not None:
-                pd.DataFrame([row]).to_csv(fname, mode="w" if i == 0 else "a",
-                                           header=(i == 0), index=False)
+                _write_rows(fname, rows, rewrite)
             if callback is not None:
                 callback(eq)
             if bar is not None:
@@ -256,9 +373,43 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
         if bar is not None:
             bar.close()
     df = pd.DataFrame(rows)
-    df.attrs["halvings"] = path.halvings
-    df.attrs["rejected_steps"] = path.rejected
+    df.attrs["halvings"] = fol.path.halvings
+    df.attrs["rejected_steps"] = fol.path.rejected
+    df.attrs["special"] = [sp.as_row() for sp in fol.special]
+    df.attrs["stability_checks"] = fol.checks
+    if stability and not df["stable"].all():
+        first_bad = df.loc[~df["stable"].astype(bool), "cauchy"].iloc[0]
+        lost = [c for c in fol.changes if c.kind != "restabilised"]
+        where = f" (lost at C_Y = {lost[0].value:.6g}: {lost[0].kind})" if lost else ""
+        warnings.warn(f"the sweep's equilibria are unstable from C_Y = {first_bad:g}{where}: see the "
+                      "`stable` column; no stable branch continues there.", StabilityWarning, stacklevel=2)
     return df
+
+
+def _mark(rows: list[dict], change, c_first: float) -> bool:
+    """Set ``stable`` of the rows past a located change of stability (in the sweep's direction,
+    after the change's bracket); True if a row changed."""
+    new = change.kind == "restabilised"
+    up = rows[-1]["cauchy"] >= c_first
+    changed = False
+    for r in reversed(rows):
+        past = r["cauchy"] > change.hi if up else r["cauchy"] < change.lo
+        if not past:
+            break
+        if r.get("stable") != new:
+            r["stable"] = new
+            changed = True
+    return changed
+
+
+def _write_rows(fname: str, rows: list[dict], rewrite: bool) -> None:
+    """Append the last row to the CSV (the whole table, atomically, if earlier rows changed)."""
+    if rewrite or len(rows) == 1:
+        tmp = fname + ".tmp"
+        pd.DataFrame(rows).to_csv(tmp, index=False)
+        os.replace(tmp, fname)
+    else:
+        pd.DataFrame([rows[-1]]).to_csv(fname, mode="a", header=False, index=False)
 
 
 def _dimensional(spec: Specimen, eq: Equilibrium) -> dict:

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
+# OpenBLAS's worker threads only spin on rodnlp's small matrices (they doubled the CPU time of
+# the eigenvalue solves, not their wall time); one thread keeps the suite's CPU honest.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 import pytest
 
@@ -23,6 +29,8 @@ def rel_err(a: dict, b: dict, keys=KEYS) -> float:
 
 @pytest.fixture(scope="session")
 def r3_sweep():
-    """R3 at psi0 = 45 over C_Y 0.1-1000 (the benchmark sweep), 30 points."""
+    """R3 at psi0 = 45 over C_Y 0.1-1000 (the benchmark sweep), 30 points.  It flutters past
+    C_Y = 245.6 (undamped): the sweep says so with a StabilityWarning, checked here."""
     sc = rodnlp.Scene(psi0=45.0, **R3)
-    return rodnlp.sweep(sc, cauchy=np.geomspace(0.1, 1000.0, 30))
+    with pytest.warns(rodnlp.StabilityWarning, match="flutter"):
+        return rodnlp.sweep(sc, cauchy=np.geomspace(0.1, 1000.0, 30))

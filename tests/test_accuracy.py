@@ -50,6 +50,8 @@ CASES = [
 ]
 
 
+# unstable (flutter) at these loads; the test is about accuracy
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 @pytest.mark.parametrize("scene", CASES)
 def test_default_accuracy_and_estimate(scene):
     """Default settings: relative error <= 1e-8 on R and the tips against a much finer
@@ -65,6 +67,8 @@ def test_default_accuracy_and_estimate(scene):
     if max(true, est) > 1e-11:
         assert true / 3 <= est <= 3 * true
 
+# unstable (flutter) at these loads; the test is about accuracy
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 
 def test_mesh_refined_only_when_needed():
     """The mesh is doubled only while the estimate exceeds tol (measured: 5.8e-9 at 24
@@ -80,6 +84,8 @@ def test_mesh_refined_only_when_needed():
     assert tight.max_error <= 1e-9
     assert abs(tight.x_tip - default.x_tip) <= 1e-8
 
+# unstable (flutter) at these loads; the test is about accuracy
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 
 def test_accuracy_warning_when_tolerance_unreachable():
     with pytest.warns(rodnlp.AccuracyWarning, match="exceeds tol"):

@@ -20,6 +20,7 @@ LAYERS = [
     {"core"},
     {"stability"},
     {"continuation"},
+    {"follow"},
     {"solvers"},
     {"sensitivity", "bifurcation", "expressions", "design", "reference"},
     {"config", "plots"},

@@ -1,6 +1,7 @@
 """Hard cases of issue #7 and imperfect bifurcations: each reaches the end of its path."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import rodnlp
@@ -8,18 +9,28 @@ import rodnlp
 from conftest import R3
 
 
-@pytest.mark.parametrize("psi0", [85.0, 89.0, 89.9])
-def test_imperfect_bifurcation_sweeps(psi0):
+@pytest.mark.parametrize("psi0, flutter", [(85.0, 135.986), (89.0, 130.657), (89.9, 129.159)])
+def test_imperfect_bifurcation_sweeps(psi0, flutter):
     """R3 near psi0 = 90 goes through the sharp region (scipy's solve_bvp exceeds its node
     limit near C_Y = 32-40 at psi0 = 89, studies/speed_vs_error.py) without failing and
     without jumping branch: y_tip keeps its sign and tends to the psi0 = 90 asymmetric
-    branch's 0.0886 (measured 0.1085, 0.0936, 0.0891 at C_Y = 1000)."""
-    df = rodnlp.sweep(rodnlp.Scene(psi0=psi0, **R3), cauchy=np.geomspace(0.1, 1000.0, 80))
+    branch's 0.0886 (measured 0.1085, 0.0936, 0.0891 at C_Y = 1000).  The branch is stable
+    until it flutters (undamped, no rotary inertia; regression values measured with the
+    default mesh, located to 1e-6 in ln C_Y): every row before is stable, every row after not."""
+    with pytest.warns(rodnlp.StabilityWarning, match="flutter"):
+        df = rodnlp.sweep(rodnlp.Scene(psi0=psi0, **R3), cauchy=np.geomspace(0.1, 1000.0, 80))
     assert np.all(df.y_tip > 0)
     assert df.y_tip.iloc[-1] == pytest.approx(0.0886, abs=0.025)
     assert df.filter(like="err_").to_numpy().max() < 1e-8
+    sp = pd.DataFrame(df.attrs["special"])
+    assert list(sp.kind) == ["flutter"] and sp.cauchy[0] == pytest.approx(flutter, rel=1e-5)
+    assert sp.lo[0] <= sp.cauchy[0] <= sp.hi[0] and sp.hi[0] / sp.lo[0] - 1 < 2e-6
+    assert (df.stable == (df.cauchy < sp.cauchy[0])).all()
+    assert (df.branch == "connected").all()
 
 
+# unstable (flutter) at these loads; the test is about reaching the end of the path
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 @pytest.mark.parametrize("name, scene, top, R_end", [
     ("C_Y to 1e5 (planar R near 0.019)", dict(), 1e5, (0.0190, 0.0194)),
     ("banana petiole eta = 68, lam = 0.1, psi0 = 60", dict(lam=0.1, eta=68.0, psi0=60.0), 1e3, (0.05, 0.15)),

@@ -18,6 +18,8 @@ def _max_diff(a, b):
     return max(abs(a.values[k] - b.values[k]) for k in OUTS)
 
 
+# unstable (flutter) at these loads; the test is about the reduced models
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 @pytest.mark.parametrize("scene, expect", [
     (dict(cauchy=30.0, psi0=0.0, **R3), Variant(spatial=False, weight=True)),
     (dict(cauchy=300.0, lam=1.0, eta=2.0, weight=0.0, psi0=40.0), Variant(spatial=False, weight=False)),

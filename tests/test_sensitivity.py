@@ -95,6 +95,8 @@ def test_vogel_exponent_tends_to_minus_two_thirds():
     assert abs(th[2] + 2 / 3) < abs(th[1] + 2 / 3) < abs(th[0] + 2 / 3)
 
 
+# unstable (flutter) at these loads; the test is about Vogel exponents
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 @pytest.mark.parametrize("psi0, paper", [(0.0, (-0.76, -0.72, -0.70)), (45.0, (-0.76, -0.72, -0.72))])
 def test_table3_vogel_exponents(psi0, paper):
     """R3's weight: the exact local exponent averaged over each Table 3 range equals the
@@ -171,11 +173,12 @@ def test_singular_point_is_reported():
     sc = rodnlp.Scene(psi0=90.0, **R3)
     eq = rodnlp.solve(sc.replace(cauchy=32.0))
     far = rodnlp.sensitivities(eq, table=False)
+    assert far.unstable is False
     assert not far.singular and far.rcond > 1e-6
     cs = np.linspace(32.50, 32.60, 21)
     best = None
-    for c in cs:
-        eq = rodnlp.solve(sc.replace(cauchy=float(c)), guess=eq, error_estimate=False)
+    for c in cs:   # along the symmetric branch (warm starts), unstable past C* = 32.557
+        eq = rodnlp.solve(sc.replace(cauchy=float(c)), guess=eq, error_estimate=False, check_stability=False)
         s = rodnlp.sensitivities(eq, table=False)
         if best is None or s.rcond < best.rcond:
             best = s

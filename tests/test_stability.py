@@ -21,6 +21,12 @@ def _beam_roots(n):
                      for k in range(1, n + 1)])
 
 
+def _connected(scene):
+    """The equilibrium on the branch connected to the unloaded rod, stable or not (the
+    symmetric branch at psi0 = 90), without the stability check of solve."""
+    return rodnlp.solve(scene, follow="connected", check_stability=False, error_estimate=False)
+
+
 def _sigma2(row):
     """sigma^2 of a mode row (negative for an oscillation, positive for a divergence)."""
     return row.growth ** 2 - row.omega ** 2
@@ -100,8 +106,7 @@ def test_lowest_eigenvalue_crosses_zero_at_the_branch_points(r3_90_points):
     for bp in r3_90_points:
         s2 = []
         for f in (1 - 1e-3, 1 - 5e-4, 1 + 5e-4, 1 + 1e-3):
-            eq = rodnlp.solve(rodnlp.Scene(cauchy=bp.value * f, psi0=90.0, **R3), error_estimate=False)
-            t = modes(eq, n=6).table
+            t = modes(_connected(rodnlp.Scene(cauchy=bp.value * f, psi0=90.0, **R3)), n=6).table
             s2.append(min((_sigma2(r) for r in t.itertuples()), key=abs))
         assert s2[0] < 0 < s2[3] and s2[1] < 0 < s2[2]
         assert s2[0] / s2[1] == pytest.approx(2.0, rel=2e-2) and s2[3] / s2[2] == pytest.approx(2.0, rel=2e-2)
@@ -114,17 +119,17 @@ def test_zero_crossing_at_lateral_torsional_buckling(eta):
     sc = rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0)
     bp = branch_points(sc, np.geomspace(1.0, 30.0, 25)).special[0].value
     assert bp == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
-    below = stability(rodnlp.solve(sc.replace(cauchy=bp * 0.999), error_estimate=False))
-    above = stability(rodnlp.solve(sc.replace(cauchy=bp * 1.001), error_estimate=False))
+    below = stability(_connected(sc.replace(cauchy=bp * 0.999)))
+    above = stability(_connected(sc.replace(cauchy=bp * 1.001)))
     assert below.stable and not above.stable and above.kind == "divergence"
 
 
 def test_r3_symmetric_branch_stable_below_the_pitchfork_only(r3_90_points):
     c1, c2 = (bp.value for bp in r3_90_points)
     for c in (1.0, 10.0, 30.0, 32.5):
-        assert stability(rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), error_estimate=False)).stable
+        assert stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3))).stable
     for c in (32.6, 40.0, 60.0, 100.0, 178.0, 180.0, 300.0):
-        st = stability(rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), error_estimate=False))
+        st = stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3)))
         assert not st.stable and st.kind in ("divergence", "quasi-static torsion"), c
         assert st.n_unstable == (1 if c < c2 else 2), c
 

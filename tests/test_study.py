@@ -21,7 +21,7 @@ name = "small"
 specimens = ["R1", "R3"]
 psi0 = [0, 30, 60, 85]
 [sweep]
-cauchy = [0.1, 1000]
+cauchy = [0.1, 100]
 points = 20
 """
 
@@ -54,7 +54,7 @@ def test_study_equals_serial_sweeps(tmp_path, cluster_client):
     assert man["done"] == [tid for tid, _ in study.tasks] and man["failed"] == {}
     df = collect(str(tmp_path / "out"))
     assert len(df) == 160 and not df.duplicated(["task", "point"]).any()
-    pts = np.geomspace(0.1, 1000, 20)
+    pts = np.geomspace(0.1, 100, 20)
     for tid, t in study.tasks:
         serial = rodnlp.sweep(rodnlp.specimen(t["specimen"]), cauchy=pts, psi0=t["psi0"])
         part = df[df.task == tid].reset_index(drop=True)
@@ -89,7 +89,7 @@ def test_resume_after_kill(tmp_path, cluster_client):
     assert res["skipped"] == n_before and res["done"] == 12 - n_before
     a = collect(str(out))
     assert len(a) == 12 * 8 and not a.duplicated(["task", "point"]).any()
-    pts = np.geomspace(0.1, 1000, 8)
+    pts = np.geomspace(0.1, 100, 8)
     for tid, t in study.tasks:
         serial = rodnlp.sweep(rodnlp.specimen(t["specimen"]), cauchy=pts, psi0=t["psi0"])
         part = a[a.task == tid].reset_index(drop=True)

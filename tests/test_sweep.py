@@ -22,6 +22,8 @@ def test_sweep_columns_and_continuity(r3_sweep):
     assert df["iterations"][1:].max() <= 6       # warm starts with a predictor: few iterations
     assert df.filter(like="err_").to_numpy().max() < 1e-8
 
+# unstable (flutter) at these loads; the test is about continuation
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 
 def test_sweep_matches_independent_solves(r3_sweep):
     sc = rodnlp.Scene(psi0=45.0, **R3)
@@ -30,6 +32,8 @@ def test_sweep_matches_independent_solves(r3_sweep):
         for k in ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"):
             assert r3_sweep[k][i] == pytest.approx(eq.values[k], abs=1e-11)
 
+# unstable (flutter) at these loads; the test is about continuation
+@pytest.mark.filterwarnings("ignore::rodnlp.StabilityWarning")
 
 def test_step_halving_recovers_large_steps():
     """Two points four decades apart: the first step fails (or is rejected) and is halved."""
