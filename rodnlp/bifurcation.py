@@ -28,11 +28,12 @@ from .continuation import (Branch, Path, PathPoint, SpecialPoint, locate_branch_
                            switch_branch)
 from .core import det_sign, full_variant, lift, solve_from
 from .errors import InputError, SolveError
-from .scene import Scene
+from .follow import side_direction, stability_along
+from .scene import Dynamics, Scene
 from .solvers import solve
 
 __all__ = ["branch_points", "bifurcation_diagram", "BifurcationDiagram", "arclength", "critical_map",
-           "det_sign"]
+           "with_stability", "det_sign"]
 
 
 def _check_monotonic(cauchy) -> np.ndarray:
@@ -59,20 +60,43 @@ def _follow(path: Path, pts, branch: int = 0) -> Branch:
     return Branch(path.param, pd.DataFrame(rows), special, tuple(states), tr)
 
 
+def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = None,
+                   branch_id: int = 0) -> Branch:
+    """The branch with columns ``stable``, ``n_unstable``, ``growth`` (an eigenvalue solve of the
+    linearised dynamics at every row) and, among its special points, the changes of stability
+    no branch point explains (flutter), located by bisection."""
+    values = branch.table[branch.param].to_numpy()
+    sts, found = stability_along(branch.transcription, scene, branch.param, values, branch.states,
+                                 dynamics=dynamics, known=branch.special)
+    t = branch.table.copy()
+    t["stable"] = [st.stable for st in sts]
+    t["n_unstable"] = [st.n_unstable for st in sts]
+    t["growth"] = [st.growth for st in sts]
+    special = tuple(sorted(branch.special + tuple(SpecialPoint(f.kind, f.param, f.value, f.lo, f.hi,
+                                                               branch=branch_id) for f in found),
+                           key=lambda sp: sp.value))
+    return Branch(branch.param, t, special, branch.states, branch.transcription)
+
+
 def branch_points(scene: Scene, cauchy, *, disc: Discretisation | None = None,
-                  full_model: bool = False) -> Branch:
+                  full_model: bool = False, stability: bool = True,
+                  dynamics: Dynamics | None = None) -> Branch:
     """Follow ``scene`` over the C_Y points (monotonic) and locate every branch point.
 
-    Returns a :class:`Branch` (rows: cauchy, outputs, test_function = sign of det J,
-    iterations; special: the branch points with their bracket, located to 1e-10 in
-    ln C_Y, and the state there for switching).
+    The path stays on the branch connected to its first point (it does not switch at
+    branch points; :func:`bifurcation_diagram` does).  Returns a :class:`Branch` (rows:
+    cauchy, outputs, test_function = sign of det J, iterations, and with ``stability`` the
+    columns stable, n_unstable, growth; special: the branch points with their bracket,
+    located to 1e-10 in ln C_Y, the state there for switching, and any change of stability
+    no branch point explains, e.g. flutter).
     """
     pts = _check_monotonic(cauchy)
     first = solve(scene.replace(cauchy=float(pts[0])), disc=disc, error_estimate=False, tol=None,
                   full_model=full_model, follow="connected", check_stability=False)
     path = Path(first.transcription, scene, method="auto", refine=False, track_sign=True)
     path.start(float(pts[0]), first.w)
-    return _follow(path, pts)
+    br = _follow(path, pts)
+    return with_stability(br, scene, dynamics) if stability else br
 
 
 @dataclass(frozen=True)
@@ -95,7 +119,7 @@ class BifurcationDiagram:
 
 
 def follow_switched(tr, scene: Scene, bp: SpecialPoint, direction: int, cauchy_to: float, points: int,
-                    branch: int) -> Branch:
+                    branch: int, stability: bool = True, dynamics: Dynamics | None = None) -> Branch:
     """The branch leaving the branch point ``bp`` of a C_Y branch along +-phi, followed to
     ``cauchy_to`` in ``points`` log-spaced steps (see :func:`rodnlp.continuation.switch_branch`)."""
     starts = switch_branch(tr, scene, bp.value, bp.w, direction)
@@ -113,18 +137,26 @@ def follow_switched(tr, scene: Scene, bp: SpecialPoint, direction: int, cauchy_t
         rows += rest.table.iloc[1:].to_dict("records")
         states += list(rest.states[1:])
         special = rest.special
-    return Branch("cauchy", pd.DataFrame(rows), special, tuple(states), tr)
+    br = Branch("cauchy", pd.DataFrame(rows), special, tuple(states), tr)
+    return with_stability(br, scene, dynamics, branch) if stability else br
 
 
 def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, points: int = 80, *,
-                        disc: Discretisation | None = None) -> BifurcationDiagram:
+                        disc: Discretisation | None = None, stability: bool = True,
+                        dynamics: Dynamics | None = None) -> BifurcationDiagram:
     """The primary branch over [lo, hi] with its branch points, and the two branches that
-    leave the first one (ids 1: +phi, 2: -phi), each followed to ``hi``."""
-    prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc)
+    leave the first one (ids 1: side +1, the tip goes to y > 0; 2: side -1), each followed to
+    ``hi``; with ``stability`` every row says whether it is stable (and flutter points are
+    located), as in :func:`branch_points`."""
+    prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc, stability=stability,
+                         dynamics=dynamics)
     out = [prim]
-    for k, bp in enumerate(prim.special[:1]):
-        for j, direction in enumerate((1, -1)):
-            out.append(follow_switched(prim.transcription, scene, bp, direction, hi, 60, 1 + 2 * k + j))
+    bps = [sp for sp in prim.special if sp.kind == "branch point"]
+    for bp in bps[:1]:
+        for bid, side in ((1, 1), (2, -1)):
+            direction = side_direction(prim.transcription, scene, bp.value, bp.w, side)
+            out.append(follow_switched(prim.transcription, scene, bp, direction, hi, 60, bid,
+                                       stability, dynamics))
     return BifurcationDiagram(tuple(out))
 
 
@@ -136,7 +168,8 @@ ARCLENGTH_PARAMS = ("cauchy", "lam", "eta", "weight", "psi0")
 
 def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float = 0.05,
               ds_max: float = 0.5, max_steps: int = 2000, disc: Discretisation | None = None,
-              start_w: np.ndarray | None = None, ds_first: float | None = None) -> Branch:
+              start_w: np.ndarray | None = None, ds_first: float | None = None,
+              stability: bool = True, dynamics: Dynamics | None = None) -> Branch:
     """Pseudo-arclength continuation of the equilibria of ``scene`` in ``param`` from
     ``start`` until ``param`` passes ``stop``; turning points are passed.
 
@@ -148,7 +181,8 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
     is on the 3-D model with weight terms and position states (``start_w`` restarts from a
     state of an earlier run, e.g. ``branch.states[-1]``).
 
-    Returns a :class:`Branch` (``step``: the arclength step that reached each row).
+    Returns a :class:`Branch` (``step``: the arclength step that reached each row; with
+    ``stability`` also stable, n_unstable, growth, as in :func:`branch_points`).
     """
     if param not in ARCLENGTH_PARAMS:
         raise InputError(f"`param` must be one of {', '.join(ARCLENGTH_PARAMS)}, got {param!r}.",
@@ -171,7 +205,8 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
         step = 0.0 if k == 0 else pt.step
         rows.append(point_row(tr, path.scene_at(pt.x), param, pt.w, pt.sign, pt.iterations, step))
         states.append(pt.w)
-    return Branch(param, pd.DataFrame(rows), tuple(path.special), tuple(states), tr)
+    br = Branch(param, pd.DataFrame(rows), tuple(path.special), tuple(states), tr)
+    return with_stability(br, scene, dynamics) if stability else br
 
 
 # ---------------------------------------------------------------------------
@@ -200,7 +235,7 @@ def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_
                 how = "tracked"
             if got is None:
                 how = "swept"
-                br = branch_points(sc, np.geomspace(0.1, cauchy_max, 40), disc=disc)
+                br = branch_points(sc, np.geomspace(0.1, cauchy_max, 40), disc=disc, stability=False)
                 s0 = br.table.test_function.iloc[0]
                 got = (br.special[0].value, br.transcription, br.special[0].w) if br.special else None
             if got is None:

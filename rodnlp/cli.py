@@ -19,6 +19,7 @@ from .solvers import solve, sweep
 
 EXAMPLES = """examples:
   rodnlp solve --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 30
+  rodnlp modes --specimen R3 --speed 20 --psi0 45 --out out/modes/
   rodnlp sweep --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 0.1 1000 --points 80 --out r3.csv
   rodnlp sweep --specimen R3 --psi0 45 --speed 5 65 --points 61 --out r3_dim.csv --plot r3.png
 """
@@ -94,6 +95,24 @@ def _parser() -> argparse.ArgumentParser:
     pw.add_argument("--plot", metavar="PNG", help="figure: R vs C_Y and tip positions")
     pw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                     help="progress bar (default: on a terminal)")
+    pw.add_argument("--omega-1", action="store_true",
+                    help="eigenvalue solve at every point: add the lowest frequency omega_1")
+    pw.add_argument("--side", type=int, choices=(1, -1), default=1,
+                    help="branch taken past a pitchfork (+1: tip to y > 0)")
+    pm = sub.add_parser("modes", help="modes of vibration and stability of one equilibrium",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="examples:\n  rodnlp modes --specimen R3 --speed 20 --psi0 45 --out out/modes/\n"
+                               "  rodnlp modes --lam 0.21 --eta 1.2 --weight 3.716 --psi0 90 --cauchy 40 --out out/m/")
+    _scene_args(pm, 1)
+    pm.add_argument("--n", type=_posint, default=6, help="number of modes (default 6)")
+    pm.add_argument("--side", type=int, choices=(1, -1), default=1,
+                    help="branch taken past a pitchfork (+1: tip to y > 0)")
+    pm.add_argument("--rotary-inertia", type=_float, nargs=3, metavar=("JX", "JY", "JZ"),
+                    help="section inertia per length in mu L^2 (default: 0 for a scene, a solid circle "
+                         "for a specimen)")
+    pm.add_argument("--mass-number", type=_float,
+                    help="M_a = rho C_D d L / (2 mu) (default: 0 for a scene, the specimen's own)")
+    pm.add_argument("--out", metavar="DIR", required=True, help="folder for modes.csv, shapes.csv, modes.png")
     pz = sub.add_parser("sensitivity", help="exact derivatives and elasticities of every output",
                         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=SENS_EXAMPLES)
     _scene_args(pz, "+")
@@ -273,6 +292,31 @@ def _cmd_reproduce(args, ap) -> int:
     return 0
 
 
+def _cmd_modes(args, ap) -> int:
+    from .scene import Dynamics
+    from .stability import modes
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    if spec is not None:
+        sc = (spec.scene(U=args.speed[0], psi0=args.psi0) if args.speed is not None
+              else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
+        dyn = spec.dynamics()
+    else:
+        sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
+        dyn = Dynamics()
+    if args.rotary_inertia is not None:
+        dyn = Dynamics(*args.rotary_inertia, dyn.mass_number)
+    if args.mass_number is not None:
+        dyn = Dynamics(dyn.j_x, dyn.j_y, dyn.j_z, args.mass_number)
+    eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
+               side=args.side, dynamics=dyn, check_stability=False)
+    m = modes(eq, args.n, dynamics=dyn, specimen=spec)
+    title = (f"{spec.name} at U = {spec.speed(sc.cauchy):.4g} m/s, " if spec else "") + \
+        f"psi0 = {args.psi0:g} deg"
+    print(report.modes_report(m, args.out, spec, title))
+    return 0
+
+
 def _cmd_design(args, ap) -> int:
     from .config import load_design_config
     from .design import design
@@ -291,7 +335,7 @@ def _cmd_sweep(args, ap) -> int:
     pts = _sweep_points(args, ap)
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
-                  progress=args.progress, out=args.out)
+                  progress=args.progress, out=args.out, omega_1=args.omega_1, side=args.side)
     if spec is not None:
         key = "speed" if args.speed is not None else "cauchy"
         df = sweep(spec, psi0=args.psi0, **{key: pts}, **common)
@@ -309,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
     try:
-        cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity,
+        cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity, "modes": _cmd_modes,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
                 "critical": _cmd_critical, "study": _cmd_study}
         with warnings.catch_warnings(record=True) as caught:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -26,14 +27,18 @@ import pandas as pd
 from . import model as M
 from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
 from .core import check_disc, finish, solve_from, solve_verified, to_variant
-from .errors import InputError, SolveError, SolverStatus, Stage
+from .errors import InputError, SolveError, SolverStatus, StabilityWarning, Stage
 from .expressions import Constraint, compile_expression, names_used, parse_constraint
-from .scene import Scene, Specimen
+from .scene import Dynamics, Scene, Specimen
 from .solvers import solve
+from .stability import lowest_mode, mass_action, stability_at
 
 __all__ = ["design", "DesignResult", "DESIGN_VARIABLES"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
+STABLE_OMEGA = 1e-2
+"""The constraint ``"stable"`` is ``omega_1 >= STABLE_OMEGA`` on the tracked lowest mode (a
+margin that keeps the NLP off the singular point itself), plus the verification."""
 _LOG_VARS = ("eta", "root_stiffness")
 _OBJECTIVE_OUTPUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag")
 
@@ -127,7 +132,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
            objective: str = "R", constraints: list[str] | tuple = (),
            specimen: Specimen | None = None, disc: Discretisation | None = None,
            starts: int = 3, weights: list[float] | None = None, tol: float = 1e-10,
-           seed: int = 0) -> DesignResult:
+           seed: int = 0, dynamics: Dynamics | None = None) -> DesignResult:
     """Minimise drag over the design variables, the equilibria being equality constraints.
 
     Parameters
@@ -147,7 +152,13 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         Like ``"z_tip >= 0.5"``, ``"abs(root_twist) <= 2"``, ``"z_tip[1] >= 0.6"`` (only
         at point 1), or on design variables ``"1/lam - 1 <= 3"`` (a fibre budget, Eq. 33).
         Output constraints without an index hold at every operating point.  The language
-        is :mod:`rodnlp.expressions`.
+        is :mod:`rodnlp.expressions`.  Stability: ``"stable"``, or a margin on the lowest
+        circular frequency of the undamped dynamics ``"omega_1 >= 2"`` (units
+        sqrt((EI)_y / (mu L^4))); the lowest mode's eigenpair is then tracked as unknowns of the
+        NLP (J x + omega^2 M x = 0), so the constraint keeps the design away from divergence
+        (omega_1 -> 0 at a branch point); after the solve the tracked mode is checked to be
+        still the lowest (else it is re-tracked from the optimum), and every equilibrium's
+        stability, flutter included, is verified by :func:`rodnlp.stability`.
     specimen : Specimen, optional
         Makes ``drag`` and ``U`` available; lam and eta then vary (EI_x) and GJ at fixed (EI)_y.
     disc : Discretisation, optional
@@ -157,10 +168,15 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         Weights of the mean objective (default equal).
     tol : float
         IPOPT tolerance.
+    dynamics : Dynamics, optional
+        Inertia and damping of the stability constraint and check (default: the specimen's,
+        or ``Dynamics()``).
 
     Returns
     -------
     DesignResult
+        Each equilibrium's ``stats`` carry ``stable`` and ``stability``; a design whose
+        equilibria are unstable gives a StabilityWarning.
 
     Raises
     ------
@@ -180,13 +196,15 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     ops = _operating_scenes(scene, operating_points, specimen)
     wts = _weights(weights, len(ops))
     kind, out_name = _parse_objective(objective, specimen)
-    cons = [parse_constraint(c) for c in constraints]
+    cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"
+            else parse_constraint(c) for c in _constraint_list(constraints)]
+    stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
+    dyn = (dynamics or (specimen.dynamics() if specimen is not None else Dynamics())) if stab else None
     names = tuple(vary)
-    tr = transcription(_design_variant(ops, vary), disc)
+    tr = transcription(_design_variant(ops, vary, positions=stab), disc)
     nlp = _design_nlp(tr, len(ops), names, tuple((c.lhs, c.sense) for c in cons), kind, out_name,
-                      specimen is not None, tol)
+                      specimen is not None, tol, dyn)
     lbg, ubg = nlp.bounds(cons)
-    P = _parameters(ops, specimen, wts)
     lbx, ubx = np.full(nlp.n_x, -np.inf), np.full(nlp.n_x, np.inf)
     for i, k in enumerate(names):
         lbx[i], ubx[i] = _scale(k, vary[k][0]), _scale(k, vary[k][1])
@@ -195,32 +213,61 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     results = []
     for x0d in _starts(scene, vary, names, starts, seed):
         try:
-            x0 = _initial_point(tr, ops, names, x0d, disc)
+            x0, xref = _initial_point(tr, ops, names, x0d, disc, dyn)
         except SolveError:
             continue
-        if kind == "max":
-            x0 = np.concatenate([x0, [0.0]])
-        sol = nlp.solver(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        results.append((SolverStatus.parse(nlp.solver.stats()["return_status"]),
-                        int(nlp.solver.stats()["iter_count"]), sol))
+        for _ in range(3 if stab else 1):
+            if kind == "max":
+                x0 = np.concatenate([x0, [0.0]])
+            sol = nlp.solver(x0=x0, p=_parameters(ops, specimen, wts, xref), lbx=lbx, ubx=ubx,
+                             lbg=lbg, ubg=ubg)
+            status = SolverStatus.parse(nlp.solver.stats()["return_status"])
+            results.append((status, int(nlp.solver.stats()["iter_count"]), sol, xref))
+            if not (stab and status.ok):
+                break
+            # the tracked eigenpair must still be the lowest mode at the optimum: if another
+            # mode came lower, track that one from the optimum and solve again
+            xs = sol["x"].full().ravel()
+            nxt = _lowest_modes(tr, ops, names, xs, dyn, vary)
+            tracked = _tracked(tr, xs, names, len(ops))
+            if all(abs(a - b) <= 1e-6 * max(1.0, abs(b)) for a, b in zip(nxt[0], tracked)):
+                break
+            x0, xref = _retracked(tr, xs, names, len(ops), nxt), nxt[1]
     cpu = time.process_time() - t0
     tags = nlp.labels(cons)
     ok = [r for r in results if r[0].ok]
     if not ok:
         raise SolveError(_infeasible_message(results, tags, lbg, ubg), stage=Stage.IPOPT, scene=scene,
-                         details={"statuses": [str(st) for st, _, _ in results]})
-    status, iters, sol = min(ok, key=lambda r: float(r[2]["f"]))
+                         details={"statuses": [str(r[0]) for r in results]})
+    status, iters, sol, _ = min(ok, key=lambda r: float(r[2]["f"]))
     x = sol["x"].full().ravel()
-    # IPOPT may step a hair outside a bound (bound_relax_factor); the design is clipped back
-    dsol = {k: min(max(float(_unscale(k, float(x[i]))), vary[k][0]), vary[k][1])
-            for i, k in enumerate(names)}
-    eqs = _verified_equilibria(tr, ops, dsol, x, len(names))
-    cdf = _constraint_table(sol, tags, cons, nlp.rows)
+    dsol = _design_values(x, names, vary)
+    eqs = _verified_equilibria(tr, ops, dsol, x, len(names), dyn if stab else
+                               (dynamics or (specimen.dynamics() if specimen is not None else Dynamics())))
+    cdf = _constraint_table(sol, tags, cons, nlp)
     bdf = _bound_table(sol, x, names, vary, dsol)
     stats = {"status": status, "iterations": iters, "cpu_s": cpu, "starts": len(results),
-             "start_objectives": [float(s["f"]) if st.ok else math.nan for st, _, s in results],
+             "start_objectives": [float(r[2]["f"]) if r[0].ok else math.nan for r in results],
              "variant": tr.variant.name}
-    return DesignResult(dsol, float(sol["f"]), eqs, cdf, bdf, stats)
+    res = DesignResult(dsol, float(sol["f"]), eqs, cdf, bdf, stats)
+    unstable = [i for i, e in enumerate(eqs) if not e.stats.get("stable", True)]
+    if unstable:
+        warnings.warn(f"the optimal design's equilibria at operating point(s) {unstable} are unstable "
+                      f"({', '.join(str(eqs[i].stats['stability']) for i in unstable)}); add the "
+                      "constraint 'stable' (or 'omega_1 >= margin') to require stability.",
+                      StabilityWarning, stacklevel=2)
+    return res
+
+
+def _constraint_list(constraints) -> list:
+    if isinstance(constraints, str):
+        raise InputError("`constraints` must be a list of strings like ['z_tip >= 0.5'], got the "
+                         f"single string {constraints!r}; wrap it in a list.", argument="constraints")
+    try:
+        return list(constraints)
+    except TypeError:
+        raise InputError(f"`constraints` must be a list of strings, got {constraints!r}.",
+                         argument="constraints") from None
 
 
 def _weights(weights, K: int) -> list[float]:
@@ -236,8 +283,12 @@ def _weights(weights, K: int) -> list[float]:
     return [w / sum(ws) for w in ws]
 
 
-def _design_variant(ops: list[Scene], vary: dict) -> M.Variant:
-    """One model variant for every point and every design: the largest any of them needs."""
+def _design_variant(ops: list[Scene], vary: dict, positions: bool = False) -> M.Variant:
+    """One model variant for every point and every design: the largest any of them needs (the
+    3-D model with weight and positions when stability is constrained: the dynamics need it)."""
+    if positions:
+        return M.Variant(spatial=True, weight=True, spring=("root_stiffness" in vary) or
+                         any(not s.rigid_root for s in ops), positions=True)
     return M.Variant(
         spatial=any((not s.planar) for s in ops) or "psi0" in vary or
         ("lam" in vary and any(s.psi0 != 0 for s in ops)),
@@ -245,29 +296,83 @@ def _design_variant(ops: list[Scene], vary: dict) -> M.Variant:
         spring=("root_stiffness" in vary) or any(not s.rigid_root for s in ops))
 
 
-def _parameters(ops: list[Scene], specimen, wts) -> np.ndarray:
-    """The NLP parameters: the six scene parameters of each point, its drag factor, the weights."""
+def _parameters(ops: list[Scene], specimen, wts, xref=None) -> np.ndarray:
+    """The NLP parameters: the six scene parameters of each point, its drag factor, the weights
+    (and the reference eigenvectors that normalise the tracked modes)."""
     P = []
     for sc in ops:
         P += list(param_vector(sc))
     P += [specimen.drag_scale * specimen.speed(sc.cauchy) ** 2 if specimen is not None else 0.0
           for sc in ops]
     P += list(wts)
-    return np.array(P, float)
+    out = np.array(P, float)
+    return out if xref is None else np.concatenate([out] + [_tip_reference(v) for v in xref])
 
 
-def _verified_equilibria(tr: Transcription, ops, dsol, x, nd: int) -> list:
-    """The equilibria at the optimum, re-verified and with error estimates."""
+def _tip_reference(v: np.ndarray) -> np.ndarray:
+    """The normalising reference of a tracked eigenvector: its tip-node entries, scaled so that
+    ref . v_tip = 1."""
+    n = 15
+    off = 1 if v.size % n else 0
+    t = v[v.size - off - n: v.size - off]
+    return t / np.dot(t, t)
+
+
+def _verified_equilibria(tr: Transcription, ops, dsol, x, nd: int, dyn: Dynamics) -> list:
+    """The equilibria at the optimum, re-verified, with error estimates and their stability."""
     eqs = []
     for i, sc in enumerate(ops):
         sci = sc.replace(**dsol)
         wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
         tri, wv, stats = solve_verified(tr, sci, wi, "auto")
-        eqs.append(finish(tri, sci, wv, stats, method="auto", error_estimate=True, tol=None))
+        eq = finish(tri, sci, wv, stats, method="auto", error_estimate=True, tol=None)
+        st = stability_at(eq.transcription, sci, np.asarray(eq.w), dyn)
+        eqs.append(eq.replace(stats=dict(eq.stats, stable=st.stable, stability=st.kind,
+                                         growth=st.growth, omega_1=st.omega_1)))
     return eqs
 
 
-def _constraint_table(sol, tags, cons, rows) -> pd.DataFrame:
+def _tracked(tr: Transcription, x, names, K: int) -> list[float]:
+    """omega^2 of the tracked modes in an NLP vector."""
+    off = len(names) + 2 * K * tr.n_w
+    return [float(v) for v in x[off: off + K]]
+
+
+def _design_values(x, names, vary=None) -> dict:
+    """The design variables in an NLP vector, clipped into their bounds (IPOPT may step a hair
+    outside them: bound_relax_factor)."""
+    out = {}
+    for i, k in enumerate(names):
+        v = float(_unscale(k, float(x[i])))
+        if vary is not None:
+            v = min(max(v, vary[k][0]), vary[k][1])
+        elif k == "lam":
+            v = min(v, 1.0)
+        out[k] = v
+    return out
+
+
+def _lowest_modes(tr: Transcription, ops, names, x, dyn, vary=None):
+    """(omega^2 list, eigenvector list) of the lowest modes at the design in the NLP vector x."""
+    nd = len(names)
+    dv = _design_values(x, names, vary)
+    om2s, vecs = [], []
+    for i, sc in enumerate(ops):
+        wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
+        om2, v = lowest_mode(tr, sc.replace(**dv), wi, dyn)
+        om2s.append(om2)
+        vecs.append(v)
+    return om2s, vecs
+
+
+def _retracked(tr: Transcription, x, names, K: int, modes) -> np.ndarray:
+    """The NLP vector x with the tracked eigenpairs replaced by the given ones."""
+    om2s, vecs = modes
+    nd = len(names)
+    return np.concatenate([x[: nd + K * tr.n_w]] + list(vecs) + [np.array(om2s)])
+
+
+def _constraint_table(sol, tags, cons, nlp: "DesignNLP") -> pd.DataFrame:
     gv = sol["g"].full().ravel()
     lam_g = sol["lam_g"].full().ravel()
     out = []
@@ -275,10 +380,16 @@ def _constraint_table(sol, tags, cons, rows) -> pd.DataFrame:
         if tag is None:
             continue
         text, i = tag
-        c = cons[rows[j]]
-        slack = (c.bound - gv[j]) if c.sense == "<=" else (gv[j] - c.bound)
-        out.append(dict(constraint=text, point=i, value=gv[j], bound=c.bound, slack=slack,
-                        active=bool(slack < 1e-7), multiplier=-lam_g[j]))
+        c = cons[nlp.rows[j]]
+        value, mult = gv[j], -lam_g[j]
+        b = c.bound * abs(c.bound) if nlp.squared[j] else c.bound
+        active = ((b - value) if c.sense == "<=" else (value - b)) < 1e-7
+        if nlp.squared[j]:           # omega_1 >= b was posed as omega_1^2 >= b^2
+            value = math.sqrt(max(value, 0.0))
+            mult *= 2.0 * max(value, 1e-300)
+        slack = (c.bound - value) if c.sense == "<=" else (value - c.bound)
+        out.append(dict(constraint=text, point=i, value=value, bound=c.bound, slack=slack,
+                        active=bool(active), multiplier=mult))
     return pd.DataFrame(out, columns=["constraint", "point", "value", "bound", "slack", "active",
                                       "multiplier"])
 
@@ -313,19 +424,22 @@ class DesignNLP:
     """Per constraint row: the operating point a user constraint holds at (None otherwise)."""
     equality: tuple
     """Per constraint row: True for the collocation equations (the rest are inequalities)."""
+    squared: tuple
+    """Per constraint row: True where ``omega_1 >= b`` is posed as omega_1^2 >= b^2."""
     n_x: int
 
     def bounds(self, cons: list[Constraint]) -> tuple[np.ndarray, np.ndarray]:
         """lbg, ubg for today's constraint bounds."""
         lbg, ubg = [], []
-        for r, eq in zip(self.rows, self.equality):
+        for r, eq, sq in zip(self.rows, self.equality, self.squared):
             if r is None:            # collocation rows (== 0) or epigraph rows (>= 0)
                 lbg.append(0.0)
                 ubg.append(0.0 if eq else ca.inf)
                 continue
             c = cons[r]
-            lbg.append(-ca.inf if c.sense == "<=" else c.bound)
-            ubg.append(c.bound if c.sense == "<=" else ca.inf)
+            b = c.bound * abs(c.bound) if sq else c.bound
+            lbg.append(-ca.inf if c.sense == "<=" else b)
+            ubg.append(b if c.sense == "<=" else ca.inf)
         return np.array(lbg, float), np.array(ubg, float)
 
     def labels(self, cons: list[Constraint]) -> list:
@@ -334,28 +448,53 @@ class DesignNLP:
 
 
 @functools.lru_cache(maxsize=16)
-def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol) -> DesignNLP:
-    """Build the simultaneous NLP (cached: see :class:`DesignNLP`)."""
+def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=None) -> DesignNLP:
+    """Build the simultaneous NLP (cached: see :class:`DesignNLP`).  With ``dyn`` (a stability
+    constraint) each point also carries the eigenpair (x_i, omega_i^2) of its tracked mode:
+    J(w_i) x_i + omega_i^2 M(w_i) x_i = 0, normalised at the tip node: x_ref,i . x_i,tip = 1."""
     npar = len(M.PARAMS)
+    stab = dyn is not None
     xd = ca.SX.sym("design", len(names))
-    Pp = ca.SX.sym("p", K * npar + 2 * K)
+    n = tr.variant.n_state
+    tip = slice(tr.n_w - n - (1 if tr.variant.spring else 0), tr.n_w - (1 if tr.variant.spring else 0))
+    Pp = ca.SX.sym("p", K * npar + 2 * K + (K * n if stab else 0))
     dvals = {k: _unscale(k, xd[i]) for i, k in enumerate(names)}
     W = [ca.SX.sym(f"w{i}", tr.n_w) for i in range(K)]
-    g, rows, points, equality = [], [], [], []
+    X = [ca.SX.sym(f"x{i}", tr.n_w) for i in range(K)] if stab else []
+    Om2 = ca.SX.sym("omega2", K) if stab else None
+    g, rows, points, equality, squared = [], [], [], [], []
+
+    def add(expr, row, point, eq, sq=False, count=1):
+        g.append(expr)
+        rows.extend([row] * count)
+        points.extend([point] * count)
+        equality.extend([eq] * count)
+        squared.extend([sq] * count)
+
     outs = []
+    if stab:
+        Mx = mass_action(tr, dyn)
+        xs = ca.SX.sym("xs", tr.n_w)
+        jt = ca.Function("jtimes", [tr.w_sym, tr.p_sym, xs], [ca.jtimes(tr.g_sym, tr.w_sym, xs)])
     for i in range(K):
         pi = Pp[i * npar:(i + 1) * npar]
         p = ca.vertcat(*[_param_entry(j, pi, dvals) for j in range(npar)])
-        g.append(tr.G(W[i], p))
-        rows += [None] * tr.n_w
-        points += [None] * tr.n_w
-        equality += [True] * tr.n_w
+        add(tr.G(W[i], p), None, None, True, count=tr.n_w)
+        if stab:
+            # normalised on the tip node only: a dense normalising row would couple every
+            # unknown of the eigenvector in the KKT matrix (30x slower factorisations)
+            xref = Pp[K * npar + 2 * K + i * n: K * npar + 2 * K + (i + 1) * n]
+            add(jt(W[i], p, X[i]) + Om2[i] * Mx(W[i], X[i], p), None, None, True, count=tr.n_w)
+            add(ca.dot(xref, X[i][tip]) - 1.0, None, None, True)
         y = tr.outputs(W[i], p)
         o = {k: y[j] for j, k in enumerate(OUTPUTS)}
         if has_specimen:
             o["drag"] = o["R"] * Pp[K * npar + i]
+        if stab:
+            o["omega_1"] = ca.sqrt(ca.fmax(Om2[i], 1e-12))
         outs.append(o)
-    allowed = set(names) | (set(_OBJECTIVE_OUTPUTS) if has_specimen else set(OUTPUTS))
+    allowed = set(names) | (set(_OBJECTIVE_OUTPUTS) if has_specimen else set(OUTPUTS)) | \
+        ({"omega_1"} if stab else set())
 
     def env(name, i):
         if name in dvals:
@@ -369,36 +508,34 @@ def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol) -> Desi
         return outs[i][name]
 
     for ci, (lhs, _) in enumerate(shapes):
-        f = compile_expression(lhs, allowed, "constraint")
         used, idx = names_used(lhs)
-        uses_outputs = bool(used & set(_OBJECTIVE_OUTPUTS))
+        uses_outputs = bool(used & (set(_OBJECTIVE_OUTPUTS) | {"omega_1"}))
+        simple = lhs.strip() == "omega_1" or (lhs.strip().startswith("omega_1[") and used == {"omega_1"})
+        f = compile_expression(lhs, allowed, "constraint")
         for i in (sorted(idx) if idx else (range(K) if uses_outputs else [None])):
-            g.append(f(env, i))
-            rows.append(ci)
-            points.append(i)
-            equality.append(False)
+            add(Om2[i] if simple else f(env, i), ci, i, False, sq=simple)
     fi = [outs[i][out_name] for i in range(K)]
-    wts = Pp[K * npar + K:]
+    wts = Pp[K * npar + K: K * npar + 2 * K]
+    extra = X + ([Om2] if stab else [])
     if kind == "max":
         t = ca.SX.sym("t")
         obj = t
         for i in range(K):
-            g.append(t - fi[i])
-            rows.append(None)
-            points.append(None)
-            equality.append(False)
-        xs = ca.vertcat(xd, *W, t)
+            add(t - fi[i], None, None, False)
+        xs_all = ca.vertcat(xd, *W, *extra, t)
     else:
         obj = sum(wts[i] * fi[i] for i in range(K))
-        xs = ca.vertcat(xd, *W)
+        xs_all = ca.vertcat(xd, *W, *extra)
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
             "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
             "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
             # AMF ordering: 1.5x faster than MUMPS's automatic choice on these KKT systems,
-            # whose design columns couple every collocation block (studies/bench_design.py)
-            "ipopt.mumps_pivot_order": 2, "error_on_fail": False}
-    solver = ca.nlpsol("design", "ipopt", {"x": xs, "p": Pp, "f": obj, "g": ca.vertcat(*g)}, opts)
-    return DesignNLP(solver, tuple(rows), tuple(points), tuple(equality), int(xs.numel()))
+            # whose design columns couple every collocation block (studies/bench_design.py);
+            # with the tracked eigenpairs METIS is 4x faster than AMF (25 s -> 6 s a design)
+            "ipopt.mumps_pivot_order": 5 if stab else 2, "error_on_fail": False}
+    solver = ca.nlpsol("design", "ipopt", {"x": xs_all, "p": Pp, "f": obj, "g": ca.vertcat(*g)}, opts)
+    return DesignNLP(solver, tuple(rows), tuple(points), tuple(equality), tuple(squared),
+                     int(xs_all.numel()))
 
 
 def _param_entry(j: int, p, dvals: dict):
@@ -463,19 +600,27 @@ def _starts(scene: Scene, vary, names, n, seed):
                for i, k in enumerate(names)]
 
 
-def _initial_point(tr, ops, names, x0d, disc):
-    """Forward solves at the start design, on the design's model: the NLP's warm start."""
+def _initial_point(tr, ops, names, x0d, disc, dyn=None):
+    """Forward solves at the start design, on the design's model: the NLP's warm start (and,
+    with a stability constraint, the lowest mode of each point: eigenvectors, omega^2, and the
+    eigenvectors again as the normalising references).  Returns (x0, xref or None)."""
     parts = [np.array([_scale(k, float(v)) for k, v in zip(names, x0d)])]
     dv = dict(zip(names, x0d))
+    ws = []
     for sc in ops:
         sci = sc.replace(**dv)
-        eq = solve(sci, disc=disc, error_estimate=False, tol=None)
+        eq = solve(sci, disc=disc, error_estimate=False, tol=None, check_stability=False)
         if eq.variant == tr.variant:
-            w = eq.w
+            w = np.asarray(eq.w)
         else:  # the design may need a larger model than this scene alone
             w, _ = solve_from(tr, sci, to_variant(eq.transcription, eq.w, tr), "auto")
+        ws.append(w)
         parts.append(np.asarray(w))
-    return np.concatenate(parts)
+    if dyn is None:
+        return np.concatenate(parts), None
+    modes = [lowest_mode(tr, sc.replace(**dv), w, dyn) for sc, w in zip(ops, ws)]
+    vecs = [v for _, v in modes]
+    return np.concatenate(parts + vecs + [np.array([om2 for om2, _ in modes])]), vecs
 
 
 def _infeasible_message(results, tags, lbg, ubg) -> str:
@@ -483,7 +628,7 @@ def _infeasible_message(results, tags, lbg, ubg) -> str:
         return ("no start of the design could even be solved forward; check the bounds of "
                 "`vary` and the operating points.")
     parts = []
-    for st, _, sol in results:
+    for st, _, sol, _ in results:
         gv = sol["g"].full().ravel()
         worst, wv = None, 0.0
         for j, tag in enumerate(tags):

@@ -33,7 +33,7 @@ from .numerics import bisect
 from .scene import Dynamics, Scene
 from .stability import Stability, stability_at
 
-__all__ = ["Follower", "Checked", "side_direction", "STABILITY_RTOL"]
+__all__ = ["Follower", "Checked", "side_direction", "stability_along", "STABILITY_RTOL"]
 
 STABILITY_RTOL = 1e-6
 """Changes of stability between two checks (flutter) are located to this width in ln C_Y
@@ -95,7 +95,7 @@ class Follower:
     """
 
     def __init__(self, tr: Transcription, base: Scene, *, method: str = "auto", refine: bool = True,
-                 side: int = 1, dynamics: Dynamics | None = None, check_every: int = 12,
+                 side: int = 1, dynamics: Dynamics | None = None, check_every: int = 16,
                  switch: bool = True) -> None:
         self.path = Path(tr, base, method=method, refine=refine, track_sign=tr.variant.spatial)
         self.base, self.side, self.dynamics = base, side, dynamics or Dynamics()
@@ -218,3 +218,43 @@ class Follower:
         self.last_check = Checked(value, np.array(w), st)
         self.stable = True
         return w, stats
+
+
+def stability_along(tr: Transcription, base: Scene, param: str, values, states, *,
+                    dynamics: Dynamics | None = None, known: tuple = ()) -> tuple[list[Stability], list[SpecialPoint]]:
+    """The stability of every point of a branch (values of ``param``, states on ``tr``), and the
+    changes of stability between neighbours that no known special point explains (flutter,
+    say), located by bisection in the continuation coordinate (:data:`STABILITY_RTOL`)."""
+    from .core import coordinate, parameter
+    dyn = dynamics or Dynamics()
+    method = corrector_method(tr, "auto")
+    sts = [stability_at(tr, base.replace(**{param: float(v)}), np.asarray(w), dyn)
+           for v, w in zip(values, states)]
+    found = []
+    for i in range(1, len(sts)):
+        a, b = sts[i - 1], sts[i]
+        if a.stable == b.stable:
+            continue
+        lo_v, hi_v = sorted((values[i - 1], values[i]))
+        if any(lo_v <= s.value <= hi_v for s in known):
+            continue
+        ends = [(coordinate(param, values[i - 1]), np.asarray(states[i - 1])),
+                (coordinate(param, values[i]), np.asarray(states[i]))]
+
+        def left(x: float) -> bool:
+            (xa, wa), (xb, wb) = ends
+            t = (x - xa) / (xb - xa)
+            sc = base.replace(**{param: parameter(param, x)})
+            w, _ = solve_from(tr, sc, wa + t * (wb - wa), method)
+            on_left = stability_at(tr, sc, w, dyn).stable == a.stable
+            ends[0 if on_left else 1] = (x, w)
+            return on_left
+
+        try:
+            bisect(left, ends[0][0], ends[1][0], tol=STABILITY_RTOL * max(1.0, abs(ends[0][0])))
+        except SolveError:
+            pass
+        lo, hi = sorted(parameter(param, x) for x, _ in ends)
+        kind = b.kind if not b.stable else "restabilised"
+        found.append(SpecialPoint(kind, param, 0.5 * (lo + hi), lo, hi))
+    return sts, found

@@ -10,7 +10,7 @@ matplotlib.use("Agg")  # files only; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-__all__ = ["plot_sweep"]
+__all__ = ["plot_sweep", "plot_bifurcation", "plot_critical", "plot_modes"]
 
 
 def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = None) -> None:
@@ -21,6 +21,9 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     c, R = df["cauchy"].to_numpy(), df["R"].to_numpy()
     a.loglog(c, R, "o-", ms=3, label="rodnlp")
+    if "stable" in df and not df["stable"].astype(bool).all():
+        bad = ~df["stable"].astype(bool).to_numpy()
+        a.loglog(c[bad], R[bad], "o", ms=6, mfc="none", mec="r", label="unstable equilibrium")
     a.axhline(1.0, color="0.5", lw=0.8, ls="--", label="rigid bar")
     big = c >= max(c.max() / 10, c.min())
     if big.sum() >= 2 and c.max() > 30:   # the large-load asymptote, through the last point
@@ -50,20 +53,45 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     plt.close(fig)
 
 
+def _segments(x, y, stable):
+    """Split a curve into runs of equal stability: [(x, y, stable), ...] (runs overlap by a point)."""
+    out, start = [], 0
+    for i in range(1, len(x) + 1):
+        if i == len(x) or stable[i] != stable[start]:
+            end = min(i + 1, len(x))
+            out.append((x[start:end], y[start:end], bool(stable[start])))
+            start = i
+    return out
+
+
 def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title: str | None = None,
                      specimen=None) -> None:
-    """Bifurcation diagram: y_tip and R against C_Y, one line per branch, branch points marked."""
+    """Bifurcation diagram: y_tip and R against C_Y, one colour per branch, stable parts solid
+    and unstable parts dashed (column ``stable``, if present), special points marked."""
+    import numpy as np
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     scale = (specimen.L * 1e3, "y_tip (mm)") if specimen is not None else (1.0, "y_tip / L")
+    names = {0: "primary", 1: "side +1", 2: "side -1"}
     for k, g in branches.groupby("branch"):
-        lab = "primary (symmetric)" if k == 0 else f"branch {k}"
-        a.semilogx(g.cauchy, g.y_tip * scale[0], lw=1.5, label=lab)
-        b.loglog(g.cauchy, g.R, lw=1.5, label=lab)
-    for r in special.itertuples():
-        a.axvline(r.cauchy, color="k", ls=":", lw=0.8)
-        b.axvline(r.cauchy, color="k", ls=":", lw=0.8)
-    if len(special):
-        a.plot(special.cauchy, 0 * special.cauchy, "ko", ms=5, label="branch points")
+        c = g.cauchy.to_numpy()
+        st = g.stable.to_numpy(bool) if "stable" in g else np.ones(len(g), bool)
+        colour = f"C{int(k)}"
+        for j, (xs, ys, ok) in enumerate(_segments(c, g.y_tip.to_numpy() * scale[0], st)):
+            a.semilogx(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1,
+                       label=names.get(int(k), f"branch {k}") if j == 0 else None)
+        for xs, ys, ok in _segments(c, g.R.to_numpy(), st):
+            b.loglog(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1)
+    marks = {"branch point": ("ko", "branch point"), "flutter": ("r^", "flutter"),
+             "restabilised": ("gv", "restabilised"), "fold": ("ks", "fold")}
+    for kind, grp in special.groupby("kind"):
+        style, lab = marks.get(kind, ("kx", kind))
+        for r in grp.itertuples():
+            row = branches[(branches.branch == r.branch)]
+            y = np.interp(np.log(r.cauchy), np.log(row.cauchy), row.y_tip) * scale[0] if len(row) else 0.0
+            a.plot([r.cauchy], [y], style, ms=5)
+        a.plot([], [], style, ms=5, label=lab)
+    a.plot([], [], "k-", lw=1.6, label="stable")
+    a.plot([], [], "k--", lw=1.1, label="unstable")
     a.set_xlabel("Cauchy number $C_Y$")
     a.set_ylabel(scale[1])
     b.set_xlabel("Cauchy number $C_Y$")
@@ -91,6 +119,42 @@ def plot_critical(m: pd.DataFrame, path, cauchy_max: float) -> None:
     a.set_ylabel("critical Cauchy number")
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_modes(m, path, n: int = 4, amplitude: float = 0.15, title: str | None = None) -> None:
+    """The lowest mode shapes in 3-D: the equilibrium centreline (grey) and the centreline
+    displaced by ``amplitude`` (units L) times each mode's shape, one panel per mode."""
+    import numpy as np
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+    n = min(n, len(m.table))
+    prof = m.eq.profile(101)
+    fig = plt.figure(figsize=(3.4 * n, 4.0))
+    for i in range(n):
+        ax = fig.add_subplot(1, n, i + 1, projection="3d")
+        sh = m.shape(i, prof.s.to_numpy())
+        ax.plot(prof.x, prof.y, prof.z, color="0.6", lw=2, label="equilibrium")
+        for sgn, ls in ((1, "-"), (-1, ":")):
+            ax.plot(prof.x + sgn * amplitude * sh.ux, prof.y + sgn * amplitude * sh.uy,
+                    prof.z + sgn * amplitude * sh.uz, ls, color="C0", lw=1.4)
+        r = m.table.iloc[i]
+        hz = f", {r.frequency_hz:.3g} Hz" if "frequency_hz" in m.table else ""
+        state = "unstable" if r.unstable else "stable"
+        ax.set_title(f"mode {i}: omega = {r.omega:.4g}{hz}\ngrowth {r.growth:.2g} ({state})\n{r.kind}",
+                     fontsize=8)
+        ax.set_xlabel("X / L", fontsize=7)
+        ax.set_ylabel("Y / L", fontsize=7)
+        ax.set_zlabel("Z / L", fontsize=7)
+        ax.tick_params(labelsize=6)
+        lim = max(np.ptp(prof.x), np.ptp(prof.y), np.ptp(prof.z), 0.5) / 2 + amplitude
+        cx, cy, cz = (np.mean(prof[k]) for k in ("x", "y", "z"))
+        ax.set_xlim(cx - lim, cx + lim)
+        ax.set_ylim(cy - lim, cy + lim)
+        ax.set_zlim(cz - lim, cz + lim)
+    if title:
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -16,7 +16,7 @@ from .equilibrium import Equilibrium
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
-           "collect_report"]
+           "collect_report", "modes_report"]
 
 _FMT = "{: .4g}".format
 
@@ -146,6 +146,14 @@ def _num(v) -> str:
 def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
     """The printed summary of one equilibrium (SI figures too for a specimen)."""
     text = eq.summary()
+    if "stable" in eq.stats:
+        st = eq.stats
+        text += ("\n  stable (lowest modes of the linearised dynamics)" if st["stable"] else
+                 f"\n  UNSTABLE: {st['stability']}, growth {st['growth']:.4g}")
+    if eq.branch:
+        text += (f"\n  on the side {eq.branch['side']:+d} branch past the branch point at C_Y = "
+                 f"{eq.branch['branch_point']:.6g}; its mirror image (side {-eq.branch['side']:+d}) "
+                 "is an equilibrium too")
     if specimen is not None:
         U = specimen.speed(eq.scene.cauchy)
         text += (f"\n  specimen {specimen.name} at U = {U:.4g} m/s: drag {specimen.drag(eq.R, U):.6g} N, "
@@ -165,7 +173,8 @@ def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
     """About ten rows of a sweep, its size, time and largest error estimate."""
     dim = "U" in df
     cols = ["U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"] if dim else []
-    show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols]
+    show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols +
+              [c for c in ("stable", "branch", "omega_1") if c in df]]
     step = max(1, len(df) // 10)
     lines = [show.iloc[list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])]
              .to_string(index=False, float_format=_num)]
@@ -242,3 +251,27 @@ def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     nf = len(os.listdir(fdir)) if os.path.isdir(fdir) else 0
     return (f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
             + (f"; {nf} failed task(s) in {folder}/failed/" if nf else ""))
+
+
+def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
+    """Write modes.csv (the table), shapes.csv (every mode's shape on 101 points) and
+    modes.png (the lowest shapes in 3-D); return the printed table."""
+    from .plots import plot_modes
+    os.makedirs(outdir, exist_ok=True)
+    m.table.to_csv(os.path.join(outdir, "modes.csv"), index=False)
+    shapes = pd.concat([m.shape(i).assign(mode=i) for i in range(len(m.table))], ignore_index=True)
+    shapes.to_csv(os.path.join(outdir, "shapes.csv"), index=False)
+    plot_modes(m, os.path.join(outdir, "modes.png"), title=title)
+    st = m.stability
+    cols = ["mode", "omega", "growth", "damping_ratio", "kind"] + \
+        (["frequency_hz"] if "frequency_hz" in m.table else [])
+    verdict = ("STABLE" if st.stable else f"UNSTABLE: {st.kind}, {st.n_unstable} mode(s), "
+               f"largest growth {st.growth:.4g}")
+    d = m.dynamics
+    lines = [f"rodnlp modes at C_Y = {m.eq.scene.cauchy:.6g} ({title})",
+             f"  dynamics: j = ({d.j_x:.3g}, {d.j_y:.3g}, {d.j_z:.3g}) mu L^2, mass number M_a = "
+             f"{d.mass_number:.4g}; omega in units sqrt((EI)_y / (mu L^4))",
+             f"  {verdict}", "",
+             m.table[cols].to_string(index=False, float_format=_FMT), "",
+             f"written modes.csv, shapes.csv, modes.png to {outdir}"]
+    return "\n".join(lines)

@@ -240,7 +240,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
           out: str | os.PathLike | None = None,
           callback: Callable[[Equilibrium], None] | None = None,
           side: int = 1, dynamics: Dynamics | None = None, stability: bool = True,
-          check_every: int = 12, omega_1: bool = False) -> pd.DataFrame:
+          check_every: int = 16, omega_1: bool = False) -> pd.DataFrame:
     """Continuation sweep in C_Y (or in flow speed U for a specimen), one row per point.
 
     The sweep follows the stable equilibrium a slowly varied load reaches

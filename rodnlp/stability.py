@@ -55,8 +55,8 @@ from .errors import InputError, SolveError, Stage
 from .newton import condensed_newton
 from .scene import Dynamics, Scene, Specimen
 
-__all__ = ["Dynamics", "Modes", "Stability", "modes", "stability", "stability_at", "MODE_KINDS",
-           "GROWTH_TOL"]
+__all__ = ["Dynamics", "Modes", "Stability", "modes", "stability", "stability_at", "mass_action",
+           "lowest_mode", "MODE_KINDS", "GROWTH_TOL"]
 
 MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
 """Kinds of mode, by the share of elastic energy: (1/lam) dkappa_x^2 (bending about e_x),
@@ -223,6 +223,12 @@ class Modes:
         s = np.linspace(0.0, 1.0, int(s)) if np.isscalar(s) else np.asarray(s, float)
         tr = self.transcription
         x = self.vectors[:, mode]
+        # rotate the phase so that the largest displacement is real: the real part is then the
+        # shape at the instant of largest excursion
+        pos = tr.states(x)[:, 12:15].ravel()
+        k = int(np.argmax(np.abs(pos))) if np.any(pos) else 0
+        if abs(pos[k]) > 0:
+            x = x * (np.conj(pos[k]) / abs(pos[k]))
         w0 = self._w0
         out = {"s": s}
         for part, name in ((np.real, "re"), (np.imag, "im")):
@@ -474,3 +480,49 @@ def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
               specimen: Specimen | None = None) -> Stability:
     """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes)."""
     return modes(eq, n, dynamics=dynamics, specimen=specimen).stability
+
+
+@functools.lru_cache(maxsize=16)
+def mass_action(tr: Transcription, dyn: Dynamics):
+    """The inertia term as a CasADi function ``Mx(w, x, p)`` (n_w,) on a transcription of the 3-D
+    model with position states: the rows ``h_k e_i . x_r`` (force rows) and
+    ``h_k j_i theta_i(x) / B_i`` (curvature rows) of every stage, so that the undamped
+    eigenproblem reads ``J(w) x + omega^2 Mx(w, x) = 0``.  Used by the design NLP's
+    stability constraint (the eigenpair tracked as unknowns)."""
+    import casadi as ca
+    if not (tr.variant.spatial and tr.variant.positions):
+        raise ValueError("mass_action needs the 3-D model with position states")
+    cn = condensed_newton(tr)
+    N, d, n = cn.N, cn.d, cn.n
+    w = ca.SX.sym("w", tr.n_w)
+    x = ca.SX.sym("x", tr.n_w)
+    p = ca.SX.sym("p", len(M.PARAMS))
+    out = ca.SX.zeros(tr.n_w)
+    for k in range(N):
+        hk = float(tr.h[k])
+        for j in range(d):
+            base = (k * (d + 1) + j + 1) * n
+            z, dz = w[base:base + n], x[base:base + n]
+            ex, ez = z[6:9], z[9:12]
+            ey = ca.cross(ez, ex)
+            rows = cn.rows_colloc[k, j * n:(j + 1) * n]
+            for i, e in enumerate((ex, ey, ez)):
+                out[int(rows[i])] = hk * ca.dot(e, dz[12:15])
+            if dyn.rotary:
+                dex, dez = dz[6:9], dz[9:12]
+                out[int(rows[3])] = hk * p[1] * dyn.j_x * (-ca.dot(ey, dez))
+                out[int(rows[4])] = hk * dyn.j_y * ca.dot(ex, dez)
+                out[int(rows[5])] = hk * p[2] * dyn.j_z * ca.dot(ey, dex)
+    return ca.Function("mass_action", [w, x, p], [out], ["w", "x", "p"], ["Mx"])
+
+
+def lowest_mode(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynamics):
+    """(omega^2, real eigenvector x on ``tr``) of the lowest undamped mode at (w, scene): the
+    start of the eigenpair a design tracks.  ``tr`` is the 3-D model with positions."""
+    table, sig, st, x, tr2 = _modes(tr, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z),
+                                    2, None)
+    i = int(np.argmin(np.abs(sig)))
+    v = x[:, i]
+    k = int(np.argmax(np.abs(v)))
+    v = np.real(v * np.conj(v[k]) / abs(v[k]))
+    return float(-(sig[i] ** 2).real), v / np.max(np.abs(v))

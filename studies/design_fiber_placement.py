@@ -6,11 +6,17 @@ z_tip >= z_min, sweeping z_min up to the largest value any design can reach.  Th
 direction faces the flow at psi0 = 45 deg; a second pass also frees psi0 (the orientation
 of the reinforcement) in [0, 90].
 
-Writes ``pareto.csv``, ``pareto.png`` and ``discussion.md`` to ``--out``.
+Writes ``pareto.csv``, ``pareto.png`` and ``discussion.md`` to ``--out``.  Every design's
+equilibrium is checked for stability (columns ``stable``, ``stability``); with ``--stable``
+only the psi0-free fronts are run, each design with the constraint ``stable`` (the tracked
+lowest mode of the linearised dynamics), and the discussion compares them with the
+unconstrained fronts.
 
     python studies/design_fiber_placement.py [--out studies/results/design] [--points 8]
+    python studies/design_fiber_placement.py --stable --out studies/results/design_stable
 
-It takes about 7 minutes of CPU (4 fronts x 8 designs x 3 starts).
+The first takes about 7 minutes of CPU (4 fronts x 8 designs x 3 starts), the second about
+20 (2 fronts x 8 designs, each with and without the constraint).
 """
 
 from __future__ import annotations
@@ -26,15 +32,19 @@ import rodnlp
 BOX = {"lam": (0.02, 1.0), "eta": (0.2, 50.0)}
 
 
-def front(sp, U: float, psi0: float, zs, vary: dict) -> list[dict]:
+def front(sp, U: float, psi0: float, zs, vary: dict, stable: bool = False) -> list[dict]:
+    import warnings
     rows = []
     sc = sp.scene(U=U, psi0=psi0)
     for z in zs:
         try:
-            res = rodnlp.design(sc, vary, specimen=sp, objective="drag",
-                                constraints=[f"z_tip >= {z:.6f}"], starts=3)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", rodnlp.StabilityWarning)   # recorded in the table
+                res = rodnlp.design(sc, vary, specimen=sp, objective="drag",
+                                    constraints=[f"z_tip >= {z:.6f}"] + (["stable"] if stable else []),
+                                    starts=3)
         except rodnlp.SolveError:
-            rows.append(dict(U=U, z_min=z, feasible=False, free_psi0="psi0" in vary))
+            rows.append(dict(U=U, z_min=z, feasible=False, free_psi0="psi0" in vary, stable_required=stable))
             continue
         eq = res.equilibria[0]
         c = res.constraints.iloc[0]
@@ -43,14 +53,16 @@ def front(sp, U: float, psi0: float, zs, vary: dict) -> list[dict]:
                          root_twist=eq.root_twist, lam=res.design["lam"], eta=res.design["eta"],
                          psi0=res.design.get("psi0", psi0), active=bool(c.active),
                          multiplier_N=c.multiplier, zeta=res.design["eta"] * (1 - res.design["lam"])
-                         / res.design["lam"]))
-        print(f"U = {U:g} m/s  z_min = {z:.3f}: drag {res.objective:.5f} N, lam {res.design['lam']:.4f}, "
-              f"eta {res.design['eta']:.4g}, psi0 {rows[-1]['psi0']:.2f}, twist {eq.root_twist:.3f}",
-              flush=True)
+                         / res.design["lam"], stable_required=stable, stable=bool(eq.stats["stable"]),
+                         stability=eq.stats["stability"], growth=eq.stats["growth"],
+                         cpu_s=res.stats["cpu_s"]))
+        print(f"U = {U:g} m/s  z_min = {z:.3f}{' (stable)' if stable else ''}: drag {res.objective:.5f} N, "
+              f"lam {res.design['lam']:.4f}, eta {res.design['eta']:.4g}, psi0 {rows[-1]['psi0']:.2f}, "
+              f"twist {eq.root_twist:.3f}, {eq.stats['stability']}", flush=True)
     return rows
 
 
-def run(outdir: str = "studies/results/design", points: int = 8) -> pd.DataFrame:
+def run(outdir: str = "studies/results/design", points: int = 8, stable: bool = False) -> pd.DataFrame:
     os.makedirs(outdir, exist_ok=True)
     sp = rodnlp.specimen("R3")
     rows = []
@@ -58,15 +70,80 @@ def run(outdir: str = "studies/results/design", points: int = 8) -> pd.DataFrame
         # the unconstrained optimum's z_tip is the left end of the front
         free = rodnlp.design(sp.scene(U=U, psi0=45.0), BOX, specimen=sp, objective="drag")
         z0 = free.equilibria[0].z_tip
+        free_box = dict(BOX, psi0=(0.0, 90.0))
+        if stable:
+            for req in (False, True):
+                rows += front(sp, U, 45.0, np.linspace(z0, z0 + 0.35, points), free_box, req)
+                pd.DataFrame(rows).to_csv(os.path.join(outdir, "pareto.csv"), index=False)
+            continue
         # at psi0 = 45 the reachable range is narrow (fibre past a point lowers z_tip again)
         rows += front(sp, U, 45.0, np.linspace(z0, z0 + 0.045, points), BOX)
-        rows += front(sp, U, 45.0, np.linspace(z0, z0 + 0.35, points), dict(BOX, psi0=(0.0, 90.0)))
+        rows += front(sp, U, 45.0, np.linspace(z0, z0 + 0.35, points), free_box)
         path = os.path.join(outdir, "pareto.csv")
         pd.DataFrame(rows).to_csv(path, index=False)   # written as it goes
     df = pd.DataFrame(rows)
-    _plot(df, os.path.join(outdir, "pareto.png"))
-    _discuss(df, os.path.join(outdir, "discussion.md"))
+    if stable:
+        _plot_stable(df, os.path.join(outdir, "pareto.png"))
+        _discuss_stable(df, os.path.join(outdir, "discussion.md"))
+    else:
+        _plot(df, os.path.join(outdir, "pareto.png"))
+        _discuss(df, os.path.join(outdir, "discussion.md"))
     return df
+
+
+def _plot_stable(df: pd.DataFrame, path: str) -> None:
+    from rodnlp.plots import plt
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
+    for (U, req), g in df[df.feasible].groupby(["U", "stable_required"]):
+        lab = f"U = {U:g} m/s" + (", stability required" if req else ", unconstrained")
+        ls = "-" if req else ":"
+        g = g.sort_values("z_min")
+        ax[0].plot(g.z_min, g.drag_N, ls, marker="o", ms=3, label=lab)
+        ax[1].plot(g.z_min, g.psi0, ls, marker="o", ms=3, label=lab)
+        ax[2].semilogy(g.z_min, g.eta, ls, marker="o", ms=3, label=lab)
+        bad = g[~g.stable.astype(bool)]
+        ax[0].plot(bad.z_min, bad.drag_N, "x", color="r", ms=7)
+    ax[0].plot([], [], "rx", label="unstable equilibrium")
+    ax[0].set_ylabel("least drag (N)")
+    ax[1].set_ylabel("optimal psi0 (deg)")
+    ax[2].set_ylabel("optimal eta = (EI)_y/GJ")
+    for a in ax:
+        a.set_xlabel("required z_tip / L")
+        a.grid(True, alpha=0.3)
+    ax[0].legend(fontsize=7)
+    fig.suptitle("R3-like rod, psi0 free: least drag with and without the stability constraint")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _discuss_stable(df: pd.DataFrame, path: str) -> None:
+    ok = df[df.feasible]
+    lines = ["# The psi0-free fibre-placement study, with stability required\n",
+             "Generated by `studies/design_fiber_placement.py --stable`; numbers from `pareto.csv` "
+             "(R3's L, d, (EI)_y and mass; lam, eta, psi0 free; least drag at z_tip >= z_min; the "
+             "stability of every optimum checked with the specimen's dynamics: solid circular "
+             "section, mass number 0.028).\n", "| U (m/s) | z_min | unconstrained: drag (N), psi0, eta, "
+             "stable | stability required: drag (N), psi0, eta, stable | drag cost |", "|---|---|---|---|---|"]
+    for U, g in ok.groupby("U"):
+        a = g[~g.stable_required].set_index("z_min")
+        b = g[g.stable_required].set_index("z_min")
+        for z in sorted(set(a.index) | set(b.index)):
+            ra = a.loc[z] if z in a.index else None
+            rb = b.loc[z] if z in b.index else None
+            fa = (f"{ra.drag_N:.4f}, {ra.psi0:.2f}, {ra.eta:.3g}, {'yes' if ra.stable else 'NO (' + ra.stability + ')'}"
+                  if ra is not None else "infeasible")
+            fb = (f"{rb.drag_N:.4f}, {rb.psi0:.2f}, {rb.eta:.3g}, {'yes' if rb.stable else 'NO'}"
+                  if rb is not None else "infeasible")
+            cost = (f"{100 * (rb.drag_N / ra.drag_N - 1):+.2f} %" if ra is not None and rb is not None else "")
+            lines.append(f"| {U:g} | {z:.3f} | {fa} | {fb} | {cost} |")
+    un = ok[~ok.stable_required]
+    lines += ["", f"Unconstrained, {int((~un.stable.astype(bool)).sum())} of {len(un)} optima are unstable "
+              "equilibria (a real rod would leave them).  With the constraint every optimum is "
+              f"stable ({int(ok[ok.stable_required].stable.astype(bool).sum())} of "
+              f"{int(ok.stable_required.sum())} verified)."]
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
 
 
 def _plot(df: pd.DataFrame, path: str) -> None:
@@ -141,5 +218,6 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="studies/results/design")
     ap.add_argument("--points", type=int, default=8)
+    ap.add_argument("--stable", action="store_true", help="psi0-free fronts with and without 'stable'")
     a = ap.parse_args()
-    run(a.out, a.points)
+    run(a.out, a.points, a.stable)

@@ -131,3 +131,30 @@ def test_infeasible_design_fails_clearly():
 def test_bad_design_input(kw, msg):
     with pytest.raises(rodnlp.InputError, match=msg):
         design(BASE, **kw)
+
+
+def test_stability_constraint_on_the_psi0_free_design():
+    """R3 at 30 m/s, fibre orientation free, eta fixed at R3's 1.2, z_tip >= 0.85: the least-drag
+    design turns the stiff direction into the flow (psi0 = 90) and sits on the symmetric state
+    past its pitchfork (unstable, a StabilityWarning).  With 'stable' the tracked lowest mode's
+    omega^2 becomes a constraint: the optimum leaves psi0 = 90 (measured 86.41 deg, lam 0.1521)
+    and pays drag for it (measured +4.1 %); its equilibrium is verified stable."""
+    r3 = rodnlp.specimen("R3")
+    box = {"lam": (0.02, 1.0), "psi0": (0.0, 90.0)}
+    sc = r3.scene(U=30.0, psi0=45.0)
+    with pytest.warns(rodnlp.StabilityWarning, match="unstable"):
+        free = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85"],
+                      disc=SMALL, starts=2)
+    assert free.design["psi0"] == pytest.approx(90.0, abs=1e-3)
+    assert not free.equilibria[0].stats["stable"] and free.equilibria[0].stats["stability"] == "divergence"
+    safe = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "stable"],
+                  disc=SMALL, starts=2)
+    eq = safe.equilibria[0]
+    assert eq.stats["stable"] and rodnlp.stability(eq, specimen=r3).stable
+    assert safe.design["psi0"] < 89.0 and safe.objective > free.objective * 1.01
+    assert eq.z_tip >= 0.85 - 1e-8
+    row = safe.constraints.set_index("constraint").loc["stable"]
+    assert row.active and row.value == pytest.approx(0.01, rel=1e-4) and row.multiplier > 0   # binds
+    with pytest.raises(rodnlp.SolveError, match="Infeasible"):
+        design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "omega_1 >= 2"],
+               disc=SMALL, starts=1)
