@@ -72,9 +72,8 @@ def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = Non
     t["stable"] = [st.stable for st in sts]
     t["n_unstable"] = [st.n_unstable for st in sts]
     t["growth"] = [st.growth for st in sts]
-    special = tuple(sorted(branch.special + tuple(SpecialPoint(f.kind, f.param, f.value, f.lo, f.hi,
-                                                               branch=branch_id) for f in found),
-                           key=lambda sp: sp.value))
+    special = branch.special + tuple(SpecialPoint(f.kind, f.param, f.value, f.lo, f.hi, branch=branch_id)
+                                     for f in found)
     return Branch(branch.param, t, special, branch.states, branch.transcription)
 
 

@@ -51,6 +51,9 @@ def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) 
     cond = (f"condition: rcond = {tab.attrs['rcond']:.2e}"
             + ("  ** SINGULAR (fold or branch point): derivatives withheld **"
                if tab.attrs["singular"] else f" (singular below {SINGULAR_RCOND:g})"))
+    if tab.attrs.get("unstable"):
+        cond += (f"  ** UNSTABLE equilibrium ({eq.stats.get('stability')}): the derivatives describe "
+                 "a state a real rod would leave **")
     units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
              "outputs dimensionless (NOTES.md) or SI (drag_N, torque_Nm, *_mm)"
              if specimen is not None else "psi0 in degrees; outputs dimensionless (NOTES.md)")
@@ -103,6 +106,10 @@ def sensitivity_sweep_report(specimen: Specimen | None, scene: Scene | None, pts
     n_sing = int(df["singular"].sum())
     if n_sing:
         lines.append(f"{n_sing} point(s) singular (fold or branch point): derivatives withheld")
+    if "stable" in df and not df["stable"].astype(bool).all():
+        bad = df.loc[~df["stable"].astype(bool), "cauchy"]
+        lines.append(f"{len(bad)} point(s) unstable (from C_Y = {bad.iloc[0]:.6g}; column `stable`): "
+                     "their derivatives describe equilibria a real rod would leave")
     md = ["# Sensitivity sweep\n", "```\n" + "\n".join(lines) + "\n```\n",
           "![elasticities and Vogel exponent](sensitivity.png)\n"]
     with open(os.path.join(outdir, "report.md"), "w") as fh:

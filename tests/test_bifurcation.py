@@ -22,7 +22,8 @@ def test_r3_pitchfork_and_higher_branch_points(r3_90):
     the next branch point (a higher mode) is listed too."""
     _, sp = r3_90
     r3 = rodnlp.specimen("R3")
-    assert len(sp) >= 2 and (sp.kind == "branch point").all()
+    sp = sp[sp.kind == "branch point"].reset_index(drop=True)
+    assert len(sp) >= 2 and (sp.branch == 0).all()
     assert r3.speed(sp.cauchy[0]) == pytest.approx(27.0, abs=1.0)     # measured 27.63 m/s
     assert sp.cauchy[0] == pytest.approx(32.5572, rel=1e-5)
     assert sp.cauchy[1] > 100.0                                        # measured 179.14
@@ -32,6 +33,7 @@ def test_r3_pitchfork_and_higher_branch_points(r3_90):
 
 def test_reversed_branch_finds_the_same_point(r3_90):
     _, sp = r3_90
+    sp = sp[sp.kind == "branch point"].reset_index(drop=True)
     back = branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(60.0, 10.0, 25)).special
     assert len(back) == 1
     assert back[0].value == pytest.approx(sp.cauchy[0], rel=1e-8)
@@ -56,7 +58,11 @@ def test_switching_gives_two_mirror_branches(r3_90):
 def test_no_branch_point_when_planar(scene):
     """psi0 = 0 or lam = 1, solved with the full 3-D model: det J never changes sign."""
     br = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True)
-    assert br.special == ()
+    assert [sp for sp in br.special if sp.kind == "branch point"] == []
+    # the only loss of stability is a flutter at C_Y = 492.16 (the stability map's value), the
+    # same for both: the isotropic rod at psi0 = 90 is the psi0 = 0 problem
+    (fl,) = br.special
+    assert fl.kind == "flutter" and fl.value == pytest.approx(492.160, rel=1e-5)
 
 
 @pytest.mark.parametrize("eta", [1.0, 4.0])
@@ -90,6 +96,7 @@ def test_arclength_passes_folds_and_finds_them_again():
 def test_arclength_locates_the_r3_pitchfork(r3_90):
     from rodnlp.bifurcation import arclength
     _, sp = r3_90
+    sp = sp[sp.kind == "branch point"].reset_index(drop=True)
     arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0).special_table()
     assert list(arc.kind) == ["branch point"]
     assert arc.cauchy[0] == pytest.approx(sp.cauchy[0], rel=1e-8)
@@ -126,3 +133,25 @@ def test_branch_point_in_another_parameter():
     c = branch_points(rodnlp.Scene(psi0=90.0, lam=0.21, eta=float(r.eta), weight=0.0),
                       np.geomspace(5.0, 60.0, 25)).special
     assert c[0].value == pytest.approx(20.0, rel=1e-7)
+
+
+def test_stability_along_the_diagram(r3_90):
+    """Every row of R3's psi0 = 90 diagram says whether it is stable (undamped, j = 0): the
+    symmetric branch only below the pitchfork; both asymmetric branches from the pitchfork to
+    a flutter point (C_Y = 128.97, located by bisection, the mirrors agreeing), stable again
+    between C_Y = 592.5 and a second flutter at 764.0 (regression values, default mesh)."""
+    br, sp = r3_90
+    c1 = sp[sp.kind == "branch point"].cauchy.iloc[0]
+    prim = br[br.branch == 0]
+    assert (prim.stable == (prim.cauchy < c1)).all()
+    assert (prim[prim.cauchy > c1].n_unstable >= 1).all()
+    for b in (1, 2):
+        rows, pts = br[br.branch == b], sp[sp.branch == b]
+        assert list(pts.kind) == ["flutter", "restabilised", "flutter"]
+        f1, r, f2 = pts.cauchy
+        assert (f1, r, f2) == pytest.approx((128.97, 592.5, 764.0), rel=2e-4)
+        expect = (rows.cauchy < f1) | ((rows.cauchy > r) & (rows.cauchy < f2))
+        assert (rows.stable == expect).all()
+    a, b = (sp[sp.branch == k].cauchy.to_numpy() for k in (1, 2))
+    assert np.allclose(a, b, rtol=1e-5)                       # the mirror branches agree
+    assert br[br.branch == 1].y_tip.iloc[-1] > 0 > br[br.branch == 2].y_tip.iloc[-1]   # side +1 / -1

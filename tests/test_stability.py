@@ -147,3 +147,41 @@ def test_damping_moves_every_stable_eigenvalue_left():
     assert (m.table.frequency_hz > 0).all()
     T = math.sqrt(r3.mass / r3.L * r3.L ** 4 / r3.EI_y)
     assert m.table.frequency_hz[0] == pytest.approx(m.table.omega[0] / (2 * math.pi * T), rel=1e-14)
+
+
+def test_solve_returns_the_stable_equilibrium_of_a_slowly_increasing_load():
+    """The three cases of the stability issue.  (1) R3 at psi0 = 90 past the pitchfork: the
+    side +1 asymmetric branch (stable, the mirror noted), not the symmetric one; side = -1 the
+    mirror.  (2) psi0 = 89.99, C_Y = 60: the branch grown from the unloaded rod, y_tip ~ +0.115,
+    R ~ 0.461 (not the near-symmetric y_tip = -7.3e-5, R = 0.48675).  (3) a cold solve that used
+    to land on another equilibrium (R = 0.4604, y_tip = 0.0339) now gives the 1600-step sweep's
+    R = 0.22872, y_tip = 0.06652."""
+    for c in (40.0, 60.0, 100.0):
+        eq = rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3))
+        assert eq.stats["stable"] and eq.y_tip > 0.08
+        assert eq.branch["side"] == 1 and eq.branch["mirror"]
+        assert eq.branch["branch_point"] == pytest.approx(32.5572, rel=1e-5)
+        mirror = rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), side=-1)
+        assert mirror.y_tip == pytest.approx(-eq.y_tip, rel=1e-8) and mirror.R == pytest.approx(eq.R, rel=1e-10)
+    eq = rodnlp.solve(rodnlp.Scene(cauchy=60.0, psi0=89.99, **R3))
+    assert eq.y_tip == pytest.approx(0.1154, abs=1e-3) and eq.R == pytest.approx(0.4606, abs=1e-3)
+    assert eq.stats["stable"] and not eq.branch
+    sc = rodnlp.Scene(cauchy=103.10993053517309, lam=0.06919397295277702, eta=35.12929982348864,
+                      weight=2.806148171228186, psi0=89.0)
+    eq = rodnlp.solve(sc)
+    ref = rodnlp.sweep(sc, cauchy=np.geomspace(0.1, sc.cauchy, 400), error_estimate=False, tol=None,
+                       stability=False).iloc[-1]
+    assert eq.R == pytest.approx(ref.R, abs=1e-10) and eq.y_tip == pytest.approx(ref.y_tip, abs=1e-10)
+    assert eq.R == pytest.approx(0.22872, abs=1e-5) and eq.y_tip == pytest.approx(0.06652, abs=1e-5)
+
+
+def test_unstable_answers_warn():
+    """A warm start on the symmetric branch past the pitchfork is followed (the guess decides),
+    and the answer is flagged: StabilityWarning naming the kind, stats['stable'] False."""
+    sc = rodnlp.Scene(psi0=90.0, **R3)
+    sym = _connected(sc.replace(cauchy=40.0))
+    with pytest.warns(rodnlp.StabilityWarning, match="divergence.*from the given guess"):
+        eq = rodnlp.solve(sc.replace(cauchy=41.0), guess=sym)
+    assert abs(eq.y_tip) < 1e-12 and not eq.stats["stable"] and eq.stats["stability"] == "divergence"
+    s = rodnlp.sensitivities(eq, table=False)
+    assert s.unstable is True and s.table().attrs["unstable"] is True
