@@ -8,7 +8,6 @@ is not produced yet; the report says so and shows the symmetric branch only.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
