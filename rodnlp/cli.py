@@ -13,6 +13,7 @@ import numpy as np
 from . import __version__, report
 from .collocation import Discretisation
 from .core import METHODS
+from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
 from .scene import SPECIMENS, Scene, specimen
 from .solvers import solve, sweep
@@ -195,6 +196,8 @@ def _cmd_solve(args, ap) -> int:
               else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
     else:
         sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
+    if args.profile:
+        report.check_file_target(args.profile, "--profile")
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
     print(report.solve_text(eq, spec))
     if args.profile:
@@ -204,20 +207,28 @@ def _cmd_solve(args, ap) -> int:
 
 def _sweep_points(args, ap) -> np.ndarray:
     lo, hi = args.speed if args.speed is not None else args.cauchy
+    name = "--speed" if args.speed is not None else "--cauchy"
     spacing = args.spacing or ("linear" if args.speed is not None else "log")
     if spacing == "log" and (lo <= 0 or hi <= 0):
         ap.error("log spacing needs a range above 0; use --spacing linear to start at 0")
+    if lo == hi:
+        ap.error(f"{name} LO HI needs two different values (for one point use `rodnlp solve`)")
+    if args.points < 2:
+        ap.error(f"a range {name} LO HI needs --points >= 2 (1 would drop HI)")
+    if args.points > MAX_POINTS:
+        ap.error(f"--points must be at most {MAX_POINTS}, got {args.points}")
     return np.geomspace(lo, hi, args.points) if spacing == "log" else np.linspace(lo, hi, args.points)
 
 
 def _cmd_sensitivity(args, ap) -> int:
-    import os
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec = _target(args, ap)
     vals = args.speed if args.speed is not None else args.cauchy
     if len(vals) > 2:
         ap.error("give one value (a point) or two, LO HI (a sweep)")
-    os.makedirs(args.out, exist_ok=True)
+    if len(vals) == 2:
+        _sweep_points(args, ap)
+    report.check_folder_target(args.out, "--out")
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
     if len(vals) == 1:
         if spec is not None:
@@ -244,6 +255,9 @@ def _cmd_branch(args, ap) -> int:
         lo, hi = args.cauchy
     if not 0 < lo < hi:
         ap.error("the range must be increasing and above 0")
+    if args.points > MAX_POINTS:
+        ap.error(f"--points must be at most {MAX_POINTS}, got {args.points}")
+    report.check_folder_target(args.out, "--out")
     sc = spec.scene(cauchy=lo, psi0=args.psi0) if spec is not None else Scene(cauchy=lo, **_scene_kwargs(args))
     disc = Discretisation(args.degree, args.intervals, args.grading)
     t0 = time.perf_counter()
@@ -261,6 +275,10 @@ def _cmd_critical(args, ap) -> int:
             ap.error(f"--{name} needs 0 < LO < HI")
     Scene(lam=args.lam[0], eta=args.eta[0], weight=args.weight, psi0=args.psi0)   # validates
     Scene(lam=args.lam[1], eta=args.eta[1])
+    if args.points[0] * args.points[1] > MAX_GRID:
+        ap.error(f"--points NLAM NETA: the grid must have at most {MAX_GRID} cells, got "
+                 f"{args.points[0] * args.points[1]}")
+    report.check_folder_target(args.out, "--out")
     lams = np.geomspace(args.lam[0], args.lam[1], args.points[0])
     etas = np.geomspace(args.eta[0], args.eta[1], args.points[1])
     t0 = time.perf_counter()
@@ -278,6 +296,8 @@ def _cmd_study(args, ap) -> int:
     print(f"study {study.name}: {len(study.tasks)} sweeps of {len(study.points)} points")
     res = run_study(study, args.out, scheduler=args.scheduler, workers=args.workers,
                     progress=args.progress)
+    for note in res["notes"]:
+        print(f"  {note}")
     print(f"done: {res['done']} run, {res['skipped']} already finished (skipped), {res['failed']} failed, "
           f"{res['wall_s']:.1f} s wall")
     for tid, msg in res["failures"]:
@@ -288,6 +308,7 @@ def _cmd_study(args, ap) -> int:
 
 def _cmd_reproduce(args, ap) -> int:
     from .reproduce import reproduce
+    report.check_folder_target(args.out, "--out")
     reproduce(args.out)
     return 0
 
@@ -308,6 +329,7 @@ def _cmd_modes(args, ap) -> int:
         dyn = Dynamics(*args.rotary_inertia, dyn.mass_number)
     if args.mass_number is not None:
         dyn = Dynamics(dyn.j_x, dyn.j_y, dyn.j_z, args.mass_number)
+    report.check_folder_target(args.out, "--out")
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
                side=args.side, dynamics=dyn, check_stability=False)
     m = modes(eq, args.n, dynamics=dyn, specimen=spec)
@@ -323,6 +345,7 @@ def _cmd_design(args, ap) -> int:
     cfg = load_design_config(args.config)
     cfg.pop("_text")
     scene = cfg.pop("scene")
+    report.check_folder_target(args.out, "--out")
     t0 = time.perf_counter()
     res = design(scene, **cfg)
     print(report.design_report(res, args.out, time.perf_counter() - t0))
@@ -333,6 +356,10 @@ def _cmd_sweep(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec = _target(args, ap)
     pts = _sweep_points(args, ap)
+    if args.out:
+        report.check_file_target(args.out, "--out")
+    if args.plot:
+        report.check_figure_target(args.plot, "--plot")
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
                   progress=args.progress, out=args.out, omega_1=args.omega_1, side=args.side)

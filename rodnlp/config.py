@@ -42,7 +42,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["load_design_config", "read_toml"]
+__all__ = ["load_design_config", "read_toml", "toml_error"]
 
 _TABLES = {"scene", "specimen", "vary", "operating_points", "design", "discretisation"}
 _DESIGN_KEYS = {"objective", "constraints", "starts", "weights", "tol"}
@@ -64,7 +64,8 @@ def _line_of(text: str, table: str | None, key: str) -> int | None:
     return None
 
 
-def _err(path: str, text: str, table: str | None, key: str | None, msg: str) -> InputError:
+def toml_error(path: str, text: str, table: str | None, key: str | None, msg: str) -> InputError:
+    """An InputError naming the file, the line (where found) and the key `table.key`."""
     line = _line_of(text, table, key) if key else _line_of(text, table, None) if table else None
     where = f"{path}" + (f", line {line}" if line else "")
     k = f"{table}.{key}" if table and key else (table or key or "")
@@ -91,16 +92,16 @@ def load_design_config(path: str) -> dict:
     unknown = set(cfg) - _TABLES
     if unknown:
         k = sorted(unknown)[0]
-        raise _err(path, text, None, k, f"unknown table or key; expected one of {sorted(_TABLES)}.")
+        raise toml_error(path, text, None, k, f"unknown table or key; expected one of {sorted(_TABLES)}.")
     out: dict = {}
     spec = None
     if "specimen" in cfg:
         t = cfg["specimen"]
         if not isinstance(t, dict) or "name" not in t:
-            raise _err(path, text, "specimen", "name", "give the specimen's name, e.g. name = \"R3\".")
+            raise toml_error(path, text, "specimen", "name", "give the specimen's name, e.g. name = \"R3\".")
         bad = set(t) - {"name", "U", "psi0"}
         if bad:
-            raise _err(path, text, "specimen", sorted(bad)[0], "unknown key; expected name, U, psi0.")
+            raise toml_error(path, text, "specimen", sorted(bad)[0], "unknown key; expected name, U, psi0.")
         try:
             spec = specimen(t["name"])
             if "U" not in t:
@@ -108,60 +109,60 @@ def load_design_config(path: str) -> dict:
             scene = spec.scene(U=t["U"], psi0=t.get("psi0", 0.0))
         except InputError as e:
             key = e.argument if e.argument in ("U", "psi0") else "name"
-            raise _err(path, text, "specimen", key, str(e)) from None
+            raise toml_error(path, text, "specimen", key, str(e)) from None
         if "scene" in cfg:
-            raise _err(path, text, "scene", None, "give either [scene] or [specimen], not both.")
+            raise toml_error(path, text, "scene", None, "give either [scene] or [specimen], not both.")
     else:
         t = cfg.get("scene")
         if not isinstance(t, dict):
-            raise _err(path, text, None, "scene", "a [scene] (or [specimen]) table is required.")
+            raise toml_error(path, text, None, "scene", "a [scene] (or [specimen]) table is required.")
         bad = set(t) - set(Scene().as_dict())
         if bad:
-            raise _err(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
+            raise toml_error(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
                        f"{sorted(Scene().as_dict())}.")
         try:
             scene = Scene(**t)
         except InputError as e:
-            raise _err(path, text, "scene", e.argument, str(e)) from None
+            raise toml_error(path, text, "scene", e.argument, str(e)) from None
     out["scene"], out["specimen"] = scene, spec
     vary = cfg.get("vary")
     if not isinstance(vary, dict) or not vary:
-        raise _err(path, text, None, "vary", "a [vary] table with at least one design variable "
+        raise toml_error(path, text, None, "vary", "a [vary] table with at least one design variable "
                    "is required, e.g. lam = [0.05, 1.0].")
     for k, v in vary.items():
         if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)):
-            raise _err(path, text, "vary", k, f"expected [lower, upper], got {v!r}.")
+            raise toml_error(path, text, "vary", k, f"expected [lower, upper], got {v!r}.")
     out["vary"] = {k: tuple(v) for k, v in vary.items()}
     ops = cfg.get("operating_points")
     if ops is not None:
         if not isinstance(ops, list) or not all(isinstance(o, dict) for o in ops):
-            raise _err(path, text, None, "operating_points", "use [[operating_points]] tables.")
+            raise toml_error(path, text, None, "operating_points", "use [[operating_points]] tables.")
         out["operating_points"] = ops
     d = cfg.get("design", {})
     if not isinstance(d, dict):
-        raise _err(path, text, None, "design", "must be a table.")
+        raise toml_error(path, text, None, "design", "must be a table.")
     bad = set(d) - _DESIGN_KEYS
     if bad:
-        raise _err(path, text, "design", sorted(bad)[0], f"unknown key; expected {sorted(_DESIGN_KEYS)}.")
+        raise toml_error(path, text, "design", sorted(bad)[0], f"unknown key; expected {sorted(_DESIGN_KEYS)}.")
     if "constraints" in d and not (isinstance(d["constraints"], list) and
                                    all(isinstance(c, str) for c in d["constraints"])):
-        raise _err(path, text, "design", "constraints", "expected a list of strings like \"z_tip >= 0.5\".")
+        raise toml_error(path, text, "design", "constraints", "expected a list of strings like \"z_tip >= 0.5\".")
     if "objective" in d and not isinstance(d["objective"], str):
-        raise _err(path, text, "design", "objective", "expected a string like \"mean R\".")
+        raise toml_error(path, text, "design", "objective", "expected a string like \"mean R\".")
     if "starts" in d and not (isinstance(d["starts"], int) and d["starts"] >= 1):
-        raise _err(path, text, "design", "starts", f"expected a whole number >= 1, got {d['starts']!r}.")
+        raise toml_error(path, text, "design", "starts", f"expected a whole number >= 1, got {d['starts']!r}.")
     out.update({k: v for k, v in d.items()})
     if "constraints" in out:
         out["constraints"] = list(out["constraints"])
     disc = cfg.get("discretisation")
     if disc is not None:
         if not isinstance(disc, dict):
-            raise _err(path, text, None, "discretisation", "must be a table.")
+            raise toml_error(path, text, None, "discretisation", "must be a table.")
         try:
             out["disc"] = Discretisation(**disc)
         except TypeError as e:
-            raise _err(path, text, "discretisation", None, str(e)) from None
+            raise toml_error(path, text, "discretisation", None, str(e)) from None
         except InputError as e:
-            raise _err(path, text, "discretisation", e.argument, str(e)) from None
+            raise toml_error(path, text, "discretisation", e.argument, str(e)) from None
     out["_text"] = text
     return out

@@ -10,13 +10,15 @@ import time
 import numpy as np
 import pandas as pd
 
+from .errors import InputError
 from .scene import Scene, Specimen
 from .sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
 from .equilibrium import Equilibrium
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
-           "collect_report", "modes_report"]
+           "collect_report", "modes_report", "check_file_target", "check_figure_target",
+           "check_folder_target"]
 
 _FMT = "{: .4g}".format
 
@@ -252,12 +254,15 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
 
 def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     """Write the joined table of a study folder (default ``folder/study.csv``)."""
-    path = out or os.path.join(folder, "study.csv")
+    path = check_file_target(out or os.path.join(folder, "study.csv"), "--out")
     df.to_csv(path, index=False)
     fdir = os.path.join(folder, "failed")
-    nf = len(os.listdir(fdir)) if os.path.isdir(fdir) else 0
-    return (f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
-            + (f"; {nf} failed task(s) in {folder}/failed/" if nf else ""))
+    nf = len([f for f in os.listdir(fdir) if f.endswith(".json")]) if os.path.isdir(fdir) else 0
+    lines = [f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
+             + (f"; {nf} failed task(s) in {folder}/failed/" if nf else "")]
+    for tid, why in df.attrs.get("left_out", []):
+        lines.append(f"  left out task {tid}: {why} (run the study again to repair it)")
+    return "\n".join(lines)
 
 
 def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
@@ -282,3 +287,60 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
              m.table[cols].to_string(index=False, float_format=_FMT), "",
              f"written modes.csv, shapes.csv, modes.png to {outdir}"]
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------
+# Output targets, checked before any work is done
+# ---------------------------------------------------------------------------
+_FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+
+def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = None) -> str:
+    """A file the command will write: not empty, not a folder, a known suffix if asked, and
+    writable (its folder is created if missing).  Returns the path; InputError otherwise."""
+    if path is None or not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"`{argument}` must be a file path, got {path!r}.", argument=argument)
+    p = os.fspath(path)
+    if not p.strip():
+        raise InputError(f"`{argument}` must be a file path, got an empty string.", argument=argument)
+    if os.path.isdir(p):
+        raise InputError(f"`{argument}` {p!r} is a folder; give a file name.", argument=argument)
+    if suffixes is not None and not p.lower().endswith(suffixes):
+        raise InputError(f"`{argument}` {p!r} must end with one of {', '.join(suffixes)}.", argument=argument)
+    folder = os.path.dirname(os.path.abspath(p))
+    _make_folder(folder, argument)
+    if not os.access(folder, os.W_OK) or (os.path.exists(p) and not os.access(p, os.W_OK)):
+        raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
+    return p
+
+
+def check_figure_target(path, argument: str) -> str:
+    """:func:`check_file_target` for a figure (png, pdf, svg, jpg)."""
+    return check_file_target(path, argument, _FIGURE_SUFFIXES)
+
+
+def check_folder_target(path, argument: str) -> str:
+    """A folder the command will write into: created if missing; refused if it is a file or
+    cannot be written.  Returns the path; InputError otherwise."""
+    if path is None or not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"`{argument}` must be a folder path, got {path!r}.", argument=argument)
+    p = os.fspath(path)
+    if not p.strip():
+        raise InputError(f"`{argument}` must be a folder path, got an empty string.", argument=argument)
+    if os.path.exists(p) and not os.path.isdir(p):
+        raise InputError(f"`{argument}` {p!r} is a file; give a folder (it is created if missing).",
+                         argument=argument)
+    _make_folder(p, argument)
+    if not os.access(p, os.W_OK):
+        raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
+    return p
+
+
+def _make_folder(folder: str, argument: str) -> None:
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except FileExistsError:
+        raise InputError(f"`{argument}`: {folder!r} exists and is not a folder.", argument=argument) from None
+    except OSError as e:
+        raise InputError(f"`{argument}`: cannot create the folder {folder!r} ({e.strerror}).",
+                         argument=argument) from None

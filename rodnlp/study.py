@@ -22,21 +22,34 @@ Study file::
     degree = 5
     intervals = 24
 
-Each task (one grid point) is one continuation sweep, run in one worker process; tasks
-run in parallel on a Dask cluster (a local one by default).  Each finished task is written
-atomically to ``parts/task_NNNN.csv`` (temporary file, then rename); a failed one to
-``failed/task_NNNN.json`` with its error; ``manifest.json`` lists the tasks, which are done
-and which failed (rewritten atomically after each).  Running again on the same folder skips the
-finished tasks (resume); ``collect`` joins the parts.
+Each task (one grid point) is one continuation sweep, run in one worker process; tasks run
+in parallel on a Dask cluster (a local one by default).  The results folder holds:
+
+* ``manifest.json`` -- the study (tasks, points, the file's text), written once;
+* ``parts/task_<id>.csv`` -- one finished task, written to a temporary file unique to the
+  writing process and renamed (a part is whole or absent);
+* ``done.jsonl`` -- one line appended per finished task with what proves its part whole:
+  row count, columns, SHA-256;
+* ``failed/task_<id>.json`` -- a failed task with its error;
+* ``.lock`` -- held while a run uses the folder (one run per folder at a time).
+
+Running again on the same folder resumes: every part recorded as done is checked against its
+record (a truncated, edited, swapped or foreign part fails the checksum and is re-run, and
+the run says so), stale temporary files are removed, and only what is missing or damaged
+runs.  ``collect`` joins the verified parts and reports any it had to leave out.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import io
 import itertools
 import json
 import math
 import os
 import re
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -45,14 +58,26 @@ import numpy as np
 import pandas as pd
 
 from .collocation import Discretisation
-from .config import read_toml
+from .config import read_toml, toml_error
 from .errors import InputError, RodnlpError
+from .limits import MAX_POINTS, MAX_TASKS
 from .scene import SPECIMENS, Scene, specimen
 
-__all__ = ["Study", "load_study", "run_study", "collect", "run_task"]
+__all__ = ["Study", "load_study", "run_study", "collect", "run_task", "SCHEDULER_PATTERN",
+           "KNOWN_COLUMNS"]
 
 _TABLES = {"study", "grid", "sweep", "output", "discretisation"}
 _DIMLESS = ("lam", "eta", "weight", "root_stiffness")
+SCHEDULER_PATTERN = r"(tcp|tls|ucx|inproc)://[A-Za-z0-9_.\-\[\]:]+:\d{1,5}"
+"""Accepted Dask scheduler addresses, e.g. ``tcp://host:8786``."""
+KNOWN_COLUMNS = (
+    "cauchy", "lam", "eta", "weight", "psi0", "root_stiffness", "R", "x_tip", "y_tip", "z_tip",
+    "root_torque", "root_twist", "alpha_s", "err_R", "err_x_tip", "err_y_tip", "err_z_tip",
+    "err_root_torque", "err_root_twist", "err_alpha_s", "model", "degree", "intervals", "method",
+    "iterations", "residual", "orthonormality", "cpu_s", "stable", "branch", "specimen", "U",
+    "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm")
+"""The columns a study can keep (``[output] columns``): those of a sweep's rows."""
+_PART = re.compile(r"task_(\d+)\.csv")
 
 
 @dataclass(frozen=True)
@@ -70,128 +95,191 @@ class Study:
     source: str = ""
 
 
-def _bad(path: str, key: str, msg: str) -> InputError:
-    return InputError(f"{path}: `{key}`: {msg}", argument=key)
+# ---------------------------------------------------------------------------
+# Reading a study file
+# ---------------------------------------------------------------------------
+def _bad(path: str, text: str, key: str, msg: str) -> InputError:
+    table, _, k = key.partition(".")
+    return toml_error(path, text, table, k or None, msg) if k else toml_error(path, text, None, table, msg)
 
 
-def _numbers(path, key, v, *, nonempty=True) -> list[float]:
+def _numbers(path, text, key, v, *, nonempty=True) -> list[float]:
     if not isinstance(v, list) or (nonempty and not v):
-        raise _bad(path, key, f"expected a non-empty list of numbers, got {v!r}.")
+        raise _bad(path, text, key, f"expected a non-empty list of numbers, got {v!r}.")
     if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise _bad(path, key, f"expected numbers, got {v!r}.")
+        raise _bad(path, text, key, f"expected numbers, got {v!r}.")
     if not all(math.isfinite(x) for x in v):
-        raise _bad(path, key, "values must be finite.")
+        raise _bad(path, text, key, "values must be finite.")
+    if len(set(v)) != len(v):
+        dup = sorted({x for x in v if v.count(x) > 1})
+        raise _bad(path, text, key, f"repeated value(s) {dup}: each would make identical tasks.")
     return [float(x) for x in v]
 
 
+def _table(path, text, cfg, name: str, required: bool = False) -> dict:
+    t = cfg.get(name, {} if not required else None)
+    if not isinstance(t, dict):
+        raise _bad(path, text, name, f"a [{name}] table is required." if t is None else
+                   f"must be a table ([{name}] followed by keys), got {t!r}.")
+    return t
+
+
 def load_study(path: str) -> Study:
-    """Read and check a study file; every task's scene is validated before anything runs."""
+    """Read and check a study file; every task's scene is validated before anything runs.
+
+    Errors name the file, the line and the key.  Limits: at most ``MAX_TASKS`` tasks and
+    ``MAX_POINTS`` points per sweep (:mod:`rodnlp.limits`); repeated grid values and unknown
+    output columns are refused.
+    """
     text, cfg = read_toml(path, "study")
     unknown = set(cfg) - _TABLES
     if unknown:
-        raise _bad(path, sorted(unknown)[0], f"unknown table; expected {sorted(_TABLES)}.")
-    for t in ("grid", "sweep"):
-        if not isinstance(cfg.get(t), dict):
-            raise _bad(path, t, f"a [{t}] table is required.")
-    name = cfg.get("study", {}).get("name", os.path.splitext(os.path.basename(path))[0])
+        raise _bad(path, text, sorted(unknown)[0], f"unknown table; expected {sorted(_TABLES)}.")
+    grid, sw = _table(path, text, cfg, "grid", True), _table(path, text, cfg, "sweep", True)
+    st, outt = _table(path, text, cfg, "study"), _table(path, text, cfg, "output")
+    name = st.get("name", os.path.splitext(os.path.basename(path))[0])
     if not isinstance(name, str) or not re.fullmatch(r"[\w.-]+", name):
-        raise _bad(path, "study.name", f"expected a simple name (letters, digits, _ . -), got {name!r}.")
-    grid = dict(cfg["grid"])
+        raise _bad(path, text, "study.name", f"expected a simple name (letters, digits, _ . -), got {name!r}.")
     allowed = {"specimens", "psi0", *_DIMLESS}
     bad = set(grid) - allowed
     if bad:
-        raise _bad(path, f"grid.{sorted(bad)[0]}", f"unknown key; expected {sorted(allowed)}.")
-    psi = _numbers(path, "grid.psi0", grid.get("psi0", [0.0]))
-    tasks = []
-    sw = cfg["sweep"]
+        raise _bad(path, text, f"grid.{sorted(bad)[0]}", f"unknown key; expected {sorted(allowed)}.")
+    psi = _numbers(path, text, "grid.psi0", grid.get("psi0", [0.0]))
     bad = set(sw) - {"cauchy", "speed", "points", "spacing"}
     if bad:
-        raise _bad(path, f"sweep.{sorted(bad)[0]}", "unknown key; expected cauchy or speed, points, spacing.")
+        raise _bad(path, text, f"sweep.{sorted(bad)[0]}",
+                   "unknown key; expected cauchy or speed, points, spacing.")
     if ("cauchy" in sw) == ("speed" in sw):
-        raise _bad(path, "sweep", "give exactly one of cauchy = [lo, hi] and speed = [lo, hi].")
+        raise _bad(path, text, "sweep", "give exactly one of cauchy = [lo, hi] and speed = [lo, hi].")
     kind = "cauchy" if "cauchy" in sw else "speed"
-    rng = _numbers(path, f"sweep.{kind}", sw[kind])
+    rng = _numbers(path, text, f"sweep.{kind}", sw[kind])
     if len(rng) != 2 or not (0 <= rng[0] < rng[1]):
-        raise _bad(path, f"sweep.{kind}", f"expected [lo, hi] with 0 <= lo < hi, got {sw[kind]!r}.")
+        raise _bad(path, text, f"sweep.{kind}", f"expected [lo, hi] with 0 <= lo < hi, got {sw[kind]!r}.")
     n = sw.get("points", 20)
-    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise _bad(path, "sweep.points", f"expected a whole number >= 2, got {n!r}.")
+    if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_POINTS:
+        raise _bad(path, text, "sweep.points", f"expected a whole number in [2, {MAX_POINTS}], got {n!r}.")
     spacing = sw.get("spacing", "log" if kind == "cauchy" else "linear")
     if spacing not in ("log", "linear"):
-        raise _bad(path, "sweep.spacing", f"expected 'log' or 'linear', got {spacing!r}.")
+        raise _bad(path, text, "sweep.spacing", f"expected 'log' or 'linear', got {spacing!r}.")
     if spacing == "log" and rng[0] <= 0:
-        raise _bad(path, f"sweep.{kind}", "log spacing needs lo > 0.")
+        raise _bad(path, text, f"sweep.{kind}", "log spacing needs lo > 0.")
     pts = np.geomspace(*rng, n) if spacing == "log" else np.linspace(*rng, n)
+    tasks = []
     if "specimens" in grid:
         sp = grid["specimens"]
         if not isinstance(sp, list) or not sp or not all(isinstance(x, str) for x in sp):
-            raise _bad(path, "grid.specimens", f"expected a non-empty list of names, got {sp!r}.")
+            raise _bad(path, text, "grid.specimens", f"expected a non-empty list of names, got {sp!r}.")
         for x in sp:
             if x.strip().upper() not in SPECIMENS:
-                raise _bad(path, "grid.specimens", f"unknown specimen {x!r}; built-in: "
+                raise _bad(path, text, "grid.specimens", f"unknown specimen {x!r}; built-in: "
                            f"{', '.join(sorted(SPECIMENS))}.")
+        if len({x.strip().upper() for x in sp}) != len(sp):
+            raise _bad(path, text, "grid.specimens", f"repeated specimen in {sp!r}.")
         if set(grid) & set(_DIMLESS):
-            raise _bad(path, "grid", "give either specimens or lam/eta/weight lists, not both.")
+            raise _bad(path, text, "grid", "give either specimens or lam/eta/weight lists, not both.")
         for name_, p in itertools.product(sp, psi):
-            specimen(name_).scene(cauchy=1.0, psi0=p) if _valid_psi(path, p) else None
+            try:
+                spc = specimen(name_)
+                spc.scene(cauchy=1.0, psi0=p)
+                top = spc.cauchy(rng[1]) if kind == "speed" else rng[1]
+                Scene(cauchy=top)
+            except InputError as e:
+                key = "grid.psi0" if e.argument == "psi0" else f"sweep.{kind}"
+                raise _bad(path, text, key, str(e)) from None
             tasks.append({"specimen": name_.strip().upper(), "psi0": p})
     else:
         if kind == "speed":
-            raise _bad(path, "sweep.speed", "a speed sweep needs grid.specimens.")
-        lists = {k: _numbers(path, f"grid.{k}", grid[k]) for k in _DIMLESS if k in grid}
+            raise _bad(path, text, "sweep.speed", "a speed sweep needs grid.specimens.")
+        lists = {k: _numbers(path, text, f"grid.{k}", grid[k]) for k in _DIMLESS if k in grid}
         keys = list(lists) + ["psi0"]
+        try:
+            Scene(cauchy=rng[1])
+        except InputError as e:
+            raise _bad(path, text, f"sweep.{kind}", str(e)) from None
+        count = math.prod(len(v) for v in lists.values()) * len(psi)
+        if count > MAX_TASKS:
+            raise _bad(path, text, "grid", f"{count} tasks; a study has at most {MAX_TASKS}.")
         for combo in itertools.product(*(lists[k] for k in lists), psi):
             fields = dict(zip(keys, combo))
             try:
                 Scene(cauchy=1.0, **fields)
             except InputError as e:
-                raise _bad(path, f"grid.{e.argument or 'grid'}", str(e)) from None
+                raise _bad(path, text, f"grid.{e.argument or 'grid'}", str(e)) from None
             tasks.append(fields)
-    if kind == "speed" and "specimens" not in grid:
-        raise _bad(path, "sweep.speed", "a speed sweep needs grid.specimens.")
-    cols = cfg.get("output", {}).get("columns")
-    if cols is not None and not (isinstance(cols, list) and all(isinstance(c, str) for c in cols)):
-        raise _bad(path, "output.columns", "expected a list of column names.")
-    disc = cfg.get("discretisation", {})
+    if len(tasks) > MAX_TASKS:
+        raise _bad(path, text, "grid", f"{len(tasks)} tasks; a study has at most {MAX_TASKS}.")
+    cols = outt.get("columns")
+    bad = set(outt) - {"columns"}
+    if bad:
+        raise _bad(path, text, f"output.{sorted(bad)[0]}", "unknown key; expected columns.")
+    if cols is not None:
+        if not (isinstance(cols, list) and cols and all(isinstance(c, str) for c in cols)):
+            raise _bad(path, text, "output.columns", "expected a non-empty list of column names.")
+        unknown_cols = [c for c in cols if c not in KNOWN_COLUMNS]
+        if unknown_cols:
+            raise _bad(path, text, "output.columns", f"unknown column(s) {unknown_cols}; known: "
+                       f"{', '.join(KNOWN_COLUMNS)}.")
+    disc = _table(path, text, cfg, "discretisation")
     try:
         Discretisation(**disc)
     except TypeError as e:
-        raise _bad(path, "discretisation", str(e)) from None
+        raise _bad(path, text, "discretisation", str(e)) from None
     except InputError as e:
-        raise _bad(path, "discretisation", str(e)) from None
-    ids = tuple((f"{i:04d}", t) for i, t in enumerate(tasks))
+        raise _bad(path, text, f"discretisation.{e.argument}" if e.argument else "discretisation",
+                   str(e)) from None
+    width = max(4, len(str(len(tasks) - 1)))
+    ids = tuple((f"{i:0{width}d}", t) for i, t in enumerate(tasks))
     return Study(name, ids, kind, tuple(float(x) for x in pts), tuple(cols) if cols else None,
                  dict(disc), text)
-
-
-def _valid_psi(path, p) -> bool:
-    try:
-        Scene(psi0=p)
-    except InputError as e:
-        raise _bad(path, "grid.psi0", str(e)) from None
-    return True
 
 
 # ---------------------------------------------------------------------------
 # One task (runs in a worker process)
 # ---------------------------------------------------------------------------
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _atomic_write(path: str, data: bytes) -> None:
+    """Write to a temporary file unique to this process, then rename over ``path``."""
+    tmp = f"{path}.tmp{os.getpid()}"
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise
+
+
 def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc: dict,
              outdir: str) -> dict:
-    """Run one sweep and write its part atomically; return a small status record.
+    """Run one sweep and write its part atomically; return a small status record (with the
+    part's row count, columns and SHA-256 when it succeeded).
 
-    Never raises for a solver failure: the error is written to ``failed/`` and returned.
+    Never raises for a solver failure or a write failure (a full disk, say): the error is
+    written to ``failed/`` when possible and returned.
     """
+    import warnings
+
+    from .errors import StabilityWarning
     from .solvers import sweep
     t0 = time.process_time()
     part = os.path.join(outdir, "parts", f"task_{task_id}.csv")
     failed = os.path.join(outdir, "failed", f"task_{task_id}.json")
     try:
         d = Discretisation(**disc)
-        if "specimen" in fields:
-            sp = specimen(fields["specimen"])
-            df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False)
-        else:
-            df = sweep(Scene(**fields), cauchy=list(points), disc=d, progress=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", StabilityWarning)     # the rows carry `stable`
+            if "specimen" in fields:
+                sp = specimen(fields["specimen"])
+                df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False)
+            else:
+                df = sweep(Scene(**fields), cauchy=list(points), disc=d, progress=False)
+        df.attrs = {}
         df.insert(0, "task", task_id)
         df.insert(1, "point", np.arange(len(df)))
         if columns:
@@ -199,119 +287,284 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
                                                               "psi0", "root_stiffness") if c in df]
             df = df[keep + [c for c in columns if c in df and c not in keep]]
         df["task_cpu_s"] = time.process_time() - t0
-        tmp = part + f".tmp{os.getpid()}"
-        df.to_csv(tmp, index=False)
-        os.replace(tmp, part)          # atomic: a part is either whole or absent
-        if os.path.exists(failed):
+        data = df.to_csv(index=False).encode()
+        _atomic_write(part, data)
+        with contextlib.suppress(OSError):
             os.remove(failed)
-        return {"task": task_id, "ok": True, "rows": len(df), "cpu_s": time.process_time() - t0}
-    except RodnlpError as e:
+        return {"task": task_id, "ok": True, "rows": len(df), "columns": list(df.columns),
+                "sha256": _sha256(data), "cpu_s": time.process_time() - t0}
+    except (RodnlpError, OSError) as e:
+        msg = str(e) if isinstance(e, RodnlpError) else f"cannot write the result: {e.strerror or e}"
         rec = {"task": task_id, "ok": False, "fields": fields, "error": type(e).__name__,
-               "message": str(e), "cpu_s": time.process_time() - t0}
-        tmp = failed + f".tmp{os.getpid()}"
-        with open(tmp, "w") as fh:
-            json.dump(rec, fh, indent=1)
-        os.replace(tmp, failed)
+               "message": msg, "cpu_s": time.process_time() - t0}
+        with contextlib.suppress(OSError):
+            _atomic_write(failed, json.dumps(rec, indent=1).encode())
         return rec
 
 
 # ---------------------------------------------------------------------------
-# The driver
+# The results folder
 # ---------------------------------------------------------------------------
-def _pending(study: Study, outdir: str) -> list:
-    done = {f[5:9] for f in os.listdir(os.path.join(outdir, "parts")) if re.fullmatch(r"task_\d{4}\.csv", f)}
-    return [(tid, t) for tid, t in study.tasks if tid not in done]
+class _Folder:
+    """A study's results folder: lock, manifest, the log of finished parts, their checks."""
+
+    def __init__(self, outdir: str) -> None:
+        self.dir = outdir
+        self.parts = os.path.join(outdir, "parts")
+        self.failed = os.path.join(outdir, "failed")
+        self.manifest = os.path.join(outdir, "manifest.json")
+        self.log = os.path.join(outdir, "done.jsonl")
+        self._lock = None
+        self.notes: list[str] = []
+
+    # -- one run at a time -------------------------------------------------------
+    def lock(self) -> None:
+        import fcntl
+        path = os.path.join(self.dir, ".lock")
+        fh = open(path, "a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            who = fh.read().strip() or "another process"
+            fh.close()
+            raise RodnlpError(f"{self.dir} is in use by another `rodnlp study run` ({who}); wait for it "
+                              "to finish, or use another --out.") from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}")
+        fh.flush()
+        self._lock = fh
+
+    def unlock(self) -> None:
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    # -- layout ------------------------------------------------------------------
+    def prepare(self, study: Study) -> None:
+        """Create the layout, remove stale temporary files, check or (re)write the manifest."""
+        os.makedirs(self.parts, exist_ok=True)
+        os.makedirs(self.failed, exist_ok=True)
+        stale = [os.path.join(d, f) for d in (self.dir, self.parts, self.failed) for f in os.listdir(d)
+                 if ".tmp" in f]
+        for f in stale:
+            with contextlib.suppress(OSError):
+                os.remove(f)
+        if stale:
+            self.notes.append(f"removed {len(stale)} stale temporary file(s) of an interrupted run")
+        want = {"format": 2, "name": study.name, "tasks": dict(study.tasks), "kind": study.kind,
+                "points": list(study.points), "columns": study.columns, "source": study.source}
+        if os.path.exists(self.manifest):
+            try:
+                with open(self.manifest) as fh:
+                    old = json.load(fh)
+                if not isinstance(old, dict):
+                    raise ValueError("not a JSON object")
+            except (OSError, ValueError) as e:
+                self.notes.append(f"the manifest was damaged ({e}); rewritten from the study file")
+                old = None
+            if old is not None and old.get("source") != study.source:
+                raise InputError(f"{self.dir} holds results of a different study file; use another "
+                                 "--out.", argument="out")
+            if old is not None and old.get("format") == 2:
+                return
+        _atomic_write(self.manifest, json.dumps(want).encode())
+
+    # -- the log of finished parts ---------------------------------------------------
+    def records(self) -> dict:
+        """The last record of each task in the log (a torn last line, from a crash, is ignored)."""
+        out = {}
+        if not os.path.exists(self.log):
+            return out
+        with open(self.log, "rb") as fh:
+            for line in fh:
+                try:
+                    rec = json.loads(line)
+                except ValueError:
+                    continue
+                if isinstance(rec, dict) and "task" in rec:
+                    out[str(rec["task"])] = rec
+        return out
+
+    def record(self, rec: dict) -> None:
+        line = json.dumps({k: rec[k] for k in ("task", "rows", "columns", "sha256", "cpu_s")}) + "\n"
+        try:
+            with open(self.log, "a") as fh:
+                fh.write(line)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as e:
+            raise RodnlpError(f"cannot record the finished task {rec['task']} in {self.log}: "
+                              f"{e.strerror or e}; the part is kept and will be re-checked on resume.") from None
+
+    def check(self, tid: str, rec: dict | None, n_points: int) -> str | None:
+        """None if the part of task ``tid`` is whole and is what its record says; else why not."""
+        path = os.path.join(self.parts, f"task_{tid}.csv")
+        if rec is None:
+            return "no record of it finishing"
+        try:
+            with open(path, "rb") as fh:
+                data = fh.read()
+        except OSError:
+            return "the part is missing"
+        if _sha256(data) != rec.get("sha256"):
+            return "the part does not match its checksum (truncated or edited)"
+        try:
+            df = pd.read_csv(io.BytesIO(data), dtype={"task": str})
+        except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as e:
+            return f"the part cannot be read ({e})"
+        if len(df) != n_points or len(df) != rec.get("rows"):
+            return f"{len(df)} rows instead of {n_points}"
+        if list(df.columns) != rec.get("columns") or set(df["task"]) != {tid} or \
+                not np.array_equal(df["point"].to_numpy(), np.arange(n_points)):
+            return "its rows are not this task's"
+        return None
+
+
+def _check_scheduler(address: str) -> str:
+    if not isinstance(address, str) or not re.fullmatch(SCHEDULER_PATTERN, address.strip()):
+        raise InputError(f"`scheduler` must be an address like tcp://host:8786, got {address!r}.",
+                         argument="scheduler")
+    return address.strip()
+
+
+@contextlib.contextmanager
+def _no_sigint():
+    """Start worker processes with SIGINT ignored (Ctrl-C is the driver's to handle, not a
+    traceback in every worker); the driver's handler is restored after."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:          # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def run_study(study: Study, outdir: str, *, scheduler: str | None = None, workers: int | None = None,
-              progress: bool | None = None, client=None) -> dict:
-    """Run every unfinished task of ``study`` on Dask, writing results under ``outdir``.
+              progress: bool | None = None, client=None, connect_timeout: float = 10.0) -> dict:
+    """Run every unfinished (or damaged) task of ``study`` on Dask, writing under ``outdir``.
 
-    ``scheduler``: address of an existing Dask scheduler (tcp://host:8786); default a
-    LocalCluster of ``workers`` processes (default: the number of CPUs, at most the
-    number of tasks), one thread each.  ``client``: an existing dask.distributed Client.
-    Returns a summary dict (counts, failures with reasons, wall time).
+    ``scheduler``: address of an existing Dask scheduler (tcp://host:8786), checked and
+    connected before anything is written; default a LocalCluster of ``workers`` processes
+    (default: the number of CPUs, at most the number of tasks), one thread each.
+    ``client``: an existing dask.distributed Client.  Returns a summary dict (counts, failures
+    with reasons, what was repaired, wall time).  Ctrl-C, or losing the scheduler, stops
+    the run with one clear error; what finished is kept and a new run resumes.
     """
     from dask.distributed import Client, LocalCluster, as_completed
-    os.makedirs(os.path.join(outdir, "parts"), exist_ok=True)
-    os.makedirs(os.path.join(outdir, "failed"), exist_ok=True)
-    manifest = os.path.join(outdir, "manifest.json")
-    if os.path.exists(manifest):
-        with open(manifest) as fh:
-            old = json.load(fh)
-        if old.get("source") != study.source:
-            raise InputError(f"{outdir} holds results of a different study file; use another --out.")
-    todo = _pending(study, outdir)
-    state = {"name": study.name, "tasks": dict(study.tasks), "kind": study.kind,
-             "points": study.points, "source": study.source,
-             "done": sorted(set(dict(study.tasks)) - {t for t, _ in todo}), "failed": {}}
-
-    def write_manifest() -> None:        # atomically, after every finished task
-        with open(manifest + ".tmp", "w") as fh:
-            json.dump(state, fh, indent=1)
-        os.replace(manifest + ".tmp", manifest)
-
-    write_manifest()
-    t0 = time.perf_counter()
-    summary = {"tasks": len(study.tasks), "skipped": len(study.tasks) - len(todo), "done": 0,
-               "failed": 0, "failures": []}
-    if not todo:
-        summary["wall_s"] = 0.0
-        return summary
-    own = None
-    if client is None:
-        if scheduler:
-            client = own = Client(scheduler)
-        else:
-            n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=40)
-            client = own = Client(cluster)
-    show = sys.stderr.isatty() if progress is None else progress
-    futures = [client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,
-                             os.path.abspath(outdir), key=f"{study.name}-{tid}", pure=False)
-               for tid, t in todo]
+    if scheduler is not None:
+        scheduler = _check_scheduler(scheduler)
+    if os.path.exists(outdir) and not os.path.isdir(outdir):
+        raise InputError(f"`out` {outdir!r} is a file; give a folder.", argument="out")
+    own, cluster = None, None
+    if client is None and scheduler:
+        try:
+            client = own = Client(scheduler, timeout=connect_timeout)
+        except (OSError, TimeoutError) as e:
+            raise RodnlpError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Nothing was "
+                              "written; start the scheduler or drop --scheduler for a local cluster.") from None
+    os.makedirs(outdir, exist_ok=True)
+    folder = _Folder(outdir)
+    folder.lock()
     try:
-        for k, fut in enumerate(as_completed(futures), 1):
-            rec = fut.result()
-            if rec["ok"]:
-                summary["done"] += 1
-                state["done"] = sorted(set(state["done"]) | {rec["task"]})
-                state["failed"].pop(rec["task"], None)
-            else:
-                summary["failed"] += 1
-                summary["failures"].append((rec["task"], rec["message"][:200]))
-                state["failed"][rec["task"]] = rec["message"][:500]
-            write_manifest()
+        folder.prepare(study)
+        records = folder.records()
+        n = len(study.points)
+        todo, repaired = [], []
+        for tid, t in study.tasks:
+            why = folder.check(tid, records.get(tid), n)
+            if why is None:
+                continue
+            if tid in records:
+                repaired.append((tid, why))
+            todo.append((tid, t))
+        folder.notes += [f"task {tid}: {why}; run again" for tid, why in repaired]
+        t0 = time.perf_counter()
+        summary = {"tasks": len(study.tasks), "skipped": len(study.tasks) - len(todo), "done": 0,
+                   "failed": 0, "failures": [], "repaired": repaired, "notes": folder.notes}
+        if not todo:
+            summary["wall_s"] = 0.0
+            return summary
+        if client is None:
+            nw = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+            with _no_sigint():
+                cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=50)
+            client = own = Client(cluster)
+        show = sys.stderr.isatty() if progress is None else progress
+        futures = [client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,
+                                 os.path.abspath(outdir), key=f"{study.name}-{tid}", pure=False)
+                   for tid, t in todo]
+        try:
+            for k, fut in enumerate(as_completed(futures), 1):
+                rec = fut.result()
+                if rec["ok"]:
+                    folder.record(rec)
+                    summary["done"] += 1
+                else:
+                    summary["failed"] += 1
+                    summary["failures"].append((rec["task"], rec["message"][:200]))
+                if show:
+                    el = time.perf_counter() - t0
+                    eta = el / k * (len(futures) - k)
+                    print(f"\r  {k}/{len(futures)} tasks ({summary['failed']} failed), "
+                          f"{el:.0f} s, ETA {eta:.0f} s", end="", file=sys.stderr, flush=True)
             if show:
-                el = time.perf_counter() - t0
-                eta = el / k * (len(futures) - k)
-                print(f"\r  {k}/{len(futures)} tasks ({summary['failed']} failed), "
-                      f"{el:.0f} s, ETA {eta:.0f} s", end="", file=sys.stderr, flush=True)
-        if show:
-            print(file=sys.stderr)
-    except KeyboardInterrupt:
-        for f in futures:
-            f.cancel()
-        raise
+                print(file=sys.stderr)
+        except KeyboardInterrupt:
+            for f in futures:
+                f.cancel()
+            raise
+        except (OSError, TimeoutError) as e:     # CommClosedError is an OSError: the scheduler went away
+            raise RodnlpError(f"lost the Dask scheduler during the run ({type(e).__name__}: {e}); "
+                              f"{summary['done']} task(s) of this run finished and are kept; run again "
+                              "to resume.") from None
+        summary["wall_s"] = time.perf_counter() - t0
+        return summary
     finally:
+        folder.unlock()
         if own is not None:
-            cluster_ = getattr(own, "cluster", None)
-            own.close()
-            if cluster_ is not None and scheduler is None:
-                cluster_.close()
-    summary["wall_s"] = time.perf_counter() - t0
-    return summary
+            with contextlib.suppress(Exception):
+                own.close()
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
 
 
 def collect(outdir: str) -> pd.DataFrame:
-    """All finished parts of a study folder as one table, ordered by task and point."""
-    pdir = os.path.join(outdir, "parts")
-    if not os.path.isdir(pdir):
-        raise InputError(f"{outdir!r} is not a study result folder (no parts/ inside).")
-    files = sorted(f for f in os.listdir(pdir) if re.fullmatch(r"task_\d{4}\.csv", f))
-    if not files:
-        return pd.DataFrame()
-    df = pd.concat([pd.read_csv(os.path.join(pdir, f), dtype={"task": str}) for f in files],
-                   ignore_index=True)
-    return df.sort_values(["task", "point"]).reset_index(drop=True)
+    """All verified parts of a study folder as one table, ordered by task and point.
+
+    Each part is checked against its record (row count, columns, SHA-256); parts that fail,
+    and parts without a record, are left out and listed in ``attrs["left_out"]`` as
+    (task, reason) pairs (re-running the study repairs them).
+    """
+    if not os.path.isdir(os.path.join(outdir, "parts")):
+        raise InputError(f"{outdir!r} is not a study result folder (no parts/ inside).", argument="folder")
+    folder = _Folder(outdir)
+    try:
+        with open(folder.manifest) as fh:
+            man = json.load(fh)
+        n = len(man["points"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise RodnlpError(f"the manifest of {outdir!r} is missing or damaged ({e}); run the study again "
+                          "(`rodnlp study run FILE --out ...`) to rewrite it and check the parts.") from None
+    records = folder.records()
+    frames, left_out = [], []
+    for f in sorted(os.listdir(folder.parts)):
+        m = _PART.fullmatch(f)
+        if not m:
+            continue
+        tid = m.group(1)
+        why = folder.check(tid, records.get(tid), n)
+        if why is not None:
+            left_out.append((tid, why))
+            continue
+        frames.append(pd.read_csv(os.path.join(folder.parts, f), dtype={"task": str}))
+    df = (pd.concat(frames, ignore_index=True).sort_values(["task", "point"]).reset_index(drop=True)
+          if frames else pd.DataFrame())
+    df.attrs["left_out"] = left_out
+    return df

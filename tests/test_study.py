@@ -50,8 +50,8 @@ def test_study_equals_serial_sweeps(tmp_path, cluster_client):
     res = run_study(study, str(tmp_path / "out"), client=cluster_client, progress=False)
     assert res["done"] == 8 and res["failed"] == 0
     import json
-    man = json.loads((tmp_path / "out" / "manifest.json").read_text())
-    assert man["done"] == [tid for tid, _ in study.tasks] and man["failed"] == {}
+    done = [json.loads(line)["task"] for line in (tmp_path / "out" / "done.jsonl").read_text().splitlines()]
+    assert sorted(done) == [tid for tid, _ in study.tasks]
     df = collect(str(tmp_path / "out"))
     assert len(df) == 160 and not df.duplicated(["task", "point"]).any()
     pts = np.geomspace(0.1, 100, 20)
@@ -85,8 +85,11 @@ def test_resume_after_kill(tmp_path, cluster_client):
     assert 3 <= n_before < 12
     assert not [f for f in os.listdir(parts) if ".tmp" in f and f.endswith(".csv")]
     study = load_study(path)
+    # a part written just before the kill may have no record yet: it is re-run, not trusted
+    recorded = len((out / "done.jsonl").read_text().splitlines())
+    assert n_before - 2 <= recorded <= n_before
     res = run_study(study, str(out), client=cluster_client, progress=False)
-    assert res["skipped"] == n_before and res["done"] == 12 - n_before
+    assert res["skipped"] == recorded and res["done"] == 12 - recorded
     a = collect(str(out))
     assert len(a) == 12 * 8 and not a.duplicated(["task", "point"]).any()
     pts = np.geomspace(0.1, 100, 8)
@@ -153,3 +156,155 @@ def test_cli_study_run_and_collect(tmp_path, capsys):
     df = pd.read_csv(out / "study.csv")
     assert len(df) == 12 and {"U", "R", "drag_N", "x_tip_mm"} <= set(df) and "y_tip" not in df
     assert "2 run, 0 already finished" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------------
+# Nothing lost, nothing silently damaged (issue: reliability)
+# ---------------------------------------------------------------------------
+TINY = """
+[study]
+name = "tiny"
+[grid]
+lam = [0.3, 0.6]
+psi0 = [30]
+[sweep]
+cauchy = [0.1, 1]
+points = 3
+"""
+
+
+def _part(out, tid):
+    return out / "parts" / f"task_{tid}.csv"
+
+
+def test_damaged_parts_are_found_left_out_and_repaired(tmp_path, cluster_client):
+    """A truncated part, one with swapped column names, one holding another task's rows, an empty
+    one and random bytes: collect leaves each out with its reason (no traceback), and the next
+    run re-runs exactly those and says so; the joined table is then whole again."""
+    text = TINY.replace("lam = [0.3, 0.6]", "lam = [0.2, 0.3, 0.4, 0.5, 0.6]")
+    study = load_study(_write(tmp_path, text))
+    out = tmp_path / "o"
+    assert run_study(study, str(out), client=cluster_client, progress=False)["done"] == 5
+    whole = collect(str(out))
+    assert len(whole) == 15 and whole.attrs["left_out"] == []
+    ids = [tid for tid, _ in study.tasks]
+    p0 = _part(out, ids[0]).read_bytes()
+    _part(out, ids[0]).write_bytes(p0[: len(p0) // 2])                       # truncated
+    lines = _part(out, ids[1]).read_text().splitlines()
+    head = lines[0].split(",")
+    head[3], head[4] = head[4], head[3]
+    _part(out, ids[1]).write_text("\n".join([",".join(head)] + lines[1:]) + "\n")   # swapped names
+    _part(out, ids[2]).write_bytes(_part(out, ids[3]).read_bytes())          # another task's rows
+    _part(out, ids[3]).write_bytes(b"")                                      # empty
+    _part(out, ids[4]).write_bytes(os.urandom(300))                          # random bytes
+    left = collect(str(out))
+    assert len(left) == 0 and {t for t, _ in left.attrs["left_out"]} == set(ids)
+    assert all("checksum" in why for _, why in left.attrs["left_out"])
+    res = run_study(study, str(out), client=cluster_client, progress=False)
+    assert res["skipped"] == 0 and res["done"] == 5 and len(res["repaired"]) == 5
+    again = collect(str(out))
+    keys = ["task", "point", "cauchy", "R", "x_tip"]
+    pd.testing.assert_frame_equal(again[keys], whole[keys])
+
+
+def test_manifest_damage_lock_and_stale_temporaries(tmp_path, cluster_client):
+    study = load_study(_write(tmp_path, TINY))
+    out = tmp_path / "o"
+    run_study(study, str(out), client=cluster_client, progress=False)
+    (out / "manifest.json").write_text("{not json")
+    (out / "parts" / "task_0000.csv.tmp999").write_bytes(b"")             # a full disk's leftovers
+    (out / "manifest.json.tmp999").write_bytes(b"")
+    with pytest.raises(rodnlp.RodnlpError, match="manifest of .* is missing or damaged"):
+        collect(str(out))
+    res = run_study(study, str(out), client=cluster_client, progress=False)
+    assert res["skipped"] == 2 and res["done"] == 0
+    assert any("manifest was damaged" in n for n in res["notes"])
+    assert any("2 stale temporary" in n for n in res["notes"])
+    assert not [f for f in os.listdir(out / "parts") if ".tmp" in f]
+    assert len(collect(str(out))) == 6
+    # one run per folder at a time
+    from rodnlp.study import _Folder
+    holder = _Folder(str(out))
+    holder.lock()
+    try:
+        with pytest.raises(rodnlp.RodnlpError, match="in use by another `rodnlp study run`"):
+            run_study(study, str(out), client=cluster_client, progress=False)
+    finally:
+        holder.unlock()
+
+
+def test_five_digit_task_ids(tmp_path):
+    """10,001 tasks: ids have five digits, and a part of task 10000 is checked and collected
+    (the old pattern task_NNNN.csv missed it)."""
+    from rodnlp.study import _Folder, run_task
+    lams = ", ".join(f"{0.01 + 0.9 * i / 10000:.6f}" for i in range(10001))
+    study = load_study(_write(tmp_path, TINY.replace("lam = [0.3, 0.6]", f"lam = [{lams}]")))
+    assert len(study.tasks) == 10001 and study.tasks[-1][0] == "10000" and study.tasks[0][0] == "00000"
+    out = tmp_path / "big"
+    folder = _Folder(str(out))
+    folder.prepare(study)
+    tid, fields = study.tasks[-1]
+    rec = run_task(tid, fields, study.kind, study.points, None, {}, str(out))
+    assert rec["ok"]
+    folder.record(rec)
+    assert folder.check(tid, folder.records()[tid], len(study.points)) is None
+    df = collect(str(out))
+    assert set(df.task) == {"10000"} and len(df) == 3
+
+
+def test_write_failure_is_a_failed_task_not_a_traceback(tmp_path, monkeypatch):
+    """A full disk while writing a part: the task is reported failed with the reason, and no
+    temporary file is left behind."""
+    import errno
+
+    import rodnlp.study as S
+    study = load_study(_write(tmp_path, TINY))
+    out = tmp_path / "o"
+    S._Folder(str(out)).prepare(study)
+    real = S._atomic_write
+
+    def full(path, data):
+        if path.endswith(".csv"):
+            with open(f"{path}.tmp{os.getpid()}", "wb"):
+                pass
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(path, data)
+
+    monkeypatch.setattr(S, "_atomic_write", full)
+    tid, fields = study.tasks[0]
+    rec = S.run_task(tid, fields, study.kind, study.points, None, {}, str(out))
+    assert not rec["ok"] and "No space left on device" in rec["message"]
+    assert (out / "failed" / f"task_{tid}.json").exists()
+
+
+def test_scheduler_address_checked_before_anything_is_written(tmp_path):
+    study = load_study(_write(tmp_path, TINY))
+    with pytest.raises(rodnlp.InputError, match="`scheduler` must be an address like tcp://host:8786"):
+        run_study(study, str(tmp_path / "a"), scheduler="bogus://x")
+    t0 = time.time()
+    with pytest.raises(rodnlp.RodnlpError, match="cannot reach the Dask scheduler.*Nothing was written"):
+        run_study(study, str(tmp_path / "b"), scheduler="tcp://127.0.0.1:1", connect_timeout=1.0)
+    assert time.time() - t0 < 20
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize("text, msg", [
+    ("[grid]\nlam = [0.3, 0.3]\n[sweep]\ncauchy = [0.1, 10]\n", r"line 2: `grid.lam`: repeated value"),
+    ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\n[output]\ncolumns = [\"bogus\", \"R\"]\n",
+     r"line 6: `output.columns`: unknown column\(s\) \['bogus'\]"),
+    ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [1, 1e300]\n", r"line 4: `sweep.cauchy`: `cauchy` must lie"),
+    ("study = \"x\"\n[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\n", r"line 1: `study`: must be a table"),
+    ("output = 5\n[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\n", r"line 1: `output`: must be a table"),
+    ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\npoints = 1000000000\n", r"line 5: `sweep.points`"),
+    ("[grid]\nspecimens = [\"R1\", \"r1\"]\n[sweep]\ncauchy = [0.1, 10]\n", r"repeated specimen"),
+])
+def test_more_malformed_study_files(tmp_path, text, msg):
+    with pytest.raises(rodnlp.InputError, match=msg):
+        load_study(_write(tmp_path, text))
+
+
+def test_too_many_tasks_is_refused_at_once(tmp_path):
+    lam = ", ".join(f"{0.01 + 0.98 * i / 999:.6f}" for i in range(1000))
+    eta = ", ".join(f"{0.1 + i:.1f}" for i in range(101))
+    with pytest.raises(rodnlp.InputError, match=r"`grid`: 101000 tasks; a study has at most 100000"):
+        load_study(_write(tmp_path, f"[grid]\nlam = [{lam}]\neta = [{eta}]\n[sweep]\ncauchy = [0.1, 10]\n"))

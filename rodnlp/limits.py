@@ -1,0 +1,32 @@
+"""The documented limits of rodnlp's inputs (README, "Limits and errors").
+
+Each is enforced with an :class:`rodnlp.InputError` that names the argument, so that a
+typo (``--points 1000000000``) fails at once instead of running out of memory or time.
+"""
+
+from __future__ import annotations
+
+__all__ = ["MAX_POINTS", "MAX_STARTS", "MAX_GRID", "MAX_TASKS", "MAX_EXPRESSION_LENGTH",
+           "MAX_EXPRESSION_DEPTH", "MAX_LITERAL", "MAX_EXPONENT", "MIN_ROOT_STIFFNESS",
+           "MAX_MODES"]
+
+MAX_POINTS = 100_000
+"""Points of one sweep (C_Y or flow speed values), or of a branch."""
+MAX_STARTS = 1_000
+"""Starts of one design."""
+MAX_GRID = 10_000
+"""Cells of a critical map (lam values x eta values)."""
+MAX_TASKS = 100_000
+"""Tasks (grid points) of one study."""
+MAX_EXPRESSION_LENGTH = 2_000
+"""Characters of one design objective or constraint expression."""
+MAX_EXPRESSION_DEPTH = 60
+"""Nesting depth of one expression (operators and calls)."""
+MAX_LITERAL = 1e12
+"""Largest magnitude of a number written in an expression."""
+MAX_EXPONENT = 16.0
+"""Largest constant exponent in an expression (``a ** 16``); larger ones overflow."""
+MIN_ROOT_STIFFNESS = 1e-6
+"""Smallest dimensionless root spring stiffness k_s L/(EI)_y (a softer root is no root)."""
+MAX_MODES = 200
+"""Modes of one eigenvalue solve."""
