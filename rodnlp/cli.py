@@ -196,11 +196,11 @@ def _cmd_solve(args, ap) -> int:
               else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
     else:
         sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
-    if args.profile:
+    if args.profile is not None:
         report.check_file_target(args.profile, "--profile")
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
     print(report.solve_text(eq, spec))
-    if args.profile:
+    if args.profile is not None:
         print(report.write_profile(eq, args.profile))
     return 0
 
@@ -356,9 +356,9 @@ def _cmd_sweep(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec = _target(args, ap)
     pts = _sweep_points(args, ap)
-    if args.out:
+    if args.out is not None:
         report.check_file_target(args.out, "--out")
-    if args.plot:
+    if args.plot is not None:
         report.check_figure_target(args.plot, "--plot")
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
@@ -371,7 +371,7 @@ def _cmd_sweep(args, ap) -> int:
         df = sweep(Scene(**_scene_kwargs(args)), cauchy=pts, **common)
         title = f"lam = {df['lam'][0]:g}, eta = {df['eta'][0]:g}, W = {df['weight'][0]:g}, psi0 = {args.psi0:g} deg"
     print(report.sweep_text(df, time.perf_counter() - t0, args.out))
-    if args.plot:
+    if args.plot is not None:
         print(report.write_sweep_plot(df, args.plot, title))
     return 0
 

@@ -61,7 +61,8 @@ class Discretisation:
                 raise InputError(f"`{name}` must be an integer in [{lo}, {hi}], got {v!r}.", argument=name)
             object.__setattr__(self, name, int(v))
         g = self.grading
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not (1.0 <= float(g) <= 4.0):
+        if isinstance(g, (bool, np.bool_)) or not isinstance(g, (int, float, np.integer, np.floating)) \
+                or not (1.0 <= float(g) <= 4.0):
             raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.", argument='grading')
         object.__setattr__(self, "grading", float(g))
 

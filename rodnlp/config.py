@@ -34,7 +34,10 @@ import re
 import sys
 
 from .collocation import Discretisation
+from .design import (check_design_tol, check_starts, check_vary, check_weights, operating_scenes,
+                     parse_objective)
 from .errors import InputError
+from .expressions import parse_constraint
 from .scene import Scene, specimen
 
 if sys.version_info >= (3, 11):
@@ -70,6 +73,37 @@ def toml_error(path: str, text: str, table: str | None, key: str | None, msg: st
     where = f"{path}" + (f", line {line}" if line else "")
     k = f"{table}.{key}" if table and key else (table or key or "")
     return InputError(f"{where}: `{k}`: {msg}", argument=k or None)
+
+
+def _at(path: str, text: str, table: str, key: str, check) -> None:
+    """Run ``check()``; turn its InputError into one naming the file, line and key."""
+    try:
+        check()
+    except InputError as e:
+        raise toml_error(path, text, table, key, str(e)) from None
+
+
+def _nth_header(text: str, table: str, n: int) -> int | None:
+    """Line (1-based) of the n-th ``[[table]]`` header."""
+    k = -1
+    for i, line in enumerate(text.splitlines(), 1):
+        if re.match(rf"\s*\[\[\s*{table}\s*\]\]", line):
+            k += 1
+            if k == n:
+                return i
+    return None
+
+
+def _line_after(text: str, start: int | None, key: str) -> int | None:
+    """Line of ``key =`` after line ``start`` (before the next table header)."""
+    if start is None:
+        return None
+    for i, line in enumerate(text.splitlines()[start:], start + 1):
+        if re.match(r"\s*\[", line):
+            return None
+        if re.match(rf"\s*{re.escape(key)}\s*=", line):
+            return i
+    return None
 
 
 def read_toml(path: str, what: str) -> tuple[str, dict]:
@@ -130,13 +164,24 @@ def load_design_config(path: str) -> dict:
         raise toml_error(path, text, None, "vary", "a [vary] table with at least one design variable "
                    "is required, e.g. lam = [0.05, 1.0].")
     for k, v in vary.items():
-        if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)):
-            raise toml_error(path, text, "vary", k, f"expected [lower, upper], got {v!r}.")
+        if not (isinstance(v, list) and len(v) == 2 and
+                all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+            raise toml_error(path, text, "vary", k, f"expected [lower, upper] (two numbers), got {v!r}.")
+        _at(path, text, "vary", k, lambda k=k, v=v: check_vary({k: tuple(v)}))
     out["vary"] = {k: tuple(v) for k, v in vary.items()}
     ops = cfg.get("operating_points")
     if ops is not None:
         if not isinstance(ops, list) or not all(isinstance(o, dict) for o in ops):
             raise toml_error(path, text, None, "operating_points", "use [[operating_points]] tables.")
+        for i, o in enumerate(ops):
+            line = _nth_header(text, "operating_points", i)
+            for key in o:
+                try:
+                    operating_scenes(scene, [{key: o[key]}], spec)
+                except InputError as e:
+                    kl = _line_after(text, line, key)
+                    raise InputError(f"{path}, line {kl or line}: `operating_points[{i}].{key}`: {e}",
+                                     argument=f"operating_points.{key}") from None
         out["operating_points"] = ops
     d = cfg.get("design", {})
     if not isinstance(d, dict):
@@ -149,8 +194,18 @@ def load_design_config(path: str) -> dict:
         raise toml_error(path, text, "design", "constraints", "expected a list of strings like \"z_tip >= 0.5\".")
     if "objective" in d and not isinstance(d["objective"], str):
         raise toml_error(path, text, "design", "objective", "expected a string like \"mean R\".")
-    if "starts" in d and not (isinstance(d["starts"], int) and d["starts"] >= 1):
-        raise toml_error(path, text, "design", "starts", f"expected a whole number >= 1, got {d['starts']!r}.")
+    if "starts" in d:
+        _at(path, text, "design", "starts", lambda: check_starts(d["starts"]))
+    if "tol" in d:
+        _at(path, text, "design", "tol", lambda: check_design_tol(d["tol"]))
+    if "objective" in d:
+        _at(path, text, "design", "objective", lambda: parse_objective(d["objective"], spec))
+    for c in d.get("constraints", []):
+        if c.strip() != "stable":
+            _at(path, text, "design", "constraints", lambda c=c: parse_constraint(c))
+    if "weights" in d:
+        _at(path, text, "design", "weights",
+            lambda: check_weights(d["weights"], len(ops) if ops is not None else 1))
     out.update({k: v for k, v in d.items()})
     if "constraints" in out:
         out["constraints"] = list(out["constraints"])

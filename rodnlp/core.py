@@ -298,15 +298,29 @@ def resample(src: Transcription, w: np.ndarray, dst: Transcription) -> np.ndarra
     return dst.pack(X, float(w[-1]) if src.variant.spring else 0.0)
 
 
-def to_variant(src: Transcription, w: np.ndarray, dst: Transcription) -> np.ndarray:
+def to_variant(src: Transcription, w: np.ndarray, dst: Transcription, psi0: float = 0.0) -> np.ndarray:
     """Map a solution of ``src`` onto another model variant ``dst`` (any mesh): every state
     by its physical value at dst's points (phi = atan2(c31, c33) for the planar model;
-    positions carried over, y = 0 from a planar model).  A start for a Newton solve on dst."""
+    positions carried over, y = 0 from a planar model).  A start for a Newton solve on dst.
+
+    ``psi0`` (degrees): the scene's angle of incidence.  The planar model of an isotropic rod
+    (lam = 1) leaves the section's orientation out; on the 3-D model its material frame is
+    turned about the tangent by psi0 (the root frame of NOTES.md), so the shear forces and
+    curvatures turn with it: N_x = N_xp cos psi0, N_y = -N_xp sin psi0, kappa_x = kappa_yp
+    sin psi0, kappa_y = kappa_yp cos psi0, e_x = cos psi0 e_xp + sin psi0 e_Y.
+    """
     if src.variant == dst.variant:
         return resample(src, w, dst) if src is not dst else np.array(w, dtype=float)
     X = src.states(w) if src.disc == dst.disc else src.dense(w, dst.points())
-    q = M.physical(src.variant, X.T)
+    q = dict(M.physical(src.variant, X.T))
     m = X.shape[0]
+    if not src.variant.spatial and dst.variant.spatial and psi0:
+        c, s_ = math.cos(math.radians(psi0)), math.sin(math.radians(psi0))
+        nx, ky = np.asarray(q["N_x"], float), np.asarray(q["kappa_y"], float)
+        exp_ = [np.asarray(q[k], float) for k in ("c11", "c12", "c13")]
+        eyp = [np.asarray(q[k], float) for k in ("c21", "c22", "c23")]
+        q.update(N_x=nx * c, N_y=-nx * s_, kappa_x=ky * s_, kappa_y=ky * c,
+                 c11=exp_[0] * c + eyp[0] * s_, c12=exp_[1] * c + eyp[1] * s_, c13=exp_[2] * c + eyp[2] * s_)
     cols = []
     for k in dst.variant.core_states:
         if k == "phi":
@@ -343,7 +357,7 @@ def lift(eq: Equilibrium, positions: bool | None = None) -> tuple[Transcription,
     if eq.variant == target:
         return eq.transcription, np.array(eq.w)
     dst = transcription(target, eq.disc)
-    w0 = to_variant(eq.transcription, eq.w, dst)
+    w0 = to_variant(eq.transcription, eq.w, dst, eq.scene.psi0)
     w, _ = solve_from(dst, eq.scene, w0, "auto")
     return dst, w
 

@@ -29,11 +29,14 @@ from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, t
 from .core import check_disc, finish, solve_from, solve_verified, to_variant
 from .errors import InputError, SolveError, SolverStatus, StabilityWarning, Stage
 from .expressions import Constraint, compile_expression, names_used, parse_constraint
+from .limits import MAX_STARTS
 from .scene import Dynamics, Scene, Specimen
+from .scene import specimen as get_specimen
 from .solvers import solve
 from .stability import lowest_mode, mass_action, stability_at
 
-__all__ = ["design", "DesignResult", "DESIGN_VARIABLES"]
+__all__ = ["design", "DesignResult", "DESIGN_VARIABLES", "check_vary", "check_weights", "check_starts",
+           "check_design_tol", "operating_scenes", "parse_objective", "STABLE_OMEGA"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
 STABLE_OMEGA = 1e-2
@@ -97,7 +100,7 @@ class DesignResult:
 # ---------------------------------------------------------------------------
 # The design NLP
 # ---------------------------------------------------------------------------
-def _check_vary(vary) -> dict[str, tuple[float, float]]:
+def check_vary(vary) -> dict[str, tuple[float, float]]:
     if not isinstance(vary, dict) or not vary:
         raise InputError("`vary` must be a non-empty dict {name: (lower, upper)} of design "
                          f"variables among {', '.join(DESIGN_VARIABLES)}.", argument='vary')
@@ -107,13 +110,19 @@ def _check_vary(vary) -> dict[str, tuple[float, float]]:
             raise InputError(f"`vary`: unknown design variable {k!r}; choose among "
                              f"{', '.join(DESIGN_VARIABLES)}.", argument='vary')
         try:
+            if isinstance(b, (str, bytes)) or len(b) != 2 or any(isinstance(x, (bool, str, bytes)) for x in b):
+                raise TypeError
             lo, hi = (float(b[0]), float(b[1]))
         except (TypeError, ValueError, IndexError):
-            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper), got {b!r}.", argument='vary') from None
+            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper) of numbers, got {b!r}.",
+                             argument='vary') from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise InputError(f"`vary[{k!r}]` must have finite lower < upper, got {b!r}.", argument='vary')
         # the bounds must be valid scene values
-        Scene(**{k: lo}), Scene(**{k: hi})
+        try:
+            Scene(**{k: lo}), Scene(**{k: hi})
+        except InputError as e:
+            raise InputError(f"`vary[{k!r}]`: {e}", argument="vary") from None
         out[k] = (lo, hi)
     return out
 
@@ -159,11 +168,13 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         (omega_1 -> 0 at a branch point); after the solve the tracked mode is checked to be
         still the lowest (else it is re-tracked from the optimum), and every equilibrium's
         stability, flutter included, is verified by :func:`rodnlp.stability`.
-    specimen : Specimen, optional
+    specimen : Specimen or str, optional
         Makes ``drag`` and ``U`` available; lam and eta then vary (EI_x) and GJ at fixed (EI)_y.
+        A built-in specimen can be given by name ("R3").
     disc : Discretisation, optional
     starts : int
-        Number of starts (the base design, then deterministic quasi-random ones).
+        Number of starts (the base design, then deterministic quasi-random ones), at most
+        ``rodnlp.limits.MAX_STARTS``.
     weights : list of float, optional
         Weights of the mean objective (default equal).
     tol : float
@@ -189,13 +200,21 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
                          argument="scene")
-    vary = _check_vary(vary)
+    vary = check_vary(vary)
     disc = check_disc(disc)
-    if not isinstance(starts, int) or starts < 1:
-        raise InputError(f"`starts` must be a whole number >= 1, got {starts!r}.", argument="starts")
-    ops = _operating_scenes(scene, operating_points, specimen)
-    wts = _weights(weights, len(ops))
-    kind, out_name = _parse_objective(objective, specimen)
+    starts = check_starts(starts)
+    tol = check_design_tol(tol)
+    if isinstance(specimen, str):
+        specimen = get_specimen(specimen)
+    if specimen is not None and not isinstance(specimen, Specimen):
+        raise InputError(f"`specimen` must be a rodnlp.Specimen or a built-in name, got "
+                         f"{type(specimen).__name__}.", argument="specimen")
+    if dynamics is not None and not isinstance(dynamics, Dynamics):
+        raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
+                         argument="dynamics")
+    ops = operating_scenes(scene, operating_points, specimen)
+    wts = check_weights(weights, len(ops))
+    kind, out_name = parse_objective(objective, specimen)
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"
             else parse_constraint(c) for c in _constraint_list(constraints)]
     stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
@@ -270,7 +289,23 @@ def _constraint_list(constraints) -> list:
                          argument="constraints") from None
 
 
-def _weights(weights, K: int) -> list[float]:
+def check_starts(starts) -> int:
+    """``starts`` as an int in [1, MAX_STARTS], else an InputError."""
+    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or not 1 <= starts <= MAX_STARTS:
+        raise InputError(f"`starts` must be a whole number in [1, {MAX_STARTS}], got {starts!r}.",
+                         argument="starts")
+    return int(starts)
+
+
+def check_design_tol(tol) -> float:
+    """IPOPT's tolerance ``tol`` in [1e-14, 0.01], else an InputError."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (1e-14 <= tol <= 1e-2):
+        raise InputError(f"`tol` must be a number in [1e-14, 0.01] (IPOPT's tolerance), got {tol!r}.",
+                         argument="tol")
+    return float(tol)
+
+
+def check_weights(weights, K: int) -> list[float]:
     if weights is None:
         return [1.0 / K] * K
     try:
@@ -278,8 +313,8 @@ def _weights(weights, K: int) -> list[float]:
     except (TypeError, ValueError):
         ws = []
     if len(ws) != K or any((not math.isfinite(w)) or w < 0 for w in ws) or sum(ws) <= 0:
-        raise InputError(f"`weights` must be {K} non-negative numbers, got {weights!r}.",
-                         argument="weights")
+        raise InputError(f"`weights` must be a list of {K} non-negative number(s), one per operating "
+                         f"point, got {weights!r}.", argument="weights")
     return [w / sum(ws) for w in ws]
 
 
@@ -549,7 +584,7 @@ def _param_entry(j: int, p, dvals: dict):
     return p[j]
 
 
-def _operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
+def operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
     if operating_points is None:
         return [scene]
     if not isinstance(operating_points, (list, tuple)) or not operating_points:
@@ -570,7 +605,7 @@ def _operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
     return out
 
 
-def _parse_objective(text: str, specimen):
+def parse_objective(text: str, specimen):
     if not isinstance(text, str):
         raise InputError(f"`objective` must be a string like 'mean R', got {text!r}.", argument='objective')
     parts = text.split()
@@ -613,7 +648,7 @@ def _initial_point(tr, ops, names, x0d, disc, dyn=None):
         if eq.variant == tr.variant:
             w = np.asarray(eq.w)
         else:  # the design may need a larger model than this scene alone
-            w, _ = solve_from(tr, sci, to_variant(eq.transcription, eq.w, tr), "auto")
+            w, _ = solve_from(tr, sci, to_variant(eq.transcription, eq.w, tr, sci.psi0), "auto")
         ws.append(w)
         parts.append(np.asarray(w))
     if dyn is None:

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import InputError
+from .limits import MIN_ROOT_STIFFNESS
 
 __all__ = ["Scene", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
 
@@ -25,6 +26,8 @@ def check_real(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise InputError naming ``name``."""
     if isinstance(value, bool):
         raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.", argument=name)
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"`{name}` must be a real number, got the string {value!r}.", argument=name)
     try:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -91,9 +94,9 @@ class Scene:
         set_(self, "psi0", check_range("psi0", self.psi0, lo=0.0, hi=90.0,
                                   what="degrees; other angles follow by symmetry"))
         ks = check_real("root_stiffness", self.root_stiffness)
-        if not ks > 0.0:
-            raise InputError("`root_stiffness` must be > 0 (k_s L/(EI)_y; use math.inf for a rigid "
-                             f"clamp), got {ks!r}.", argument='root_stiffness')
+        if not ks >= MIN_ROOT_STIFFNESS:
+            raise InputError(f"`root_stiffness` must be >= {MIN_ROOT_STIFFNESS:g} (k_s L/(EI)_y; use "
+                             f"math.inf for a rigid clamp), got {ks!r}.", argument='root_stiffness')
         set_(self, "root_stiffness", ks)
 
     @property

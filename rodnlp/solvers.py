@@ -24,8 +24,9 @@ from .continuation import Path
 from .core import (CONTINUABLE, DEFAULT_TOL, METHODS, check_disc, check_method, check_tol, finish,
                    full_variant, lift, solve_from, solve_verified, straight_guess, to_variant)
 from .equilibrium import Equilibrium
-from .errors import InputError, StabilityWarning
+from .errors import InputError, SolveError, StabilityWarning
 from .follow import Follower
+from .limits import MAX_POINTS
 from .scene import Dynamics, Scene, Specimen
 from .stability import stability_at
 
@@ -78,7 +79,14 @@ def _check_dyn(dynamics, specimen=None) -> Dynamics:
 
 def _with_stability(eq: Equilibrium, dynamics: Dynamics, context: str = "") -> Equilibrium:
     """eq with stats stable / stability / growth, and a StabilityWarning if it is unstable."""
-    st = stability_at(eq.transcription, eq.scene, np.asarray(eq.w), dynamics)
+    try:
+        st = stability_at(eq.transcription, eq.scene, np.asarray(eq.w), dynamics)
+    except (SolveError, np.linalg.LinAlgError) as e:
+        # the equilibrium itself is verified; only its stability is unknown
+        warnings.warn(f"the stability of the equilibrium at C_Y = {eq.scene.cauchy:g} could not be "
+                      f"determined ({e}); stats['stable'] is None.", StabilityWarning, stacklevel=3)
+        return eq.replace(stats=dict(eq.stats, stable=None, stability="unknown", growth=math.nan,
+                                     omega_1=math.nan))
     eq = eq.replace(stats=dict(eq.stats, stable=st.stable, stability=st.kind, growth=st.growth,
                                omega_1=st.omega_1))
     if not st.stable:
@@ -183,7 +191,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     branch, context = {}, ""
     if guess is not None:
         w0 = guess.w if (guess.variant == variant and guess.disc == disc) else \
-            to_variant(guess.transcription, guess.w, tr)
+            to_variant(guess.transcription, guess.w, tr, scene.psi0)
         tr, w, stats = solve_verified(tr, scene, w0, method, refine=tol is not None)
         context = ("it was reached from the given guess; a cold solve (no guess) follows the "
                    "stable branch from the unloaded rod")
@@ -216,7 +224,9 @@ def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
         raise InputError(f"`{name}` must be a non-empty 1-D sequence, got shape {arr.shape}.",
                          argument=name)
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise InputError(f"`{name}` must hold finite values >= 0, got {arr.tolist()}.", argument=name)
+        raise InputError(f"`{name}` must hold finite values >= 0, got {arr.tolist()[:10]}.", argument=name)
+    if arr.size > MAX_POINTS:
+        raise InputError(f"`{name}` has {arr.size} points; a sweep has at most {MAX_POINTS}.", argument=name)
     return arr
 
 
@@ -327,6 +337,15 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     tol = check_tol(tol)
     side = _check_side(side)
     dyn = _check_dyn(dynamics, spec)
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise InputError(f"`out` must be a file path (str or os.PathLike), got {type(out).__name__}.",
+                         argument="out")
+    if callback is not None and not callable(callback):
+        raise InputError(f"`callback` must be callable (called with each Equilibrium), got "
+                         f"{type(callback).__name__}.", argument="callback")
+    if isinstance(check_every, bool) or not isinstance(check_every, int) or check_every < 0:
+        raise InputError(f"`check_every` must be a whole number >= 0, got {check_every!r}.",
+                         argument="check_every")
     first = solve(base, disc=disc, method=method, error_estimate=False,
                   tol=DEFAULT_TOL if tol is not None else None, side=side, dynamics=dyn,
                   check_stability=False, follow="stable" if stability else "connected")

@@ -97,7 +97,7 @@ def _linearise(src: Transcription, scene: Scene, w_src: np.ndarray, dyn: Dynamic
     v = full_variant(src.variant, positions=True)
     tr = transcription(v, src.disc)
     p = param_vector(scene)
-    w = to_variant(src, np.asarray(w_src), tr)
+    w = to_variant(src, np.asarray(w_src), tr, scene.psi0)
     cn = condensed_newton(tr)
     g = cn.G(w, p)[0]
     if not np.max(np.abs(g)) <= 1e-11 * (1.0 + np.max(np.abs(w))):   # the mapping is exact; else polish
@@ -257,7 +257,8 @@ class Modes:
 
     @property
     def _w0(self) -> np.ndarray:
-        return to_variant(self.eq.transcription, np.asarray(self.eq.w), self.transcription)
+        return to_variant(self.eq.transcription, np.asarray(self.eq.w), self.transcription,
+                          self.eq.scene.psi0)
 
 
 # ---------------------------------------------------------------------------

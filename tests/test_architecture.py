@@ -11,7 +11,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "numerics"},
+    {"errors", "numerics", "limits"},
     {"scene"},
     {"model"},
     {"collocation"},
@@ -22,7 +22,7 @@ LAYERS = [
     {"continuation"},
     {"follow"},
     {"solvers"},
-    {"sensitivity", "bifurcation", "expressions", "design", "reference"},
+    {"sensitivity", "bifurcation", "expressions", "design", "reference", "campaign"},
     {"config", "plots"},
     {"report", "reproduce", "study"},
     {"cli"},

@@ -1,0 +1,46 @@
+"""The forward solver under random scenes over the documented box (a seeded campaign).
+
+200 scenes (rodnlp.campaign.random_scenes, seed 2026): every returned equilibrium agrees with
+a finer mesh (degree 7, 64 intervals) to the documented 1e-8 and has a small residual and an
+orthonormal frame; every refusal is a SolveError with advice.  Measured on this seed: 200
+returned, worst relative error 1.25e-9, the error estimate within a factor 1.02 of the
+error wherever that is above 1e-11.  The longer campaign (2000 scenes, on Dask) is
+studies/fuzz_campaign.py.
+"""
+
+import math
+
+import pandas as pd
+import pytest
+
+from rodnlp.campaign import check_scene, random_scenes
+
+
+@pytest.fixture(scope="module")
+def campaign():
+    return pd.DataFrame([check_scene(s) for s in random_scenes(200, seed=2026)])
+
+
+def test_returned_equilibria_are_right(campaign):
+    ok = campaign[campaign.outcome != "refused"]
+    assert len(ok) >= 190
+    assert (ok.outcome == "returned").all(), ok[ok.outcome != "returned"]
+    assert ok.error.max() <= 1e-8
+    assert (ok.residual <= 1e-9).all() and (ok.orthonormality <= 1e-8).all()
+    # the estimate is an upper bound within a factor 10 where the error is above rounding
+    big = ok[ok.error > 1e-11]
+    assert (big.estimate >= big.error / 10).all()
+
+
+def test_refusals_give_advice(campaign):
+    ref = campaign[campaign.outcome == "refused"]
+    assert len(ref) <= 10
+    if len(ref):
+        assert ref.advice.all(), ref.message.tolist()
+
+
+def test_the_box_is_covered(campaign):
+    c = campaign
+    assert c.cauchy.min() <= 1e-2 * 1.0001 and c.cauchy.max() >= 1e4 / 1.0001
+    assert (c.psi0 == 0).any() and (c.psi0 == 90).any() and (c.lam == 1).any() and (c.weight == 0).any()
+    assert (c.root_stiffness != math.inf).sum() >= 20
