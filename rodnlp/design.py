@@ -39,6 +39,9 @@ __all__ = ["design", "DesignResult", "DESIGN_VARIABLES", "check_vary", "check_we
            "check_design_tol", "operating_scenes", "parse_objective", "STABLE_OMEGA"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
+MAX_RETRACKS = 5
+"""Solves of one start with a stability constraint: the first, then re-tracking the mode that
+is lowest (or unstable) at the previous optimum."""
 STABLE_OMEGA = 1e-2
 """The constraint ``"stable"`` is ``omega_1 >= STABLE_OMEGA`` on the tracked lowest mode (a
 margin that keeps the NLP off the singular point itself), plus the verification."""
@@ -235,21 +238,25 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
             x0, xref = _initial_point(tr, ops, names, x0d, disc, dyn)
         except SolveError:
             continue
-        for _ in range(3 if stab else 1):
+        for _ in range(MAX_RETRACKS if stab else 1):
             if kind == "max":
                 x0 = np.concatenate([x0, [0.0]])
             sol = nlp.solver(x0=x0, p=_parameters(ops, specimen, wts, xref), lbx=lbx, ubx=ubx,
                              lbg=lbg, ubg=ubg)
             status = SolverStatus.parse(nlp.solver.stats()["return_status"])
-            results.append((status, int(nlp.solver.stats()["iter_count"]), sol, xref))
+            verified = None
+            if stab and status.ok:
+                xs = sol["x"].full().ravel()
+                verified = _verified_stable(tr, ops, names, xs, dyn, vary)
+            results.append((status, int(nlp.solver.stats()["iter_count"]), sol, xref, verified))
             if not (stab and status.ok):
                 break
-            # the tracked eigenpair must still be the lowest mode at the optimum: if another
-            # mode came lower, track that one from the optimum and solve again
-            xs = sol["x"].full().ravel()
+            # the tracked eigenpair must still be the lowest mode at the optimum (divergence
+            # first): if another mode came lower, or the optimum is not verified stable, track
+            # that one from the optimum and solve again
             nxt = _lowest_modes(tr, ops, names, xs, dyn, vary)
             tracked = _tracked(tr, xs, names, len(ops))
-            if all(abs(a - b) <= 1e-6 * max(1.0, abs(b)) for a, b in zip(nxt[0], tracked)):
+            if verified and all(abs(a - b) <= 1e-6 * max(1.0, abs(b)) for a, b in zip(nxt[0], tracked)):
                 break
             x0, xref = _retracked(tr, xs, names, len(ops), nxt), nxt[1]
     cpu = time.process_time() - t0
@@ -258,7 +265,9 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     if not ok:
         raise SolveError(_infeasible_message(results, tags, lbg, ubg), stage=Stage.IPOPT, scene=scene,
                          details={"statuses": [str(r[0]) for r in results]})
-    status, iters, sol, _ = min(ok, key=lambda r: float(r[2]["f"]))
+    if stab and any(r[4] for r in ok):     # with a stability constraint: a verified stable optimum
+        ok = [r for r in ok if r[4]]
+    status, iters, sol, _, _ = min(ok, key=lambda r: float(r[2]["f"]))
     x = sol["x"].full().ravel()
     dsol = _design_values(x, names, vary)
     eqs = _verified_equilibria(tr, ops, dsol, x, len(names), dyn if stab else
@@ -267,6 +276,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     bdf = _bound_table(sol, x, names, vary, dsol)
     stats = {"status": status, "iterations": iters, "cpu_s": cpu, "starts": len(results),
              "start_objectives": [float(r[2]["f"]) if r[0].ok else math.nan for r in results],
+             "verified_stable": [r[4] for r in results] if stab else None,
              "variant": tr.variant.name}
     res = DesignResult(dsol, float(sol["f"]), eqs, cdf, bdf, stats)
     unstable = [i for i, e in enumerate(eqs) if not e.stats.get("stable", True)]
@@ -365,6 +375,20 @@ def _verified_equilibria(tr: Transcription, ops, dsol, x, nd: int, dyn: Dynamics
         eqs.append(eq.replace(stats=dict(eq.stats, stable=st.stable, stability=st.kind,
                                          growth=st.growth, omega_1=st.omega_1)))
     return eqs
+
+
+def _verified_stable(tr: Transcription, ops, names, x, dyn, vary) -> bool:
+    """Are the equilibria of an NLP solution stable (eigenvalue solves with ``dyn``)?"""
+    nd = len(names)
+    dv = _design_values(x, names, vary)
+    for i, sc in enumerate(ops):
+        wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
+        try:
+            if not stability_at(tr, sc.replace(**dv), wi, dyn).stable:
+                return False
+        except SolveError:
+            return False
+    return True
 
 
 def _tracked(tr: Transcription, x, names, K: int) -> list[float]:
@@ -663,7 +687,7 @@ def _infeasible_message(results, tags, lbg, ubg) -> str:
         return ("no start of the design could even be solved forward; check the bounds of "
                 "`vary` and the operating points.")
     parts = []
-    for st, _, sol, _ in results:
+    for st, _, sol, _, _ in results:
         gv = sol["g"].full().ravel()
         worst, wv = None, 0.0
         for j, tag in enumerate(tags):

@@ -521,8 +521,13 @@ def lowest_mode(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynami
     """(omega^2, real eigenvector x on ``tr``) of the lowest undamped mode at (w, scene): the
     start of the eigenpair a design tracks.  ``tr`` is the 3-D model with positions."""
     table, sig, st, x, tr2 = _modes(tr, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z),
-                                    2, None)
-    i = int(np.argmin(np.abs(sig)))
+                                    4, None)
+    # the lowest in omega^2 = -sigma^2 among the modes whose sigma^2 is real (a divergence,
+    # omega^2 < 0, comes first); a flutter pair has complex sigma^2 and cannot be tracked
+    om2 = -(sig ** 2)
+    real = np.abs(om2.imag) <= 1e-8 * np.maximum(1.0, np.abs(om2))
+    cand = np.flatnonzero(real) if np.any(real) else np.arange(sig.size)
+    i = int(cand[np.argmin(om2.real[cand])])
     v = x[:, i]
     k = int(np.argmax(np.abs(v)))
     v = np.real(v * np.conj(v[k]) / abs(v[k]))
