@@ -159,6 +159,9 @@ def _parser() -> argparse.ArgumentParser:
     pcol.add_argument("--out", metavar="CSV", help="write the joined table here (default DIR/study.csv)")
     pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
+    pr.add_argument("--data", metavar="CSV", help="measured points to overlay (format in rodnlp/reproduce.py)")
+    pr.add_argument("--quick", action="store_true",
+                    help="about half the points per curve (to check a data file fast)")
     return ap
 
 
@@ -309,7 +312,7 @@ def _cmd_study(args, ap) -> int:
 def _cmd_reproduce(args, ap) -> int:
     from .reproduce import reproduce
     report.check_folder_target(args.out, "--out")
-    reproduce(args.out)
+    reproduce(args.out, data=args.data, quick=args.quick)
     return 0
 
 

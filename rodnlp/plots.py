@@ -53,7 +53,7 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     plt.close(fig)
 
 
-def _segments(x, y, stable):
+def segments(x, y, stable):
     """Split a curve into runs of equal stability: [(x, y, stable), ...] (runs overlap by a point)."""
     out, start = [], 0
     for i in range(1, len(x) + 1):
@@ -76,10 +76,10 @@ def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title:
         c = g.cauchy.to_numpy()
         st = g.stable.to_numpy(bool) if "stable" in g else np.ones(len(g), bool)
         colour = f"C{int(k)}"
-        for j, (xs, ys, ok) in enumerate(_segments(c, g.y_tip.to_numpy() * scale[0], st)):
+        for j, (xs, ys, ok) in enumerate(segments(c, g.y_tip.to_numpy() * scale[0], st)):
             a.semilogx(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1,
                        label=names.get(int(k), f"branch {k}") if j == 0 else None)
-        for xs, ys, ok in _segments(c, g.R.to_numpy(), st):
+        for xs, ys, ok in segments(c, g.R.to_numpy(), st):
             b.loglog(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1)
     marks = {"branch point": ("ko", "branch point"), "flutter": ("r^", "flutter"),
              "restabilised": ("gv", "restabilised"), "fold": ("ks", "fold")}

@@ -1,329 +1,588 @@
 """Regenerate the model results of the paper (Figs. 5-12, Table 3) with rodnlp.
 
-``rodnlp reproduce --out report/`` writes one PNG and one CSV per figure and a
-``report.md`` that puts the paper's published values beside ours.  What needs branch
-switching at psi0 = 90 (the asymmetric post-bifurcation branches of Figs. 6-8, 11, 12)
-is not produced yet; the report says so and shows the symmetric branch only.
+``rodnlp reproduce --out report/ [--data measured.csv]`` writes, per figure, a PNG, an SVG
+and a CSV of the curves drawn, and a ``report.md`` that puts the paper's published values
+beside ours.  Every curve set is the paper's own (its captions and text); psi0 = 90 is
+drawn on its stable branches (both mirror branches where the paper shows the pitchfork),
+with the unstable symmetric branch dashed, and every branch point and change of stability
+(flutter) marked and tabulated.  The stability is that of the linearised dynamics with
+R3's own dynamics (solid circular section, mass number 0.028; :mod:`rodnlp.stability`).
+
+Measured data (``--data``) are overlaid on the matching figures and tabulated as model minus
+data in report.md.  The CSV format (one row per measured point)::
+
+    figure,quantity,specimen,psi0,x,value,uncertainty
+    6b,y_tip_mm,R3,45,20.0,12.3,1.5
+
+``figure``: 6a, 6b, 6c, 7, 8, 9, 10a, 10b or 12; ``quantity``: x_tip_mm, y_tip_mm, z_tip_mm,
+drag_N, torque_Nm, R or torsion_length; ``x``: the figure's abscissa (U in m/s for Figs.
+6-8, C_Y for 9 and 10a, C_Y* for 10b and 12); ``uncertainty`` optional (an error bar).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
 
 from .bifurcation import bifurcation_diagram
-from .numerics import golden_section
-from .plots import plt
+from .errors import InputError, StabilityWarning
+from .plots import plt, segments
 from .scene import Scene, specimen
-from .sensitivity import equivalent, loglog_vogel, sensitivities, torsion_length
+from .sensitivity import equivalent, loglog_vogel, torsion_length
 from .solvers import solve, sweep
 
-__all__ = ["reproduce"]
+__all__ = ["DATA_COLUMNS", "FIGURE_QUANTITIES", "read_data", "reproduce"]
 
 PSI_ALL = (0, 15, 30, 45, 60, 75, 85, 90)
 TABLE3_PAPER = {0: (-0.76, -0.72, -0.70), 15: (-0.76, -0.72, -0.72), 30: (-0.76, -0.72, -0.72),
                 45: (-0.76, -0.72, -0.72), 60: (-0.74, -0.70, -0.70), 75: (-0.74, -0.68, -0.68),
                 90: (-0.76, -0.68, -0.68)}
-FAST = dict(error_estimate=False, tol=None, stability=False)   # default mesh: < 1e-8 over this range (README)
-MISSING_90 = ("psi0 = 90: Figs. 11 (twist profile) and 12 (torsion length) and the Fig. 5 "
-              "shapes show the symmetric branch only; Figs. 6-8 and Table 3 have the asymmetric "
-              "branches too. Pseudo-arclength continuation through folds is not in rodnlp yet.")
+TABLE3_EXP = {0: -0.70, 15: -0.62, 30: -0.66, 45: -0.66, 60: -0.68, 75: -0.86, 90: -0.86}
+TABLE3_R2 = {0: 0.88, 15: 0.85, 30: 0.76, 45: 0.97, 60: 0.82, 75: 0.94, 90: 0.95}
+RANGES = ((100.0, 300.0), (300.0, 500.0), (500.0, 1000.0))
+FIT_POINTS = 21
+"""Table 3 fits: 21 log-spaced C_Y in each range, both ends included."""
+GRIDS = {"full": {"speeds": 61, "collapse": 60, "torsion": 50, "fit": FIT_POINTS, "diagram": 100,
+                  "diagram_to": 1000.0},
+         "quick": {"speeds": 31, "collapse": 30, "torsion": 25, "fit": 11, "diagram": 40,
+                   "diagram_to": 250.0}}
+"""Points per curve: ``full`` for the report; ``quick`` (about half, and the psi0 = 90 diagram
+only to C_Y = 250, U = 76 m/s) to check a data file fast."""
+DATA_COLUMNS = ("figure", "quantity", "specimen", "psi0", "x", "value", "uncertainty")
+FIGURE_QUANTITIES = {"6a": "x_tip_mm", "6b": "y_tip_mm", "6c": "z_tip_mm", "7": "drag_N",
+                     "8": "torque_Nm", "9": "R", "10a": "R", "10b": "R", "12": "torsion_length"}
+FAST = dict(error_estimate=False, tol=None)   # the default mesh is within 1e-8 here (README)
+SPEEDS = np.linspace(5.0, 65.0, 61)
+STYLES = [dict(color=f"C{i % 10}", ls=("-", "--", "-.", ":")[i // 10 % 4]) for i in range(40)]
+MARKERS = "osD^v<>ph*"
+B90_NAMES = {0: "psi0 = 90, symmetric", 1: "psi0 = 90, side +1", 2: "psi0 = 90, side -1"}
 
 
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _r3_branches_90() -> pd.DataFrame:
-    """R3 at psi0 = 90: the symmetric branch and the two asymmetric ones (rodnlp branch)."""
-    r3 = specimen("R3")
-    diagram = bifurcation_diagram(r3.scene(cauchy=r3.cauchy(5.0), psi0=90.0), r3.cauchy(5.0),
-                                  max(1000.0, r3.cauchy(65.0)), 80)
-    br, sp = diagram.table(), diagram.special_table()
-    br["U"] = [r3.speed(c) for c in br.cauchy]
-    br["drag_N"] = [r3.drag(R, u) for R, u in zip(br.R, br.U)]
-    br["torque_Nm"] = [r3.torque(t) for t in br.root_torque]
+def _save(fig, out: str, name: str) -> None:
+    fig.savefig(os.path.join(out, f"{name}.png"), dpi=150)
+    fig.savefig(os.path.join(out, f"{name}.svg"))
+    plt.close(fig)
+
+
+def _line(ax, x, y, stable, label, style, log=False):
+    """A model curve: solid where stable, dashed where not (same colour), one legend entry."""
+    for j, (xs, ys, ok) in enumerate(segments(np.asarray(x), np.asarray(y), np.asarray(stable, bool))):
+        ax.plot(xs, ys, ls=style["ls"] if ok else (0, (4, 3)), color=style["color"],
+                lw=1.6 if ok else 1.0, label=label if j == 0 else None)
+    if log:
+        ax.set_xscale("log")
+
+
+def _legend(ax, **kw):
+    ax.legend(fontsize=7, frameon=True, framealpha=0.85, **kw)
+
+
+def _dim(df: pd.DataFrame, r3) -> pd.DataFrame:
+    df = df.copy()
+    df["U"] = [r3.speed(c) for c in df.cauchy]
+    df["drag_N"] = [r3.drag(R, u) for R, u in zip(df.R, df.U)]
+    df["torque_Nm"] = [r3.torque(t) for t in df.root_torque]
     for k in ("x", "y", "z"):
-        br[f"{k}_tip_mm"] = [r3.length_mm(v) for v in br[f"{k}_tip"]]
-    br.attrs["special"] = sp
-    return br
-
-
-def _r3_speed_sweeps(out: str) -> pd.DataFrame:
-    r3 = specimen("R3")
-    U = np.linspace(5.0, 65.0, 61)
-    b90 = _r3_branches_90()
-    b90[b90.U <= 65.0].to_csv(os.path.join(out, "fig6_7_8_r3_psi90_branches.csv"), index=False)
-    frames = []
-    for psi in PSI_ALL:
-        df = sweep(r3, speed=U, psi0=float(psi), **FAST)
-        frames.append(df)
-    df = pd.concat(frames, ignore_index=True)
-    df.to_csv(os.path.join(out, "fig6_7_8_r3_vs_speed.csv"), index=False)
-    df.attrs["b90"] = b90
-    # Fig. 6: tips
-    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
-    for psi in (0, 45, 90):
-        g = df[df.psi0 == psi]
-        for a, k in zip(ax, ("x", "y", "z")):
-            a.plot(g.U, g[f"{k}_tip_mm"], label=f"psi0 = {psi}" + (" (symmetric, unstable past U*)"
-                                                                   if psi == 90 else ""))
-    for j in (1, 2):
-        g = b90[(b90.branch == j) & (b90.U <= 65.0)]
-        for a, k in zip(ax, ("x", "y", "z")):
-            a.plot(g.U, g[f"{k}_tip_mm"], "k--", lw=1, label="psi0 = 90, asymmetric" if j == 1 else None)
-    for a, k in zip(ax, ("X", "Y", "Z")):
-        a.set_xlabel("U (m/s)")
-        a.set_ylabel(f"{k}_tip (mm)")
-        a.grid(alpha=0.3)
-    ax[0].legend(fontsize=8)
-    fig.suptitle("Fig. 6: tip of R3")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig6_tips.png"), dpi=110)
-    plt.close(fig)
-    # Figs. 7, 8
-    for col, name, lab in (("drag_N", "fig7_drag.png", "drag (N)"), ("torque_Nm", "fig8_torque.png",
-                                                                      "root torque M_Z (N m)")):
-        fig, a = plt.subplots(figsize=(6.5, 4.5))
-        for psi in PSI_ALL:
-            g = df[df.psi0 == psi]
-            a.plot(g.U, g[col], label=f"psi0 = {psi}")
-        g = b90[(b90.branch == 1) & (b90.U <= 65.0)]
-        a.plot(g.U, g[col], "k--", lw=1, label="psi0 = 90, asymmetric")
-        if col == "drag_N":
-            a.plot(U, r3.drag_scale * U ** 2, "k--", lw=1, label="rigid rod")
-        a.set_xlabel("U (m/s)")
-        a.set_ylabel(lab)
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(out, name), dpi=110)
-        plt.close(fig)
+        df[f"{k}_tip_mm"] = [r3.length_mm(v) for v in df[f"{k}_tip"]]
     return df
 
 
-def _collapse(out: str) -> pd.DataFrame:
-    cs = np.geomspace(0.1, 1000.0, 50)
-    frames = []
-    for name in ("R1", "R2", "R3"):
-        sp = specimen(name)
-        for psi in (0, 30, 60, 90):
-            df = sweep(sp, cauchy=cs, psi0=float(psi), **FAST)
-            df["cauchy_eq"] = [equivalent(Scene(cauchy=c, lam=sp.lam, eta=sp.eta, psi0=psi))["cauchy_eq"]
-                               for c in df.cauchy]
-            frames.append(df)
-    df = pd.concat(frames, ignore_index=True)
-    df.to_csv(os.path.join(out, "fig9_10_collapse.csv"), index=False)
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
-    for a, x, lab in ((ax[0], "cauchy", "$C_Y$"), (ax[1], "cauchy_eq", "$C_Y^*$ (Eq. 41)")):
-        for (name, psi), g in df.groupby(["specimen", "psi0"]):
-            a.loglog(g[x], g.R, label=f"{name} psi0 = {psi:g}", lw=1)
-        a.axhline(1.0, color="k", ls="--", lw=0.8)
-        xx = np.geomspace(100, 1000, 5)
-        a.loglog(xx, 0.89 * xx ** (-1 / 3), "k:", lw=1.5, label="slope -1/3")
-        a.set_xlabel(lab)
-        a.set_ylabel("$\\mathcal{R}$")
-        a.grid(alpha=0.3, which="both")
-    ax[0].set_title("Fig. 9/10a: R against C_Y")
-    ax[1].set_title("Fig. 10b: R against C_Y*")
-    ax[1].legend(fontsize=6, ncol=2)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig9_10_collapse.png"), dpi=110)
-    plt.close(fig)
-    return df
-
-
-def _twist_profiles(out: str) -> pd.DataFrame:
+# ---------------------------------------------------------------------------
+# The computations (each result once)
+# ---------------------------------------------------------------------------
+def _compute(out: str, grid: dict) -> dict:
     r3 = specimen("R3")
+    dyn = r3.dynamics()
+    res = {"r3": r3, "grid": grid}
+    steps = [("R3's psi0 = 90 bifurcation diagram", "diagram"),
+             ("R3 against U, 7 angles (Figs. 6-8)", "speed"),
+             ("R against C_Y, psi0 = 0 and 45 (Figs. 9, 10)", "collapse"),
+             ("twist profiles (Fig. 11)", "twist"),
+             ("torsion length (Fig. 12)", "torsion"),
+             ("Table 3 sweeps", "table3"),
+             ("shapes (Fig. 5)", "shapes")]
+    t0 = time.perf_counter()
+    for i, (label, key) in enumerate(steps, 1):
+        _say(f"[{i}/{len(steps)}] {label} ... ({time.perf_counter() - t0:.0f} s)")
+        if key == "diagram":
+            d = bifurcation_diagram(r3.scene(cauchy=0.1, psi0=90.0), 0.1, grid["diagram_to"], grid["diagram"],
+                                    dynamics=dyn)
+            res["b90"] = _dim(d.table(), r3)
+            sp = d.special_table()
+            sp["U"] = [r3.speed(c) for c in sp.cauchy]
+            res["special"] = sp
+        elif key == "speed":
+            frames = []
+            for psi in PSI_ALL[:-1]:
+                df = sweep(r3, speed=np.linspace(5.0, 65.0, grid["speeds"]), psi0=float(psi), **FAST)
+                frames.append(df)
+            res["speed"] = pd.concat(frames, ignore_index=True)
+        elif key == "collapse":
+            cs = np.geomspace(0.1, 1000.0, grid["collapse"])
+            frames = []
+            for psi in (0.0, 45.0):
+                df = sweep(r3, cauchy=cs, psi0=psi, **FAST)
+                frames.append(df)
+            df = pd.concat(frames, ignore_index=True)
+            res["collapse"] = df
+        elif key == "twist":
+            res["twist"] = _twist(r3)
+        elif key == "torsion":
+            frames = []
+            for psi in (15.0, 45.0, 75.0):
+                ratio = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=psi))["EI_eq_ratio"]
+                df = sweep(r3, cauchy=np.geomspace(0.5, 1000.0, grid["torsion"]) * ratio, psi0=psi, **FAST)
+                frames.append(df)
+            res["torsion"] = pd.concat(frames, ignore_index=True)
+        elif key == "table3":
+            pts = np.unique(np.concatenate([np.geomspace(lo, hi, grid["fit"]) for lo, hi in RANGES]))
+            res["t3_sweeps"] = pd.concat([sweep(r3, cauchy=pts, psi0=float(psi), **FAST)
+                                          for psi in TABLE3_PAPER], ignore_index=True)
+        elif key == "shapes":
+            res["shapes"] = _shapes_data(r3)
+    res["wall"] = time.perf_counter() - t0
+    return res
+
+
+def _twist(r3) -> pd.DataFrame:
     rows = []
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
-    for a, psi in zip(ax, (45.0, 90.0)):
+    for psi in (45.0, 90.0):
         ratio = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=psi))["EI_eq_ratio"]
         eq = None
         for cstar in (1.0, 5.0, 10.0, 30.0, 100.0, 300.0):
             sc = r3.scene(cauchy=cstar * ratio, psi0=psi)
-            eq = solve(sc, guess=eq, check_stability=False) if eq is not None else solve(sc)
+            eq = solve(sc, dynamics=r3.dynamics())        # the stable state a slow load reaches
             prof = eq.profile(np.linspace(0, 1, 201))
-            a.plot(prof.s, prof.tau, label=f"C_Y* = {cstar:g}")
-            rows += [dict(psi0=psi, cauchy_eq=cstar, s=s, tau=t) for s, t in zip(prof.s, prof.tau)]
-        a.set_title(f"Fig. 11: R3, psi0 = {psi:g}" + (" (symmetric branch: no twist)" if psi == 90 else ""))
+            tau = prof.tau.to_numpy()
+            tau = np.where(np.abs(tau) < 1e-9, 0.0, tau)      # rounding on a symmetric state is no twist
+            rows += [dict(psi0=psi, cauchy_eq=cstar, cauchy=sc.cauchy, s=s, tau=t,
+                          stable=eq.stats["stable"], side=eq.branch.get("side", 0))
+                     for s, t in zip(prof.s, tau)]
+    return pd.DataFrame(rows)
+
+
+def _shapes_data(r3) -> pd.DataFrame:
+    rows = []
+    for psi in (0.0, 45.0, 90.0):
+        for U in (10.0, 20.0, 30.0):
+            eq = solve(r3.scene(U=U, psi0=psi), dynamics=r3.dynamics())
+            prof = eq.profile(101)
+            L = r3.L * 1e3
+            rows += [dict(psi0=psi, U=U, s=s, x_mm=x * L, y_mm=y * L, z_mm=z * L,
+                          stable=eq.stats["stable"], side=eq.branch.get("side", 0))
+                     for s, x, y, z in zip(prof.s, prof.x, prof.y, prof.z)]
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------
+def _b90_curves(b90: pd.DataFrame):
+    """(label, rows) of the psi0 = 90 branches: symmetric, side +1, side -1."""
+    return [(B90_NAMES[int(k)], g) for k, g in b90.groupby("branch")]
+
+
+def _fig6_8(res, out, data) -> None:
+    df, b90, r3 = res["speed"], res["b90"], res["r3"]
+    b90u = b90[(b90.U >= 4.9) & (b90.U <= 65.5)]
+    keep = pd.concat([df.assign(curve=df.psi0.map(lambda p: f"psi0 = {p:g}")),
+                      b90u.assign(psi0=90.0, curve=b90u.branch.map(lambda k: B90_NAMES[int(k)]))],
+                     ignore_index=True)
+    keep.to_csv(os.path.join(out, "fig6_7_8_r3_vs_speed.csv"), index=False)
+    # Fig. 6: tips for the angles the figure and its text discuss
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.4))
+    for a, k, name in zip(ax, ("x", "y", "z"), ("6a", "6b", "6c")):
+        for i, psi in enumerate((0, 30, 45, 60)):
+            g = df[df.psi0 == psi]
+            _line(a, g.U, g[f"{k}_tip_mm"], g.stable, f"psi0 = {psi}", STYLES[i])
+        for j, (lab, g) in enumerate(_b90_curves(b90u)):
+            if k != "y" and j == 2:
+                continue                  # the mirrors have the same X and Z
+            _line(a, g.U, g[f"{k}_tip_mm"], g.stable, lab + (" and -1" if k != "y" and j == 1 else ""),
+                  STYLES[4 + j])
+        _overlay(a, data, name, "U")
+        a.set_xlabel("flow speed U (m/s)")
+        a.set_ylabel({"x": "X_tip", "y": "Y_tip", "z": "Z_tip"}[k] + " of R3 (mm)")
+        a.set_title(f"Fig. {name}")
+        a.grid(alpha=0.3)
+    handles, labels = ax[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.suptitle("R3: tip position against U (solid: stable, dashed: unstable)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    _save(fig, out, "fig6_tips")
+    # Figs. 7 and 8: every angle
+    for col, name, lab, fig_id in (("drag_N", "fig7_drag", "drag D (N)", "7"),
+                                   ("torque_Nm", "fig8_torque", "root torque M_Z (N m)", "8")):
+        fig, a = plt.subplots(figsize=(7.5, 5.2))
+        for i, psi in enumerate(PSI_ALL[:-1]):
+            g = df[df.psi0 == psi]
+            _line(a, g.U, g[col], g.stable, f"psi0 = {psi}", STYLES[i])
+        for j, (labb, g) in enumerate(_b90_curves(b90u)):
+            if col == "drag_N" and j == 2:
+                continue                  # the mirrors have the same drag
+            _line(a, g.U, g[col], g.stable, labb + (" and -1" if col == "drag_N" and j == 1 else ""),
+                  STYLES[7 + j])
+        if col == "drag_N":
+            a.plot(SPEEDS, r3.drag_scale * SPEEDS ** 2, color="0.2", ls=(0, (1, 1)), lw=1.2,
+                   label="rigid rod")
+        _overlay(a, data, fig_id, "U")
+        a.set_xlabel("flow speed U (m/s)")
+        a.set_ylabel(lab)
+        a.set_title(f"Fig. {fig_id}: R3")
+        a.grid(alpha=0.3)
+        _legend(a, loc="upper left", ncol=2)
+        fig.tight_layout()
+        _save(fig, out, name)
+
+
+def _fig9_10(res, out, data) -> None:
+    df, b90, r3 = res["collapse"], res["b90"], res["r3"]
+    side = b90[b90.branch.isin([0, 1])]
+    rows = [df.assign(curve=df.psi0.map(lambda p: f"psi0 = {p:g}"))]
+    for lab, g in _b90_curves(side):
+        rows.append(g.assign(curve=lab, psi0=90.0))
+    allc = pd.concat(rows, ignore_index=True)
+    allc["cauchy_eq"] = [equivalent(Scene(cauchy=c, lam=r3.lam, eta=r3.eta, psi0=p))["cauchy_eq"]
+                         for c, p in zip(allc.cauchy, allc.psi0)]
+    allc.to_csv(os.path.join(out, "fig9_10_collapse.csv"), index=False)
+    xx = np.geomspace(100, 1000, 5)
+    sets = (("fig9", "9", "cauchy", (0.0, 45.0), "Fig. 9: R3, psi0 = 0, 45 and 90", "Cauchy number $C_Y$"),
+            ("fig10a", "10a", "cauchy", (0.0,), "Fig. 10a: R3, psi0 = 0 and 90", "Cauchy number $C_Y$"),
+            ("fig10b", "10b", "cauchy_eq", (0.0,), "Fig. 10b: R3, psi0 = 0 and 90",
+             "equivalent Cauchy number $C_Y^*$ (Eq. 41)"))
+    for name, fid, x, psis, title, xlabel in sets:
+        fig, a = plt.subplots(figsize=(7.0, 5.0))
+        k = 0
+        for psi in psis:
+            g = allc[(allc.curve == f"psi0 = {psi:g}")]
+            _line(a, g[x], g.R, g.stable, f"psi0 = {psi:g}", STYLES[k], log=True)
+            k += 1
+        for lab in ("psi0 = 90, symmetric", "psi0 = 90, side +1"):
+            g = allc[allc.curve == lab]
+            _line(a, g[x], g.R, g.stable, lab + (" (and -1)" if "side" in lab else ""), STYLES[k], log=True)
+            k += 1
+        a.axhline(1.0, color="0.4", lw=0.8, ls=(0, (1, 1)), label="rigid bar")
+        a.plot(xx, 0.89 * xx ** (-1 / 3), color="k", lw=1.4, ls=(0, (6, 2, 1, 2)), label="slope -1/3")
+        _overlay(a, data, fid, "cauchy")
+        a.set_yscale("log")
+        a.set_xlabel(xlabel)
+        a.set_ylabel("reconfiguration number $\\mathcal{R}$")
+        a.set_title(title)
+        a.grid(alpha=0.3, which="both")
+        _legend(a, loc="lower left")
+        fig.tight_layout()
+        _save(fig, out, name)
+
+
+def _fig11(res, out) -> None:
+    df = res["twist"]
+    df.to_csv(os.path.join(out, "fig11_twist.csv"), index=False)
+    fig, ax = plt.subplots(1, 2, figsize=(13, 4.6), sharey=False)
+    for a, psi in zip(ax, (45.0, 90.0)):
+        g = df[df.psi0 == psi]
+        for i, (cstar, h) in enumerate(g.groupby("cauchy_eq")):
+            lab = f"C_Y* = {cstar:g}" + ("" if h.stable.iloc[0] else " (unstable)") + \
+                (f", side {int(h.side.iloc[0]):+d}" if h.side.iloc[0] else "")
+            a.plot(h.s, h.tau, ls=STYLES[i]["ls"] if h.stable.iloc[0] else (0, (4, 3)),
+                   color=STYLES[i]["color"], lw=1.5, label=lab, marker=MARKERS[i], markevery=25, ms=4)
+        a.set_title(f"Fig. 11: R3, psi0 = {psi:g}" + (" (tau = 0 below the pitchfork)" if psi == 90 else ""))
         a.set_xlabel("s / L")
         a.set_ylabel("twist tau L")
         a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+        _legend(a, loc="best")
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig11_twist.png"), dpi=110)
-    plt.close(fig)
-    df = pd.DataFrame(rows)
-    df.to_csv(os.path.join(out, "fig11_twist.csv"), index=False)
-    return df
+    _save(fig, out, "fig11_twist")
 
 
-def _torsion_length(out: str) -> pd.DataFrame:
-    r3 = specimen("R3")
-    frames = []
-    fig, a = plt.subplots(figsize=(6.5, 4.5))
-    for psi in (15.0, 45.0, 75.0):
+def _fig12(res, out, data) -> pd.DataFrame:
+    df, b90, r3 = res["torsion"], res["b90"], res["r3"]
+    rows = []
+    for psi, g in df.groupby("psi0"):
         ratio = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=psi))["EI_eq_ratio"]
-        df = sweep(r3, cauchy=np.geomspace(0.5, 1000.0, 50) * ratio, psi0=psi, **FAST)
-        df["cauchy_eq"] = df.cauchy / ratio
-        df["torsion_length"] = [torsion_length(Scene(lam=r3.lam, eta=r3.eta, psi0=psi), t)
-                                for t in df.root_torque]
-        frames.append(df)
-        a.loglog(df.cauchy_eq, df.torsion_length, label=f"psi0 = {psi:g}")
+        rows.append(g.assign(cauchy_eq=g.cauchy / ratio, curve=f"psi0 = {psi:g}",
+                             torsion_length=[torsion_length(Scene(lam=r3.lam, eta=r3.eta, psi0=psi), t)
+                                             for t in g.root_torque]))
+    ratio90 = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=90.0))["EI_eq_ratio"]
+    for lab, g in _b90_curves(b90[b90.branch.isin([0, 1])]):
+        tl = [torsion_length(Scene(lam=r3.lam, eta=r3.eta, psi0=90.0), t if abs(t) > 1e-9 else 0.0)
+              for t in g.root_torque]
+        rows.append(g.assign(cauchy_eq=g.cauchy / ratio90, curve=lab, psi0=90.0, torsion_length=tl))
+    allc = pd.concat(rows, ignore_index=True)
+    allc.to_csv(os.path.join(out, "fig12_torsion_length.csv"), index=False)
+    fig, a = plt.subplots(figsize=(7.0, 5.0))
+    for i, (lab, g) in enumerate(allc.groupby("curve", sort=False)):
+        fin = np.isfinite(g.torsion_length.to_numpy())
+        if fin.any():
+            _line(a, g.cauchy_eq[fin], g.torsion_length[fin], g.stable[fin], lab, STYLES[i], log=True)
+    c1 = res["special"]
+    c1 = c1[(c1.kind == "branch point") & (c1.branch == 0)].cauchy.min() / ratio90
+    a.axvline(c1, color="0.3", lw=0.8, ls=(0, (2, 2)))
+    a.annotate("psi0 = 90: infinite below the pitchfork", (c1, 30), xytext=(0.2, 30), fontsize=7,
+               arrowprops=dict(arrowstyle="->", lw=0.8))
+    ref = allc[allc.curve == "psi0 = 45"]
     xx = np.geomspace(100, 1000, 5)
-    ref = frames[1].set_index("cauchy_eq").torsion_length
-    a.loglog(xx, ref.iloc[-1] * (xx / ref.index[-1]) ** (-1 / 3), "k:", label="slope -1/3")
-    a.set_xlabel("$C_Y^*$")
+    a.plot(xx, ref.torsion_length.iloc[-1] * (xx / ref.cauchy_eq.iloc[-1]) ** (-1 / 3), color="k",
+           ls=(0, (6, 2, 1, 2)), lw=1.4, label="slope -1/3")
+    _overlay(a, data, "12", "cauchy")
+    a.set_yscale("log")
+    a.set_xlabel("equivalent Cauchy number $C_Y^*$")
     a.set_ylabel("torsion length (Eq. 42)")
-    a.grid(alpha=0.3, which="both")
-    a.legend(fontsize=8)
     a.set_title("Fig. 12: R3")
+    a.grid(alpha=0.3, which="both")
+    _legend(a, loc="lower left")
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig12_torsion_length.png"), dpi=110)
-    plt.close(fig)
-    df = pd.concat(frames, ignore_index=True)
-    df.to_csv(os.path.join(out, "fig12_torsion_length.csv"), index=False)
-    return df
+    _save(fig, out, "fig12_torsion_length")
+    return allc
 
 
-def _table3(out: str) -> pd.DataFrame:
-    r3 = specimen("R3")
+def _fig5(res, out) -> None:
+    df = res["shapes"]
+    df.to_csv(os.path.join(out, "fig5_shapes.csv"), index=False)
+    fig, ax = plt.subplots(2, 3, figsize=(13, 9))
+    for j, psi in enumerate((0.0, 45.0, 90.0)):
+        g = df[df.psi0 == psi]
+        for i, (U, h) in enumerate(g.groupby("U")):
+            lab = f"U = {U:g} m/s" + (f" (side {int(h.side.iloc[0]):+d})" if h.side.iloc[0] else "")
+            st = dict(color=STYLES[i]["color"], ls=STYLES[i]["ls"], marker=MARKERS[i], markevery=20, ms=4)
+            ax[0, j].plot(h.y_mm, h.z_mm, label=lab, **st)
+            ax[1, j].plot(h.x_mm, h.z_mm, label=lab, **st)
+        ax[0, j].set_title(f"psi0 = {psi:g} deg: front view (Y-Z)")
+        ax[1, j].set_title("side view (X-Z)")
+        for a, xl in ((ax[0, j], "Y (mm)"), (ax[1, j], "X, downstream (mm)")):
+            a.set_aspect("equal", adjustable="box")
+            a.set_xlabel(xl)
+            a.set_ylabel("Z (mm)")
+            a.grid(alpha=0.3)
+        ax[0, j].set_xlim(-130, 130)            # the same, readable width for every front view
+        ax[1, j].set_xlim(-10, 250)
+        ax[0, j].set_ylim(-5, 260)
+        ax[1, j].set_ylim(-5, 260)
+        _legend(ax[0, j], loc="lower left")
+    fig.suptitle("Fig. 5: shapes of R3 (psi0 = 90 at 30 m/s: past the pitchfork, on the side +1 branch)")
+    fig.tight_layout()
+    _save(fig, out, "fig5_shapes")
+
+
+def _table3(res, out) -> pd.DataFrame:
+    df = res["t3_sweeps"]
     rows = []
     for psi, paper in TABLE3_PAPER.items():
-        df = sweep(r3, cauchy=np.geomspace(100.0, 1000.0, 31), psi0=float(psi), **FAST)
-        for (lo, hi), p in zip(((100, 300), (300, 500), (500, 1000)), paper):
-            v = loglog_vogel(df, lo, hi)
-            rows.append(dict(psi0=psi, range=v["range"], ours=round(v["fit"], 3), paper=p,
-                             difference=round(v["fit"] - p, 3)))
+        g = df[df.psi0 == psi]
+        for (lo, hi), p in zip(RANGES, paper):
+            v = loglog_vogel(g, lo, hi)
+            sel = g[(g.cauchy >= lo * (1 - 1e-12)) & (g.cauchy <= hi * (1 + 1e-12))]
+            rows.append(dict(psi0=psi, range=v["range"], points=v["points"], lo=sel.cauchy.min(),
+                             hi=sel.cauchy.max(), ours=round(v["fit"], 4), paper=p,
+                             difference=round(v["fit"] - p, 4), all_stable=bool(sel.stable.all()),
+                             branch="; ".join(sorted(set(sel.branch)))))
     t = pd.DataFrame(rows)
-    b90 = _r3_branches_90()
-    asym = b90[b90.branch == 1]
-    for (lo, hi), p in zip(((100, 300), (300, 500), (500, 1000)), TABLE3_PAPER[90]):
-        v = loglog_vogel(asym, lo, hi)
-        t = pd.concat([t, pd.DataFrame([dict(psi0="90 asym.", range=v["range"], ours=round(v["fit"], 3),
-                                              paper=p, difference=round(v["fit"] - p, 3))])],
-                      ignore_index=True)
     t.to_csv(os.path.join(out, "table3_vogel.csv"), index=False)
     return t
 
 
-def _shapes(out: str) -> None:
-    r3 = specimen("R3")
-    fig, ax = plt.subplots(2, 3, figsize=(12, 7), sharey=True)
-    for j, psi in enumerate((0.0, 45.0, 90.0)):
-        for U in (10.0, 20.0, 30.0):
-            eq = solve(r3.scene(U=U, psi0=psi), check_stability=False, follow="connected")
-            prof = eq.profile(101)
-            L = r3.L * 1e3
-            ax[0, j].plot(prof.y * L, prof.z * L, label=f"U = {U:g}")
-            ax[1, j].plot(prof.x * L, prof.z * L, label=f"U = {U:g}")
-        ax[0, j].set_title(f"psi0 = {psi:g}: front view (Y-Z)")
-        ax[1, j].set_title("side view (X-Z)")
-        for a in ax[:, j]:
-            a.set_aspect("equal")
-            a.grid(alpha=0.3)
-        ax[1, j].set_xlabel("mm")
-    ax[0, 0].legend(fontsize=8)
-    ax[0, 0].set_ylabel("Z (mm)")
-    ax[1, 0].set_ylabel("Z (mm)")
-    fig.suptitle("Fig. 5-style shapes of R3 (psi0 = 90: symmetric branch)")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig5_shapes.png"), dpi=110)
-    plt.close(fig)
+# ---------------------------------------------------------------------------
+# Measured data
+# ---------------------------------------------------------------------------
+def read_data(path: str) -> pd.DataFrame:
+    """Read a measured-data CSV (module docstring); InputError naming the file, row and column."""
+    try:
+        df = pd.read_csv(path)
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read the data file {path!r}: {e}", argument="data") from None
+    missing = [c for c in DATA_COLUMNS[:-1] if c not in df]
+    if missing:
+        raise InputError(f"{path}: missing column(s) {missing}; expected {', '.join(DATA_COLUMNS)} "
+                         "(uncertainty optional).", argument="data")
+    if "uncertainty" not in df:
+        df["uncertainty"] = np.nan
+    df["figure"] = df["figure"].astype(str)
+    for i, r in df.iterrows():
+        where = f"{path}, row {i + 2}"
+        if r.figure not in FIGURE_QUANTITIES:
+            raise InputError(f"{where}: figure {r.figure!r} is not one of {', '.join(FIGURE_QUANTITIES)}.",
+                             argument="data")
+        if r.quantity != FIGURE_QUANTITIES[r.figure]:
+            raise InputError(f"{where}: figure {r.figure} shows {FIGURE_QUANTITIES[r.figure]}, not "
+                             f"{r.quantity!r}.", argument="data")
+        if str(r.specimen).upper() != "R3":
+            raise InputError(f"{where}: only specimen R3 is drawn, got {r.specimen!r}.", argument="data")
+        for c in ("psi0", "x", "value"):
+            try:
+                v = float(r[c])
+            except (TypeError, ValueError):
+                v = math.nan
+            if not math.isfinite(v):
+                raise InputError(f"{where}: `{c}` must be a finite number, got {r[c]!r}.", argument="data")
+        if not 0 <= float(r.psi0) <= 90:
+            raise InputError(f"{where}: `psi0` must lie in [0, 90], got {r.psi0!r}.", argument="data")
+    return df
 
 
-def _pitchfork() -> tuple[float, float]:
-    """C_Y and U of the pitchfork on R3's symmetric psi0 = 90 branch, at the minimum of the
-    condition estimate (golden section; the estimate falls to zero at the singular point)."""
-    r3 = specimen("R3")
-    lo, hi = 25.0, 40.0
-    eq = solve(r3.scene(cauchy=lo, psi0=90.0), check_stability=False)
-
-    def rc(c):
-        nonlocal eq
-        eq = solve(r3.scene(cauchy=c, psi0=90.0), guess=eq, error_estimate=False, tol=None,
-                   check_stability=False)
-        return sensitivities(eq, table=False).rcond
-
-    cy = golden_section(rc, lo, hi, tol=1e-6)
-    return cy, r3.speed(cy)
+def _overlay(ax, data, fig_id: str, xkind: str) -> None:
+    if data is None:
+        return
+    d = data[data.figure == fig_id]
+    for i, (psi, g) in enumerate(d.groupby("psi0")):
+        ax.errorbar(g.x, g.value, yerr=g.uncertainty if g.uncertainty.notna().any() else None, fmt=MARKERS[i],
+                    ms=5, mfc="none", color="k", capsize=2, lw=0.8, label=f"measured, psi0 = {psi:g}")
 
 
-def reproduce(out: str = "report") -> float:
-    """Write all figures, CSVs and report.md to ``out``; return the CPU seconds it took."""
-    import warnings
+def _model_at(res, curves12, fig_id: str, psi: float, x: float, value: float) -> float:
+    """The model value a data point is compared with: the figure's curve at that psi0 (for
+    psi0 = 90 past the pitchfork, the mirror branch whose sign matches the data)."""
+    q = FIGURE_QUANTITIES[fig_id]
+    if fig_id == "12":
+        g = curves12[np.isclose(curves12.psi0, psi)]
+        g = g[np.isfinite(g.torsion_length)]
+        return float(np.interp(math.log(x), np.log(g.cauchy_eq), g.torsion_length)) if len(g) else math.nan
+    if psi == 90:
+        b = res["b90"]
+        cands = [b[b.branch == k] for k in (1, 2, 0)]
+        xs = "U" if fig_id in ("6a", "6b", "6c", "7", "8") else "cauchy"
+        vals = [float(np.interp(x, g[xs], g[q])) if xs == "U" else
+                float(np.interp(math.log(x), np.log(g[xs]), g[q])) for g in cands if len(g)]
+        lo = res["special"]
+        c1 = lo[(lo.kind == "branch point") & (lo.branch == 0)].cauchy.min()
+        xc = res["r3"].cauchy(x) if xs == "U" else x
+        if fig_id == "10b":
+            xc = x * equivalent(Scene(lam=res["r3"].lam, eta=res["r3"].eta, psi0=90.0))["EI_eq_ratio"]
+        if xc < c1:
+            return vals[2]
+        return min(vals[:2], key=lambda v: abs(v - value))
+    if fig_id in ("6a", "6b", "6c", "7", "8"):
+        g = res["speed"][res["speed"].psi0 == psi]
+        return float(np.interp(x, g.U, g[q])) if len(g) else math.nan
+    g = res["collapse"][res["collapse"].psi0 == psi]
+    if not len(g):
+        return math.nan
+    xs = np.log(g.cauchy)
+    if fig_id == "10b":
+        ratio = equivalent(Scene(lam=res["r3"].lam, eta=res["r3"].eta, psi0=psi))["EI_eq_ratio"]
+        xs = np.log(g.cauchy / ratio)
+    return float(np.interp(math.log(x), xs, g.R))
 
-    from .errors import StabilityWarning
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", StabilityWarning)   # the figures say where curves are unstable
-        return _reproduce(out)
 
-
-def _reproduce(out: str) -> float:
+# ---------------------------------------------------------------------------
+# The run
+# ---------------------------------------------------------------------------
+def reproduce(out: str = "report", data: str | None = None, quick: bool = False) -> float:
+    """Write all figures (PNG, SVG), CSVs and report.md to ``out``; overlay ``data`` (a CSV of
+    measured points, module docstring) if given.  ``quick`` halves the points per curve and
+    stops the psi0 = 90 diagram at C_Y = 250 (:data:`GRIDS`; the pitchfork is located by
+    bisection either way).  Returns the CPU seconds."""
+    measured = read_data(data) if data is not None else None
     os.makedirs(out, exist_ok=True)
-    t0, c0 = time.perf_counter(), time.process_time()
-    steps = [("Figs. 6-8: R3 against U, 8 angles", _r3_speed_sweeps),
-             ("Figs. 9-10: R1-R3 collapse", _collapse),
-             ("Fig. 11: twist profiles", _twist_profiles),
-             ("Fig. 12: torsion length", _torsion_length),
-             ("Table 3: Vogel exponents", _table3),
-             ("Fig. 5: shapes", _shapes)]
-    res = {}
-    for i, (label, fn) in enumerate(steps, 1):
-        _say(f"[{i}/{len(steps) + 1}] {label} ... ({time.perf_counter() - t0:.0f} s)")
-        res[fn.__name__] = fn(out)
-    _say(f"[{len(steps) + 1}/{len(steps) + 1}] pitchfork of R3 at psi0 = 90 ...")
-    cy, U = _pitchfork()
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    _write_report(out, res, cy, U, wall, cpu)
-    _say(f"done in {wall:.1f} s ({cpu:.1f} s CPU); report in {os.path.join(out, 'report.md')}")
+    c0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)   # the figures show where curves are unstable
+        res = _compute(out, GRIDS["quick" if quick else "full"])
+        _say("figures ...")
+        _fig5(res, out)
+        _fig6_8(res, out, measured)
+        _fig9_10(res, out, measured)
+        _fig11(res, out)
+        curves12 = _fig12(res, out, measured)
+        t3 = _table3(res, out)
+    comparison = None
+    if measured is not None:
+        comparison = measured.copy()
+        comparison["model"] = [_model_at(res, curves12, r.figure, float(r.psi0), float(r.x), float(r.value))
+                               for r in measured.itertuples()]
+        comparison["model_minus_data"] = comparison.model - comparison.value
+        comparison.to_csv(os.path.join(out, "model_minus_data.csv"), index=False)
+    cpu = time.process_time() - c0
+    _write_report(out, res, t3, comparison, cpu)
+    _say(f"done in {res['wall']:.1f} s ({cpu:.1f} s CPU); report in {os.path.join(out, 'report.md')}")
     return cpu
 
 
-def _write_report(out, res, cy, U, wall, cpu) -> None:
-    df = res["_r3_speed_sweeps"]
-    t3 = res["_table3"]
-    r3 = specimen("R3")
+def _write_report(out, res, t3, comparison, cpu) -> None:
+    df, b90, sp, r3 = res["speed"], res["b90"], res["special"], res["r3"]
     g45 = df[df.psi0 == 45]
     peak = g45.loc[g45.y_tip_mm.idxmax()]
     t0_ = df[df.psi0 == 0]
-    diffs = t3[t3.psi0.astype(str).isin([str(p) for p in PSI_ALL if p < 90])].difference
-    b90 = df.attrs["b90"]
-    asym = b90[(b90.branch == 1) & (b90.U <= 65.0)]
-    i = asym.y_tip_mm.abs().idxmax()
+    side = b90[(b90.branch == 1) & (b90.U <= 65.5)]
+    i = side.y_tip_mm.abs().idxmax()
+    c1 = sp[(sp.kind == "branch point") & (sp.branch == 0)].cauchy.min()
+    collapse = res["collapse"]
+    planar = collapse[(collapse.psi0 == 0)]
+    slope = 2 * np.polyfit(np.log(planar.cauchy[planar.cauchy >= 300]),
+                           np.log(planar.R[planar.cauchy >= 300]), 1)[0] / 2
+    quick = " --quick" if res["grid"] is GRIDS["quick"] else ""
     lines = ["# rodnlp: the paper's model results, regenerated\n",
-             f"Made by `rodnlp reproduce` in {wall:.1f} s ({cpu:.1f} s CPU). Default discretisation "
-             "(degree 5, 24 intervals), no per-point error estimate (the default mesh is within "
-             "1e-8 over this range, see README). Each figure's data is in the CSV beside it.\n",
+             f"Made by `rodnlp reproduce{quick}` in {res['wall']:.1f} s "
+             f"wall ({cpu:.1f} s CPU). Default "
+             "discretisation (degree 5, 24 intervals), no per-point error estimate (the default mesh "
+             "is within 1e-8 over this range, see README). Stability from the linearised dynamics "
+             "with R3's own dynamics (solid circular section, mass number 0.028): stable curves "
+             "solid, unstable ones dashed. Each figure's data is in the CSV beside it (PNG and SVG).\n",
              "## Published values beside ours\n",
              "| quantity | paper | rodnlp |", "|---|---|---|",
              f"| pitchfork of R3 at psi0 = 90 (critical speed) | about 27 m/s (model), 26 m/s (exp.) | "
-             f"{U:.2f} m/s (C_Y = {cy:.4f}, minimum of the condition estimate on the symmetric branch) |",
-             f"| post-bifurcation tip excursion, psi0 = 90 (Fig. 6b) | about +-31 mm | +-{abs(asym.y_tip_mm[i]):.1f} mm "
-             f"at U = {asym.U[i]:.1f} m/s (both mirror branches, `rodnlp branch`) |",
+             f"{r3.speed(c1):.2f} m/s (C_Y = {c1:.4f}, det J changes sign, located by bisection) |",
+             f"| post-bifurcation tip excursion, psi0 = 90 (Fig. 6b) | about +-31 mm | +-{abs(side.y_tip_mm[i]):.1f} mm "
+             f"at U = {side.U[i]:.1f} m/s (both mirror branches, stable) |",
              f"| R3 weight number W | 3.72 | {r3.weight:.3f} |",
              f"| Y_tip of R3 at psi0 = 45 (Fig. 6b) | rises, then falls as the rod twists back | "
              f"rises to {peak.y_tip_mm:.1f} mm at U = {peak.U:.0f} m/s, {g45.y_tip_mm.iloc[-1]:.1f} mm "
              f"at 65 m/s |",
              f"| psi0 = 0: out-of-plane tip and torque (Figs. 6b, 8) | zero | largest Y_tip "
              f"{t0_.y_tip_mm.abs().max():.1e} mm, largest M_Z {t0_.torque_Nm.abs().max():.1e} N m |",
-             "| large-C_Y slope of R (planar, W = 0) | -1/3 (theta = -2/3) | see Fig. 9 and README |",
-             "", "## Table 3: Vogel exponents of R3 (log-log fits of R over C_Y ranges)\n",
-             "| psi0 | range | ours | paper (model row) | ours - paper |", "|---|---|---|---|---|"]
-    lines += [f"| {r.psi0} | {r.range} | {r.ours:.3f} | {r.paper:.2f} | {r.difference:+.3f} |"
-              for r in t3.itertuples()]
-    lines += ["", f"For psi0 <= 75 ours differ from the paper's model row by {diffs.min():+.3f} "
-              f"to {diffs.max():+.3f} (the paper rounds to 0.02; its fits' point sets are not "
-              "given). At psi0 = 90 the row '90' is our symmetric (unstable) branch and '90 asym.' "
-              "the asymmetric branch that AUTO followed in the paper.", "",
-              "## What is missing\n", f"- {MISSING_90}", "",
-              "## Figures\n"]
-    for f in ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9_10_collapse",
+             f"| large-C_Y slope of R, psi0 = 0 (R3's weight), C_Y 300-1000 (Fig. 9) | -0.33 for pure bending "
+             f"(W = 0) | {slope:.3f} (the weight steepens it; W = 0 tends to -1/3, tests/test_closed_forms.py) |",
+             "", "## Special points of R3 at psi0 = 90 (and where stability is lost)\n",
+             "| branch | kind | C_Y | U (m/s) |", "|---|---|---|---|"]
+    names = {0: "symmetric", 1: "side +1", 2: "side -1"}
+    for r in sp.itertuples():
+        lines.append(f"| {names.get(int(r.branch), r.branch)} | {r.kind} | {r.cauchy:.6g} | {r.U:.2f} |")
+    lost = []
+    for psi in PSI_ALL[:-1]:
+        g = df[df.psi0 == psi]
+        bad = g[~g.stable.astype(bool)]
+        if len(bad):
+            lost.append(f"psi0 = {psi}: unstable (flutter) from U = {bad.U.min():.1f} m/s")
+    lines += ["", "Along the speed sweeps (5-65 m/s): " + ("; ".join(lost) if lost else "every angle is stable") +
+              ". The symmetric psi0 = 90 branch is unstable past the pitchfork (dashed in Figs. 6-10, 12); "
+              "the rod follows either mirror branch.", "",
+              "## Table 3: Vogel exponents of R3\n",
+              f"Model rows: twice the least-squares slope of ln R against ln C_Y over {res['grid']['fit']} log-spaced "
+              "C_Y in each range, both ends included (column points); psi0 = 90 on the branch a slowly "
+              "increasing load reaches (side +1 past the pitchfork).\n",
+              "| psi0 | range | points | ours | paper (model) | ours - paper | all stable |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.psi0} | {r.range} | {r.points} | {r.ours:.3f} | {r.paper:.2f} | {r.difference:+.3f} | "
+              f"{'yes' if r.all_stable else 'no (flutter)'} |" for r in t3.itertuples()]
+    lines += ["", "| psi0 | " + " | ".join(str(p) for p in TABLE3_EXP) + " |",
+              "|---|" + "---|" * len(TABLE3_EXP),
+              "| paper, experiment (C_Y > 100) | " + " | ".join(f"{v:.2f}" for v in TABLE3_EXP.values()) + " |",
+              "| paper, coefficient of determination R^2 | " + " | ".join(f"{v:.2f}" for v in TABLE3_R2.values()) + " |",
+              "", f"Ours differ from the paper's model row by {t3.difference.min():+.3f} to "
+              f"{t3.difference.max():+.3f}. What was tried: the exact range ends and a fixed sampling (above); "
+              "the local exponent 2 dlnR/dlnC_Y averaged over each range agrees with the fit to 3e-3 "
+              "(tests/test_sensitivity.py); the mesh (degree 7 on 64 intervals moves the exponents by less "
+              "than 1e-12 at psi0 = 0 and 45); the air density (rho enters only through C_Y, so it shifts "
+              "no exponent over a C_Y range); the weight (W = 3.716 from Table 2; with W = 0 the exponents "
+              "are -0.672 / -0.659 / -0.662 at psi0 = 0, further from the paper, so the weight is needed). "
+              "The remaining 0.01-0.04 is not explained: the paper rounds to 0.02 and does not give the "
+              "points it fitted.", ""]
+    if comparison is not None:
+        lines += ["## Measured data against the model\n",
+                  "| figure | quantity | psi0 | x | data | model | model - data |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {r.figure} | {r.quantity} | {r.psi0:g} | {r.x:g} | {r.value:.4g} | {r.model:.4g} | "
+                  f"{r.model_minus_data:+.4g} |" for r in comparison.itertuples()]
+        lines += ["", "Mean |model - data| per figure: " + ", ".join(
+            f"{f}: {g.model_minus_data.abs().mean():.3g}" for f, g in comparison.groupby("figure")), ""]
+    lines += ["## Figures\n"]
+    for f in ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig10a", "fig10b",
               "fig11_twist", "fig12_torsion_length"):
         lines.append(f"![{f}]({f}.png)\n")
     with open(os.path.join(out, "report.md"), "w") as fh:

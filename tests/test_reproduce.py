@@ -1,31 +1,104 @@
-"""`rodnlp reproduce`: every figure, CSV and the report, with the paper's numbers beside ours."""
+"""`rodnlp reproduce`: every figure (PNG and SVG), CSV and the report, the paper's numbers
+beside ours, psi0 = 90 drawn on its stable branches, and measured data compared with the model.
 
+One quick run (module fixture: half the points per curve, about 15 s CPU against 28 s for the
+full report) serves every check; it carries a data file so the overlay and the
+model-minus-data table are exercised in the same run."""
+
+import re
+
+import numpy as np
 import pandas as pd
 import pytest
 
+from rodnlp import InputError, solve, specimen
 from rodnlp.cli import main
+from rodnlp.reproduce import read_data
+
+FIGURES = ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig10a", "fig10b",
+           "fig11_twist", "fig12_torsion_length")
+# measured points: (figure, quantity, psi0, x, value); the values are arbitrary, the model is not
+DATA = [("6b", "y_tip_mm", 45, 21.0, 50.0), ("7", "drag_N", 0, 31.0, 0.5),   # on the quick grid
+        ("6b", "y_tip_mm", 90, 40.0, 25.0), ("6b", "y_tip_mm", 90, 40.0, -25.0),
+        ("6b", "y_tip_mm", 90, 20.0, 3.0)]
 
 
-def test_reproduce_writes_everything(tmp_path, capsys):
-    out = tmp_path / "report"
-    assert main(["reproduce", "--out", str(out)]) == 0
-    for f in ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9_10_collapse",
-              "fig11_twist", "fig12_torsion_length"):
-        assert (out / f"{f}.png").stat().st_size > 10_000
-    report = (out / "report.md").read_text()
-    assert "What is missing" in report and "symmetric branch only" in report
-    # the pitchfork of R3 at psi0 = 90: the paper's model puts it near 27 m/s
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    base = tmp_path_factory.mktemp("reproduce")
+    data = base / "measured.csv"
+    pd.DataFrame([dict(figure=f, quantity=q, specimen="R3", psi0=p, x=x, value=v, uncertainty=1.0)
+                  for f, q, p, x, v in DATA]).to_csv(data, index=False)
+    out = base / "report"
+    assert main(["reproduce", "--out", str(out), "--data", str(data), "--quick"]) == 0
+    return out, (out / "report.md").read_text()
+
+
+def test_every_figure_written_as_png_and_svg_with_its_data(run):
+    out, report = run
+    for f in FIGURES:
+        assert (out / f"{f}.png").stat().st_size > 10_000 and (out / f"{f}.svg").stat().st_size > 10_000
+        assert f"![{f}]({f}.png)" in report
+    d = pd.read_csv(out / "fig6_7_8_r3_vs_speed.csv")
+    assert set(d.psi0) == {0, 15, 30, 45, 60, 75, 85, 90}
+    # psi0 = 90 has the symmetric branch and both mirror branches past the pitchfork
+    assert set(d[d.psi0 == 90].curve) == {f"psi0 = 90, {b}" for b in ("symmetric", "side +1", "side -1")}
+    assert {"stable", "U", "y_tip_mm"} <= set(d.columns)
+
+
+def test_pitchfork_and_excursion_against_the_paper(run):
+    out, report = run
     row = next(line for line in report.splitlines() if line.startswith("| pitchfork"))
     U = float(row.split("|")[3].split("m/s")[0])
-    assert U == pytest.approx(27.0, abs=1.0)
-    t3 = pd.read_csv(out / "table3_vogel.csv")
-    num = pd.to_numeric(t3.psi0, errors="coerce")
-    assert t3[num < 90].difference.abs().max() < 0.04
-    # psi0 = 90 on the asymmetric branch (the one AUTO followed): measured -0.769/-0.702/-0.686
-    assert t3[t3.psi0 == "90 asym."].difference.abs().max() < 0.03
-    import re
+    assert U == pytest.approx(27.63, abs=0.01)   # paper: about 27 m/s (model); C_Y 32.557 tests/test_bifurcation
     exc = float(re.search(r"\| \+-(\d+\.\d) mm at U", report).group(1))
     assert exc == pytest.approx(31.0, abs=3.0)   # paper: about +-31 mm; measured 28.9
     d = pd.read_csv(out / "fig6_7_8_r3_vs_speed.csv")
-    assert set(d.psi0) == {0, 15, 30, 45, 60, 75, 85, 90} and len(d) == 8 * 61
-    assert "done in" in capsys.readouterr().err
+    sym = d[d.curve == "psi0 = 90, symmetric"]
+    # the symmetric branch is stable before the pitchfork and unstable after it
+    assert sym[sym.U < 27.0].stable.all() and not sym[sym.U > 28.5].stable.any()
+    side = d[(d.curve == "psi0 = 90, side +1") & (d.U > 29) & (d.U < 50)]
+    assert len(side) > 5 and side.stable.all() and (side.y_tip_mm > 0).all()
+
+
+def test_table3_within_the_papers_rounding(run):
+    out, report = run
+    t3 = pd.read_csv(out / "table3_vogel.csv")
+    assert len(t3) == 21 and (t3.points == 11).all()     # 7 angles x 3 ranges, 11 points (quick)
+    # full report: -0.022..+0.035; quick grid within 1e-3 of it (the paper rounds to 0.02)
+    assert t3.difference.abs().max() < 0.04
+    assert "`rodnlp reproduce --quick`" in report
+    assert "| paper, experiment (C_Y > 100) | -0.70 |" in report
+
+
+def test_model_minus_data(run):
+    out, report = run
+    cmp = pd.read_csv(out / "model_minus_data.csv")
+    assert np.allclose(cmp.model_minus_data, cmp.model - cmp.value, atol=1e-12)
+    r3 = specimen("R3")
+    # away from psi0 = 90 the model value is an independent solve at the data point's speed
+    for i, (f, q, p, x, v) in enumerate(DATA[:2]):
+        eq = solve(r3.scene(U=x, psi0=p))
+        ref = r3.length_mm(eq.y_tip) if q == "y_tip_mm" else r3.drag(eq.R, x)
+        assert cmp.model[i] == pytest.approx(ref, rel=1e-6)
+    # psi0 = 90 past the pitchfork: compared with the mirror branch on the data's side
+    assert cmp.model[2] > 20 and cmp.model[3] < -20 and cmp.model[2] == pytest.approx(-cmp.model[3], rel=1e-6)
+    assert abs(cmp.model[4]) < 1e-6                      # before the pitchfork: the symmetric state
+    assert "## Measured data against the model" in report and "| model - data |" in report
+    svg = (out / "fig6_tips.svg").read_text()
+    assert "measured, psi0 = 45" in svg
+
+
+@pytest.mark.parametrize("row, message", [
+    ("6z,y_tip_mm,R3,45,20,1,", "figure '6z'"),
+    ("6b,drag_N,R3,45,20,1,", "shows y_tip_mm"),
+    ("6b,y_tip_mm,R7,45,20,1,", "only specimen R3"),
+    ("6b,y_tip_mm,R3,95,20,1,", "`psi0` must lie in [0, 90]"),
+    ("6b,y_tip_mm,R3,45,abc,1,", "`x` must be a finite number"),
+])
+def test_bad_data_file_names_row_and_column(tmp_path, row, message):
+    f = tmp_path / "bad.csv"
+    f.write_text("figure,quantity,specimen,psi0,x,value,uncertainty\n6b,y_tip_mm,R3,45,20,1,\n" + row + "\n")
+    with pytest.raises(InputError, match="row 3") as e:
+        read_data(str(f))
+    assert message in str(e.value) and e.value.argument == "data"
