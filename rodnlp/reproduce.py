@@ -83,6 +83,31 @@ def _line(ax, x, y, stable, label, style, log=False):
         ax.set_xscale("log")
 
 
+SPECIAL_STYLE = {"branch point": {"marker": "o", "mfc": "none", "color": "k"},
+                 "flutter": {"marker": "x", "color": "C3"}, "restabilised": {"marker": "+", "color": "C2"}}
+
+
+def _mark_special(ax, res, ycol: str, xkind: str = "U", scale: float = 1.0) -> None:
+    """Mark the psi0 = 90 special points (branch points, flutter, restabilisation) on the
+    curve they lie on; ``xkind`` is the abscissa (U, or C_Y divided by ``scale``)."""
+    sp, b90 = res["special"], res["b90"]
+    xmax = 65.5 if xkind == "U" else math.inf
+    seen, kinds = set(), set()
+    for r in sp.itertuples():
+        x = r.U if xkind == "U" else r.cauchy / scale
+        if x > xmax:
+            continue
+        g = b90[b90.branch == r.branch].sort_values("cauchy")
+        y = float(np.interp(math.log(r.cauchy), np.log(g.cauchy), g[ycol]))
+        key = (r.kind, round(r.cauchy, 6), round(y, 9))
+        if key in seen:               # a branch point lies on the symmetric branch and both mirrors
+            continue
+        seen.add(key)
+        ax.plot([x], [y], ls="none", ms=7, mew=1.4, label=None if r.kind in kinds else r.kind,
+                zorder=5, **SPECIAL_STYLE[r.kind])
+        kinds.add(r.kind)
+
+
 def _legend(ax, **kw):
     ax.legend(fontsize=7, frameon=True, framealpha=0.85, **kw)
 
@@ -210,6 +235,7 @@ def _fig6_8(res, out, data) -> None:
                 continue                  # the mirrors have the same X and Z
             _line(a, g.U, g[f"{k}_tip_mm"], g.stable, lab + (" and -1" if k != "y" and j == 1 else ""),
                   STYLES[4 + j])
+        _mark_special(a, res, f"{k}_tip_mm")
         _overlay(a, data, name, "U")
         a.set_xlabel("flow speed U (m/s)")
         a.set_ylabel({"x": "X_tip", "y": "Y_tip", "z": "Z_tip"}[k] + " of R3 (mm)")
@@ -235,6 +261,7 @@ def _fig6_8(res, out, data) -> None:
         if col == "drag_N":
             a.plot(SPEEDS, r3.drag_scale * SPEEDS ** 2, color="0.2", ls=(0, (1, 1)), lw=1.2,
                    label="rigid rod")
+        _mark_special(a, res, col)
         _overlay(a, data, fig_id, "U")
         a.set_xlabel("flow speed U (m/s)")
         a.set_ylabel(lab)
@@ -255,6 +282,7 @@ def _fig9_10(res, out, data) -> None:
     allc["cauchy_eq"] = [equivalent(Scene(cauchy=c, lam=r3.lam, eta=r3.eta, psi0=p))["cauchy_eq"]
                          for c, p in zip(allc.cauchy, allc.psi0)]
     allc.to_csv(os.path.join(out, "fig9_10_collapse.csv"), index=False)
+    ratio90 = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=90.0))["EI_eq_ratio"]
     xx = np.geomspace(100, 1000, 5)
     sets = (("fig9", "9", "cauchy", (0.0, 45.0), "Fig. 9: R3, psi0 = 0, 45 and 90", "Cauchy number $C_Y$"),
             ("fig10a", "10a", "cauchy", (0.0,), "Fig. 10a: R3, psi0 = 0 and 90", "Cauchy number $C_Y$"),
@@ -273,6 +301,7 @@ def _fig9_10(res, out, data) -> None:
             k += 1
         a.axhline(1.0, color="0.4", lw=0.8, ls=(0, (1, 1)), label="rigid bar")
         a.plot(xx, 0.89 * xx ** (-1 / 3), color="k", lw=1.4, ls=(0, (6, 2, 1, 2)), label="slope -1/3")
+        _mark_special(a, res, "R", "cauchy", ratio90 if x == "cauchy_eq" else 1.0)
         _overlay(a, data, fid, "cauchy")
         a.set_yscale("log")
         a.set_xlabel(xlabel)

@@ -137,11 +137,15 @@ def _discuss_stable(df: pd.DataFrame, path: str) -> None:
                   if rb is not None else "infeasible")
             cost = (f"{100 * (rb.drag_N / ra.drag_N - 1):+.2f} %" if ra is not None and rb is not None else "")
             lines.append(f"| {U:g} | {z:.3f} | {fa} | {fb} | {cost} |")
-    un = ok[~ok.stable_required]
+    un, con = ok[~ok.stable_required], ok[ok.stable_required]
+    n_ok = int(con.stable.astype(bool).sum())
     lines += ["", f"Unconstrained, {int((~un.stable.astype(bool)).sum())} of {len(un)} optima are unstable "
-              "equilibria (a real rod would leave them).  With the constraint every optimum is "
-              f"stable ({int(ok[ok.stable_required].stable.astype(bool).sum())} of "
-              f"{int(ok.stable_required.sum())} verified)."]
+              "equilibria (a real rod would leave them).  With the constraint "
+              + (f"every optimum is stable ({n_ok} of {len(con)} verified)." if n_ok == len(con) else
+                 f"{n_ok} of {len(con)} optima are verified stable; the others are marked NO above.")
+              + "  At psi0 = 90 the rod does not twist, so eta (the torsional stiffness) does not "
+              "change the drag: the optimiser may return any eta, and the stability constraint "
+              "picks a stable one at no cost in drag."]
     with open(path, "w") as fh:
         fh.write("\n".join(lines) + "\n")
 

@@ -17,18 +17,27 @@ from rodnlp.reproduce import read_data
 
 FIGURES = ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig10a", "fig10b",
            "fig11_twist", "fig12_torsion_length")
-# measured points: (figure, quantity, psi0, x, value); the values are arbitrary, the model is not
-DATA = [("6b", "y_tip_mm", 45, 21.0, 50.0), ("7", "drag_N", 0, 31.0, 0.5),   # on the quick grid
+# measured points (figure, quantity, psi0, x, value or offset): the first two are made from an
+# independent solve plus a known offset; the psi0 = 90 ones test which mirror branch is used
+DATA = [("6b", "y_tip_mm", 45, 21.0, 1.5), ("7", "drag_N", 0, 31.0, -0.02),   # on the quick grid
         ("6b", "y_tip_mm", 90, 40.0, 25.0), ("6b", "y_tip_mm", 90, 40.0, -25.0),
         ("6b", "y_tip_mm", 90, 20.0, 3.0)]
+
+
+def _independent(q, psi0, U):
+    """The model value at one data point from a plain solve (not the report's sweeps)."""
+    r3 = specimen("R3")
+    eq = solve(r3.scene(U=U, psi0=psi0))
+    return r3.length_mm(eq.y_tip) if q == "y_tip_mm" else r3.drag(eq.R, U)
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     base = tmp_path_factory.mktemp("reproduce")
     data = base / "measured.csv"
-    pd.DataFrame([dict(figure=f, quantity=q, specimen="R3", psi0=p, x=x, value=v, uncertainty=1.0)
-                  for f, q, p, x, v in DATA]).to_csv(data, index=False)
+    rows = [dict(figure=f, quantity=q, specimen="R3", psi0=p, x=x, uncertainty=1.0,
+                 value=_independent(q, p, x) + v if i < 2 else v) for i, (f, q, p, x, v) in enumerate(DATA)]
+    pd.DataFrame(rows).to_csv(data, index=False)
     out = base / "report"
     assert main(["reproduce", "--out", str(out), "--data", str(data), "--quick"]) == 0
     return out, (out / "report.md").read_text()
@@ -75,12 +84,9 @@ def test_model_minus_data(run):
     out, report = run
     cmp = pd.read_csv(out / "model_minus_data.csv")
     assert np.allclose(cmp.model_minus_data, cmp.model - cmp.value, atol=1e-12)
-    r3 = specimen("R3")
-    # away from psi0 = 90 the model value is an independent solve at the data point's speed
-    for i, (f, q, p, x, v) in enumerate(DATA[:2]):
-        eq = solve(r3.scene(U=x, psi0=p))
-        ref = r3.length_mm(eq.y_tip) if q == "y_tip_mm" else r3.drag(eq.R, x)
-        assert cmp.model[i] == pytest.approx(ref, rel=1e-6)
+    # away from psi0 = 90: model minus data is minus the known offset
+    for i in range(2):
+        assert cmp.model_minus_data[i] == pytest.approx(-DATA[i][4], rel=1e-6)
     # psi0 = 90 past the pitchfork: compared with the mirror branch on the data's side
     assert cmp.model[2] > 20 and cmp.model[3] < -20 and cmp.model[2] == pytest.approx(-cmp.model[3], rel=1e-6)
     assert abs(cmp.model[4]) < 1e-6                      # before the pitchfork: the symmetric state
