@@ -11,7 +11,9 @@ watches the stability of the linearised dynamics (:mod:`rodnlp.stability`):
   too) and goes on along that one;
 * every ``check_every`` points, and after every branch point, it solves the eigenvalue
   problem; where stability changed between two checks without a branch point (flutter:
-  a complex pair crossed the imaginary axis), the change is located by bisection.
+  a complex pair crossed the imaginary axis), the change is located by Brent's method on
+  the margin of the least stable mode, always keeping a bracket
+  (:func:`rodnlp.numerics.bracket_change`).
 
 It never leaves the branch it is on except by such a switch.  Where no stable branch
 continues (flutter, a subcritical branch point, quasi-static torsional divergence) it
@@ -29,7 +31,7 @@ from .collocation import Transcription, param_vector
 from .continuation import Path, SpecialPoint, null_vector, switch_branch
 from .core import corrector_method, resample, solve_from
 from .errors import SolveError
-from .numerics import bisect
+from .numerics import bracket_change
 from .scene import Dynamics, Scene
 from .stability import Stability, stability_at
 
@@ -149,10 +151,11 @@ class Follower:
             self.checks += 1
             on_left = st.stable == a.stability.stable
             ends[0 if on_left else 1] = Checked(c, w, st)
-            return on_left
+            return on_left, st.margin
 
         try:
-            bisect(left, math.log(a.value), math.log(b.value), tol=STABILITY_RTOL)
+            bracket_change(left, math.log(a.value), math.log(b.value), a.stability.margin,
+                           b.stability.margin, tol=STABILITY_RTOL)
         except SolveError:
             pass
         lo, hi = sorted((ends[0].value, ends[1].value))
@@ -224,7 +227,8 @@ def stability_along(tr: Transcription, base: Scene, param: str, values, states, 
                     dynamics: Dynamics | None = None, known: tuple = ()) -> tuple[list[Stability], list[SpecialPoint]]:
     """The stability of every point of a branch (values of ``param``, states on ``tr``), and the
     changes of stability between neighbours that no known special point explains (flutter,
-    say), located by bisection in the continuation coordinate (:data:`STABILITY_RTOL`)."""
+    say), located in the continuation coordinate to :data:`STABILITY_RTOL`
+    (:func:`rodnlp.numerics.bracket_change`)."""
     from .core import coordinate, parameter
     dyn = dynamics or Dynamics()
     method = corrector_method(tr, "auto")
@@ -246,12 +250,14 @@ def stability_along(tr: Transcription, base: Scene, param: str, values, states, 
             t = (x - xa) / (xb - xa)
             sc = base.replace(**{param: parameter(param, x)})
             w, _ = solve_from(tr, sc, wa + t * (wb - wa), method)
-            on_left = stability_at(tr, sc, w, dyn).stable == a.stable
+            st = stability_at(tr, sc, w, dyn)
+            on_left = st.stable == a.stable
             ends[0 if on_left else 1] = (x, w)
-            return on_left
+            return on_left, st.margin
 
         try:
-            bisect(left, ends[0][0], ends[1][0], tol=STABILITY_RTOL * max(1.0, abs(ends[0][0])))
+            bracket_change(left, ends[0][0], ends[1][0], a.margin, b.margin,
+                           tol=STABILITY_RTOL * max(1.0, abs(ends[0][0])))
         except SolveError:
             pass
         lo, hi = sorted(parameter(param, x) for x, _ in ends)

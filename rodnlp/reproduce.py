@@ -50,10 +50,10 @@ FIT_POINTS = 21
 """Table 3 fits: 21 log-spaced C_Y in each range, both ends included."""
 GRIDS = {"full": {"speeds": 61, "collapse": 60, "torsion": 50, "fit": FIT_POINTS, "diagram": 100,
                   "diagram_to": 1000.0},
-         "quick": {"speeds": 31, "collapse": 30, "torsion": 25, "fit": 11, "diagram": 40,
-                   "diagram_to": 250.0}}
-"""Points per curve: ``full`` for the report; ``quick`` (about half, and the psi0 = 90 diagram
-only to C_Y = 250, U = 76 m/s) to check a data file fast."""
+         "quick": {"speeds": 21, "collapse": 20, "torsion": 16, "fit": 7, "diagram": 30,
+                   "diagram_to": 150.0}}
+"""Points per curve: ``full`` for the report; ``quick`` (about a third, and the psi0 = 90
+diagram only to C_Y = 150, U = 59 m/s) to check a data file fast."""
 DATA_COLUMNS = ("figure", "quantity", "specimen", "psi0", "x", "value", "uncertainty")
 FIGURE_QUANTITIES = {"6a": "x_tip_mm", "6b": "y_tip_mm", "6c": "z_tip_mm", "7": "drag_N",
                      "8": "torque_Nm", "9": "R", "10a": "R", "10b": "R", "12": "torsion_length"}
@@ -506,8 +506,8 @@ def _model_at(res, curves12, fig_id: str, psi: float, x: float, value: float) ->
 # ---------------------------------------------------------------------------
 def reproduce(out: str = "report", data: str | None = None, quick: bool = False) -> float:
     """Write all figures (PNG, SVG), CSVs and report.md to ``out``; overlay ``data`` (a CSV of
-    measured points, module docstring) if given.  ``quick`` halves the points per curve and
-    stops the psi0 = 90 diagram at C_Y = 250 (:data:`GRIDS`; the pitchfork is located by
+    measured points, module docstring) if given.  ``quick`` takes about a third of the points
+    per curve and stops the psi0 = 90 diagram at C_Y = 150 (:data:`GRIDS`; the pitchfork is located by
     bisection either way).  Returns the CPU seconds."""
     measured = read_data(data) if data is not None else None
     os.makedirs(out, exist_ok=True)

@@ -188,6 +188,18 @@ class Stability:
     least_stable: dict
     omega_1: float
 
+    @property
+    def margin(self) -> float:
+        """How far the least stable mode is past the instability threshold: Re(sigma) minus
+        GROWTH_TOL max(1, |sigma|) (positive exactly where that mode counts as unstable; inf
+        for quasi-static torsion, nan where the missing mode is unknown).  Continuous along a
+        branch, so it guides the location of a change of stability."""
+        r = self.least_stable
+        g = float(r.get("growth", self.growth)) if r else self.growth
+        if not math.isfinite(g):
+            return g
+        return g - GROWTH_TOL * max(1.0, abs(complex(g, float(r.get("omega", 0.0)) if r else 0.0)))
+
 
 @dataclass(frozen=True, eq=False)
 class Modes:

@@ -1,8 +1,8 @@
 """`rodnlp reproduce`: every figure (PNG and SVG), CSV and the report, the paper's numbers
 beside ours, psi0 = 90 drawn on its stable branches, and measured data compared with the model.
 
-One quick run (module fixture: half the points per curve, about 15 s CPU against 28 s for the
-full report) serves every check; it carries a data file so the overlay and the
+One quick run (module fixture: a third of the points per curve, about 15 s CPU against 27 s for
+the full report) serves every check; it carries a data file so the overlay and the
 model-minus-data table are exercised in the same run."""
 
 import re
@@ -19,7 +19,7 @@ FIGURES = ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig1
            "fig11_twist", "fig12_torsion_length")
 # measured points (figure, quantity, psi0, x, value or offset): the first two are made from an
 # independent solve plus a known offset; the psi0 = 90 ones test which mirror branch is used
-DATA = [("6b", "y_tip_mm", 45, 21.0, 1.5), ("7", "drag_N", 0, 31.0, -0.02),   # on the quick grid
+DATA = [("6b", "y_tip_mm", 45, 20.0, 1.5), ("7", "drag_N", 0, 32.0, -0.02),   # on the quick grid
         ("6b", "y_tip_mm", 90, 40.0, 25.0), ("6b", "y_tip_mm", 90, 40.0, -25.0),
         ("6b", "y_tip_mm", 90, 20.0, 3.0)]
 
@@ -73,7 +73,7 @@ def test_pitchfork_and_excursion_against_the_paper(run):
 def test_table3_within_the_papers_rounding(run):
     out, report = run
     t3 = pd.read_csv(out / "table3_vogel.csv")
-    assert len(t3) == 21 and (t3.points == 11).all()     # 7 angles x 3 ranges, 11 points (quick)
+    assert len(t3) == 21 and (t3.points == 7).all()      # 7 angles x 3 ranges, 7 points (quick)
     # full report: -0.022..+0.035; quick grid within 1e-3 of it (the paper rounds to 0.02)
     assert t3.difference.abs().max() < 0.04
     assert "`rodnlp reproduce --quick`" in report

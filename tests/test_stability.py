@@ -185,3 +185,26 @@ def test_unstable_answers_warn():
     assert abs(eq.y_tip) < 1e-12 and not eq.stats["stable"] and eq.stats["stability"] == "divergence"
     s = rodnlp.sensitivities(eq, table=False)
     assert s.unstable is True and s.table().attrs["unstable"] is True
+
+
+@pytest.mark.parametrize("h, most", [
+    (lambda x: (x - 0.3137) * (1 + 0.2 * (x - 0.3137)), 10),      # smooth margin: Brent, few probes
+    (lambda x: 1.0, 40),                                            # no information: bisection
+    (lambda x: math.inf if x > 0.3137 else -0.05, 31),             # quasi-static torsion on one side
+    (lambda x: max(x - 0.3137, -0.05), 20),                         # flat where another mode leads
+])
+def test_bracket_change_keeps_the_change_inside(h, most):
+    """Changes of stability are located by rodnlp.numerics.bracket_change: whatever the margin
+    looks like, the final bracket holds the change and is at most tol wide; with a smooth
+    margin it takes far fewer probes than bisection's 30 (measured 6 and 7 here; 32 with a
+    margin of no use, 30 with an infinite one)."""
+    from rodnlp.numerics import bracket_change
+    calls = []
+
+    def probe(x):
+        calls.append(x)
+        return x < 0.3137, h(x)
+
+    a, b = bracket_change(probe, 0.0, 1.0, h(0.0), h(1.0), tol=1e-9)
+    assert a < 0.3137 <= b and b - a <= 1e-9
+    assert len(calls) <= most
