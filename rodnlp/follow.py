@@ -9,7 +9,8 @@ watches the stability of the linearised dynamics (:mod:`rodnlp.stability`):
   symmetric psi0 = 90 branch, say), it switches onto the branch that leaves the point on
   the requested ``side`` (+1: the tip goes to y > 0; the mirror, -1, is an equilibrium
   too) and goes on along that one;
-* every ``check_every`` points, and after every branch point, it solves the eigenvalue
+* every ``check_every`` points, after every branch point and whenever C_Y has moved by
+  more than :data:`CHECK_SPAN` in ln C_Y since the last check, it solves the eigenvalue
   problem; where stability changed between two checks without a branch point (flutter:
   a complex pair crossed the imaginary axis), the change is located by Brent's method on
   the margin of the least stable mode, always keeping a bracket
@@ -35,8 +36,14 @@ from .numerics import bracket_change
 from .scene import Dynamics, Scene
 from .stability import Stability, stability_at
 
-__all__ = ["Follower", "Checked", "side_direction", "stability_along", "STABILITY_RTOL"]
+__all__ = ["CHECK_SPAN", "Checked", "Follower", "STABILITY_RTOL", "side_direction", "stability_along"]
 
+CHECK_SPAN = 1.0
+"""Besides every ``check_every`` points, stability is checked at the first point past which
+C_Y has changed by more than this in ln C_Y (a factor e) since the last check.  Two checks
+are then at most a factor e times one grid step apart, so a window of instability wider than
+that cannot be stepped over (R3 at psi0 = 90, side +1: flutter from C_Y = 126.8 to 526.2, a
+factor 4.1); ``check_every=1`` checks every point."""
 STABILITY_RTOL = 1e-6
 """Changes of stability between two checks (flutter) are located to this width in ln C_Y
 (about 20 eigenvalue solves, each warm-started from the nearer end of the bracket)."""
@@ -193,7 +200,9 @@ class Follower:
                 else:
                     self.special.append(SpecialPoint(st.kind, "cauchy", bp.value, bp.lo, bp.hi,
                                                      branch=1 if self.branch else 0))
-        if not new and self.check_every and self._since_check >= self.check_every:
+        far = (self.last_check is not None
+               and abs(math.log(value / self.last_check.value)) > CHECK_SPAN)
+        if not new and self.check_every and (self._since_check >= self.check_every or far):
             self.check(value, w)
         return w, stats
 

@@ -35,7 +35,7 @@ from .errors import InputError, StabilityWarning
 from .plots import plt, segments
 from .scene import Scene, specimen
 from .sensitivity import equivalent, loglog_vogel, torsion_length
-from .solvers import solve, sweep
+from .solvers import sweep
 
 __all__ = ["DATA_COLUMNS", "FIGURE_QUANTITIES", "read_data", "reproduce"]
 
@@ -179,32 +179,36 @@ def _compute(out: str, grid: dict) -> dict:
     return res
 
 
+def _states(r3, psi: float, **points) -> list:
+    """(Equilibrium, stable, side) at each point: one sweep on the stable branch a slowly
+    increasing load reaches (one ramp per angle, not one per point)."""
+    eqs: list = []
+    df = sweep(r3, psi0=psi, callback=eqs.append, **FAST, **points)
+    sides = [0 if b == "connected" else int(b.split()[1]) for b in df.branch]
+    return list(zip(eqs, df.stable.astype(bool), sides))
+
+
 def _twist(r3) -> pd.DataFrame:
     rows = []
+    cstars = (1.0, 5.0, 10.0, 30.0, 100.0, 300.0)
     for psi in (45.0, 90.0):
         ratio = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=psi))["EI_eq_ratio"]
-        eq = None
-        for cstar in (1.0, 5.0, 10.0, 30.0, 100.0, 300.0):
-            sc = r3.scene(cauchy=cstar * ratio, psi0=psi)
-            eq = solve(sc, dynamics=r3.dynamics())        # the stable state a slow load reaches
+        for cstar, (eq, stable, side) in zip(cstars, _states(r3, psi, cauchy=np.array(cstars) * ratio)):
             prof = eq.profile(np.linspace(0, 1, 201))
             tau = prof.tau.to_numpy()
             tau = np.where(np.abs(tau) < 1e-9, 0.0, tau)      # rounding on a symmetric state is no twist
-            rows += [dict(psi0=psi, cauchy_eq=cstar, cauchy=sc.cauchy, s=s, tau=t,
-                          stable=eq.stats["stable"], side=eq.branch.get("side", 0))
-                     for s, t in zip(prof.s, tau)]
+            rows += [dict(psi0=psi, cauchy_eq=cstar, cauchy=eq.scene.cauchy, s=s, tau=t, stable=stable,
+                          side=side) for s, t in zip(prof.s, tau)]
     return pd.DataFrame(rows)
 
 
 def _shapes_data(r3) -> pd.DataFrame:
     rows = []
+    L = r3.L * 1e3
     for psi in (0.0, 45.0, 90.0):
-        for U in (10.0, 20.0, 30.0):
-            eq = solve(r3.scene(U=U, psi0=psi), dynamics=r3.dynamics())
+        for U, (eq, stable, side) in zip((10.0, 20.0, 30.0), _states(r3, psi, speed=[10.0, 20.0, 30.0])):
             prof = eq.profile(101)
-            L = r3.L * 1e3
-            rows += [dict(psi0=psi, U=U, s=s, x_mm=x * L, y_mm=y * L, z_mm=z * L,
-                          stable=eq.stats["stable"], side=eq.branch.get("side", 0))
+            rows += [dict(psi0=psi, U=U, s=s, x_mm=x * L, y_mm=y * L, z_mm=z * L, stable=stable, side=side)
                      for s, x, y, z in zip(prof.s, prof.x, prof.y, prof.z)]
     return pd.DataFrame(rows)
 

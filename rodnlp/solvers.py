@@ -286,9 +286,11 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
         Track stability (the ``stable`` column); False gives the branch connected to the
         first point without eigenvalue solves.
     check_every : int
-        Solve the eigenvalue problem every this many points besides the first one and those
-        after a branch point (a change found between two checks is located by bisection
-        and the rows between are corrected).  The default costs under 10 % of a sweep.
+        Solve the eigenvalue problem every this many points besides the first one, those
+        after a branch point and wherever C_Y moved by more than a factor e since the last
+        check (:data:`rodnlp.follow.CHECK_SPAN`); a change found between two checks is
+        located and the rows between are corrected.  0: only the first point, the last and
+        those after a branch point.
     omega_1 : bool
         Solve the eigenvalue problem at every point and add the lowest circular frequency
         ``omega_1`` (units sqrt((EI)_y / (mu L^4)); ``f1_hz`` for a specimen).

@@ -208,3 +208,19 @@ def test_bracket_change_keeps_the_change_inside(h, most):
     a, b = bracket_change(probe, 0.0, 1.0, h(0.0), h(1.0), tol=1e-9)
     assert a < 0.3137 <= b and b - a <= 1e-9
     assert len(calls) <= most
+
+
+def test_sparse_sweep_does_not_step_over_a_flutter_window():
+    """R3 at psi0 = 90 on the side +1 branch flutters from C_Y = 126.8 to 526.2 (R3's own
+    dynamics).  Four points far apart (fewer than check_every): the checks made because C_Y
+    moved by more than a factor e (CHECK_SPAN) find the window; before, only the first and
+    last point were checked, both stable, and the row at C_Y = 200 was reported stable."""
+    r3 = rodnlp.specimen("R3")
+    with pytest.warns(rodnlp.StabilityWarning):
+        df = rodnlp.sweep(r3, cauchy=[1.0, 60.0, 200.0, 600.0], psi0=90.0, error_estimate=False, tol=None)
+    assert df.stable.tolist() == [True, True, False, True]
+    kinds = [s["kind"] for s in df.attrs["special"]]
+    assert kinds == ["branch point", "flutter", "restabilised"]
+    flutter = df.attrs["special"][1]
+    assert flutter["cauchy"] == pytest.approx(126.829, rel=1e-5)     # as in the bifurcation diagram
+    assert df.attrs["special"][2]["cauchy"] == pytest.approx(526.192, rel=1e-5)
