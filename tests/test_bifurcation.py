@@ -111,7 +111,7 @@ def test_critical_map_tracks_the_first_branch_point():
     assert (m[m.lam == 0.001].how.tolist()) == ["swept", "tracked", "tracked"]
     for r in m[m.how == "tracked"].itertuples():
         sp = branch_points(rodnlp.Scene(lam=r.lam, eta=r.eta, weight=0.0, psi0=90.0),
-                           np.geomspace(0.1, 100.0, 40)).special
+                           np.geomspace(0.1, 100.0, 24)).special
         assert r.cauchy_crit == pytest.approx(sp[0].value, rel=1e-8)
     ltb = m[m.lam == 0.001]
     assert np.allclose(ltb.cauchy_crit * np.sqrt(ltb.eta) / 12.85, 1.0, atol=5e-3)
