@@ -20,6 +20,18 @@ critical maps), ``rodnlp.study`` (parameter studies on Dask), ``rodnlp.reproduce
 paper's figures), ``rodnlp.reference`` (an independent scipy solver for cross-checks).
 """
 
+import os as _os
+import sys as _sys
+
+if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy" not in _sys.modules
+        and not any(_os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"))):
+    # The `rodnlp` command: one BLAS thread unless the user chose (RODNLP_BLAS_THREADS, or
+    # OPENBLAS_NUM_THREADS / OMP_NUM_THREADS).  The matrices here are small; a second OpenBLAS
+    # thread only spins (README "Command line": the main sweep 2.6 s of CPU with it, 1.55 s
+    # without, the same wall time).  Set before numpy loads OpenBLAS, so inherited by workers.
+    _n = _os.environ.get("RODNLP_BLAS_THREADS", "1").strip()
+    _os.environ["OPENBLAS_NUM_THREADS"] = _n if _n.isdigit() and int(_n) > 0 else "1"
+
 from .collocation import Discretisation
 from .continuation import Branch, SpecialPoint
 from .design import DesignResult, design

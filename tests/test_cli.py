@@ -125,3 +125,26 @@ def test_critical_command(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["critical", "--lam", "0.5", "0.1", "--eta", "1", "2", "--out", str(out)])
     assert "--lam needs 0 < LO < HI" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("env, expect", [({}, "1"), ({"RODNLP_BLAS_THREADS": "2"}, "2"),
+                                         ({"OPENBLAS_NUM_THREADS": "3"}, "3"),
+                                         ({"RODNLP_BLAS_THREADS": "two"}, "1")])
+def test_command_runs_with_one_blas_thread_unless_told(env, expect):
+    """The `rodnlp` command sets OPENBLAS_NUM_THREADS before numpy loads (a second thread only
+    spins here); RODNLP_BLAS_THREADS or the user's own setting win; a library import does not
+    touch it."""
+    import os
+    import subprocess
+    import sys
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "RODNLP_BLAS_THREADS")}
+    code = ("import sys; sys.argv[0] = {!r}; import rodnlp, os; "
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'))")
+    out = subprocess.run([sys.executable, "-c", code.format("/venv/bin/rodnlp")], env={**base, **env},
+                         capture_output=True, text=True, check=True).stdout.strip()
+    assert out == expect
+    if not env:
+        lib = subprocess.run([sys.executable, "-c", code.format("notebook")], env=base,
+                             capture_output=True, text=True, check=True).stdout.strip()
+        assert lib == "None"
