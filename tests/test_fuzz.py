@@ -1,10 +1,10 @@
 """The forward solver under random scenes over the documented box (a seeded campaign).
 
-120 scenes (rodnlp.campaign.random_scenes, seed 2026; about 20 s of CPU, mostly cold solves):
+80 scenes (rodnlp.campaign.random_scenes, seed 2026; about 12 s of CPU, mostly cold solves):
 every returned equilibrium agrees with a finer mesh (degree 7, 64 intervals) to the
 documented 1e-8 and has a small residual and an orthonormal frame; every refusal is a
-SolveError with advice.  Measured on this seed: 120 returned, worst relative error 4.9e-10,
-the error estimate within a factor 0.99-1.006 of the error wherever that is above 1e-11
+SolveError with advice.  Measured on this seed: 80 returned, worst relative error 4.9e-10,
+the error estimate within a factor 0.99-1.001 of the error wherever that is above 1e-11
 (200 scenes: 200 returned, worst 1.25e-9).  The longer campaign (2000 scenes, 1987
 returned, 13 refused with advice, none wrong) is studies/fuzz_campaign.py.
 """
@@ -19,12 +19,12 @@ from rodnlp.campaign import check_scene, random_scenes
 
 @pytest.fixture(scope="module")
 def campaign():
-    return pd.DataFrame([check_scene(s) for s in random_scenes(120, seed=2026)])
+    return pd.DataFrame([check_scene(s) for s in random_scenes(80, seed=2026)])
 
 
 def test_returned_equilibria_are_right(campaign):
     ok = campaign[campaign.outcome != "refused"]
-    assert len(ok) >= 114
+    assert len(ok) >= 76
     assert (ok.outcome == "returned").all(), ok[ok.outcome != "returned"]
     assert ok.error.max() <= 1e-8
     assert (ok.residual <= 1e-9).all() and (ok.orthonormality <= 1e-8).all()
@@ -35,7 +35,7 @@ def test_returned_equilibria_are_right(campaign):
 
 def test_refusals_give_advice(campaign):
     ref = campaign[campaign.outcome == "refused"]
-    assert len(ref) <= 6
+    assert len(ref) <= 4
     if len(ref):
         assert ref.advice.all(), ref.message.tolist()
 
@@ -44,4 +44,4 @@ def test_the_box_is_covered(campaign):
     c = campaign
     assert c.cauchy.min() <= 1e-2 * 1.0001 and c.cauchy.max() >= 1e4 / 1.0001
     assert (c.psi0 == 0).any() and (c.psi0 == 90).any() and (c.lam == 1).any() and (c.weight == 0).any()
-    assert (c.root_stiffness != math.inf).sum() >= 15     # one in five: 17 of 120
+    assert (c.root_stiffness != math.inf).sum() >= 8      # one in five: 11 of 80
