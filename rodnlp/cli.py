@@ -191,14 +191,18 @@ def _scene_kwargs(args: argparse.Namespace) -> dict:
             "root_stiffness": args.root_stiffness}
 
 
+def _point(args, ap):
+    """(specimen or None, scene) of a one-point command (solve, modes)."""
+    spec = _target(args, ap)
+    if spec is None:
+        return None, Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
+    return spec, (spec.scene(U=args.speed[0], psi0=args.psi0) if args.speed is not None
+                  else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
+
+
 def _cmd_solve(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
-    spec = _target(args, ap)
-    if spec is not None:
-        sc = (spec.scene(U=args.speed[0], psi0=args.psi0) if args.speed is not None
-              else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
-    else:
-        sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
+    spec, sc = _point(args, ap)
     if args.profile is not None:
         report.check_file_target(args.profile, "--profile")
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
@@ -320,14 +324,8 @@ def _cmd_modes(args, ap) -> int:
     from .scene import Dynamics
     from .stability import modes
     disc = Discretisation(args.degree, args.intervals, args.grading)
-    spec = _target(args, ap)
-    if spec is not None:
-        sc = (spec.scene(U=args.speed[0], psi0=args.psi0) if args.speed is not None
-              else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
-        dyn = spec.dynamics()
-    else:
-        sc = Scene(cauchy=args.cauchy[0], **_scene_kwargs(args))
-        dyn = Dynamics()
+    spec, sc = _point(args, ap)
+    dyn = spec.dynamics() if spec is not None else Dynamics()
     if args.rotary_inertia is not None:
         dyn = Dynamics(*args.rotary_inertia, dyn.mass_number)
     if args.mass_number is not None:

@@ -575,9 +575,8 @@ def _write_report(out, res, t3, comparison, cpu) -> None:
              f"(W = 0) | {slope:.3f} (the weight steepens it; W = 0 tends to -1/3, tests/test_closed_forms.py) |",
              "", "## Special points of R3 at psi0 = 90 (and where stability is lost)\n",
              "| branch | kind | C_Y | U (m/s) |", "|---|---|---|---|"]
-    names = {0: "symmetric", 1: "side +1", 2: "side -1"}
     for r in sp.itertuples():
-        lines.append(f"| {names.get(int(r.branch), r.branch)} | {r.kind} | {r.cauchy:.6g} | {r.U:.2f} |")
+        lines.append(f"| {B90_NAMES[int(r.branch)].removeprefix('psi0 = 90, ')} | {r.kind} | {r.cauchy:.6g} | {r.U:.2f} |")
     lost = []
     for psi in PSI_ALL[:-1]:
         g = df[df.psi0 == psi]

@@ -28,7 +28,7 @@ from .errors import InputError, SolveError, StabilityWarning
 from .follow import Follower
 from .limits import MAX_POINTS
 from .scene import Dynamics, Scene, Specimen
-from .stability import stability_at
+from .stability import check_dynamics, stability_at
 
 __all__ = ["solve", "sweep", "continue_in", "ramp", "METHODS", "RAMP_FROM", "RAMP_FACTOR"]
 
@@ -66,15 +66,6 @@ def _check_side(side) -> int:
         raise InputError(f"`side` must be +1 or -1 (the branch taken past a pitchfork), got {side!r}.",
                          argument="side")
     return int(side)
-
-
-def _check_dyn(dynamics, specimen=None) -> Dynamics:
-    if dynamics is None:
-        return specimen.dynamics() if specimen is not None else Dynamics()
-    if not isinstance(dynamics, Dynamics):
-        raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
-                         argument="dynamics")
-    return dynamics
 
 
 def _with_stability(eq: Equilibrium, dynamics: Dynamics, context: str = "") -> Equilibrium:
@@ -185,7 +176,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         raise InputError(f"`guess` must be an Equilibrium, got {type(guess).__name__}.",
                          argument="guess")
     side = _check_side(side)
-    dyn = _check_dyn(dynamics)
+    dyn = check_dynamics(dynamics)
     if follow not in ("stable", "connected"):
         raise InputError(f"`follow` must be 'stable' or 'connected', got {follow!r}.", argument="follow")
     branch, context = {}, ""
@@ -338,7 +329,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
 
     tol = check_tol(tol)
     side = _check_side(side)
-    dyn = _check_dyn(dynamics, spec)
+    dyn = check_dynamics(dynamics, spec)
     if out is not None and not isinstance(out, (str, os.PathLike)):
         raise InputError(f"`out` must be a file path (str or os.PathLike), got {type(out).__name__}.",
                          argument="out")

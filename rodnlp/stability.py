@@ -55,7 +55,7 @@ from .errors import InputError, SolveError, Stage
 from .newton import condensed_newton
 from .scene import Dynamics, Scene, Specimen
 
-__all__ = ["Dynamics", "Modes", "Stability", "modes", "stability", "stability_at", "mass_action",
+__all__ = ["Dynamics", "Modes", "Stability", "check_dynamics", "modes", "stability", "stability_at", "mass_action",
            "lowest_mode", "MODE_KINDS", "GROWTH_TOL"]
 
 MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
@@ -276,7 +276,9 @@ class Modes:
 # ---------------------------------------------------------------------------
 # The eigenvalue solve
 # ---------------------------------------------------------------------------
-def _check_dynamics(dynamics, specimen) -> Dynamics:
+def check_dynamics(dynamics, specimen=None) -> Dynamics:
+    """The dynamics to use: ``dynamics`` if it is a Dynamics, the specimen's own if None and a
+    specimen is given, else the default (undamped, no rotary inertia); InputError otherwise."""
     if dynamics is None:
         return specimen.dynamics() if specimen is not None else Dynamics()
     if not isinstance(dynamics, Dynamics):
@@ -408,7 +410,7 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
-    dyn = _check_dynamics(dynamics, specimen)
+    dyn = check_dynamics(dynamics, specimen)
     table, sig, st, x, tr = _modes(eq.transcription, eq.scene, np.asarray(eq.w), dyn, int(n),
                                    specimen.time_unit if specimen is not None else None)
     return Modes(eq, dyn, table, sig, st, x, tr)
