@@ -64,8 +64,8 @@ def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = Non
                    branch_id: int = 0) -> Branch:
     """The branch with columns ``stable``, ``n_unstable``, ``growth`` (an eigenvalue solve of the
     linearised dynamics at every row) and, among its special points, the changes of stability
-    no branch point explains (flutter), located by Brent's method on the margin of the least
-    stable mode, always bracketed."""
+    no branch point explains (flutter), located by a bracketed secant /
+    extrapolation search on the margin of the least stable mode (numerics.bracket_change)."""
     values = branch.table[branch.param].to_numpy()
     sts, found = stability_along(branch.transcription, scene, branch.param, values, branch.states,
                                  dynamics=dynamics, known=branch.special)

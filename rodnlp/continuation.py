@@ -144,6 +144,8 @@ class PathPoint:
     sign: float | None
     iterations: int = 0
     step: float = math.nan
+    exact: bool = True
+    """Whether ``sign`` was factorised at w itself (False: at an earlier Newton iterate)."""
 
 
 class Path:
@@ -234,6 +236,16 @@ class Path:
         s = None if stats is None else stats.get("det_sign")
         return s if s is not None else det_sign(self.tr, w, param_vector(self.scene_at(x)))
 
+    def make_exact(self, pt: PathPoint) -> bool:
+        """Refactorise at pt if its sign came from an earlier Newton iterate (the chord
+        steps of :class:`rodnlp.newton.CondensedNewton` reuse the predictor's factors);
+        True if the sign changed."""
+        if pt.exact or pt.sign is None:
+            return False
+        s = det_sign(self.tr, pt.w, param_vector(self.scene_at(pt.x)))
+        changed, pt.sign, pt.exact = s != pt.sign, s, True
+        return changed
+
     # -- checks ----------------------------------------------------------------
     @staticmethod
     def close(w: np.ndarray, w0: np.ndarray, w_prev: np.ndarray, iterations: int) -> bool:
@@ -255,6 +267,19 @@ class Path:
         """
         a = self.last
         if not self.track_sign or a.sign is None or new.sign is None or new.sign == a.sign:
+            return None
+        # A change seen on signs from earlier iterates is confirmed at the points
+        # themselves.  If the last point's own sign differs from the one it was given,
+        # the change lies between it and the point before (located there, once).
+        if self.make_exact(a) and len(self.hist) >= 2 and self.hist[-2].sign is not None:
+            self.make_exact(self.hist[-2])
+            if self.hist[-2].sign != a.sign:
+                try:
+                    self.special.append(locate_branch_point(self, self.hist[-2], a))
+                except SolveError:
+                    pass
+        self.make_exact(new)
+        if new.sign == a.sign:
             return None
         if abs(new.x - a.x) > BP_STEP * max(1.0, abs(a.x)):
             return False
@@ -410,7 +435,8 @@ class Natural:
             if not path.close(w, w0, prev.w, stats["iterations"]):
                 path.rejected += 1
                 continue
-            pt = PathPoint(x, w, path.sign_at(w, x, stats), stats["iterations"], x - prev.x)
+            pt = PathPoint(x, w, path.sign_at(w, x, stats), stats["iterations"], x - prev.x,
+                           exact=stats.get("det_sign") is None)
             if path.crossing(pt) is False:
                 path.rejected += 1
                 continue

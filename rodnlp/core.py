@@ -122,13 +122,14 @@ class _Attempt:
     status: SolverStatus
     residual: float
     det_sign: float | None
+    factorisations: int | None = None
 
 
 def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Attempt:
-    sign = None
+    sign = nfac = None
     if method == "newton":
         r = condensed_newton(tr)(w0, p)
-        w, it, status, sign = r.w, r.iterations, r.status, r.det_sign
+        w, it, status, sign, nfac = r.w, r.iterations, r.status, r.det_sign, r.factorisations
     elif method == "rootfinder":
         rf = rootfinder(tr)
         w = rf(w0, p).full().ravel()
@@ -140,10 +141,15 @@ def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Atte
         w = sol["x"].full().ravel()
         st = solver.stats()
         it, status = int(st.get("iter_count", -1)), SolverStatus.parse(st.get("return_status"))
-    res = tr.residual(w, p) if np.all(np.isfinite(w)) else math.inf
+    if method == "newton" and np.all(np.isfinite(w)):
+        # Newton's last residual is max |G(w)| of the returned w from the same G (through
+        # the fast buffers): the same figure as tr.residual, without a second evaluation
+        res = r.residual / (1.0 + float(np.max(np.abs(w))))
+    else:
+        res = tr.residual(w, p) if np.all(np.isfinite(w)) else math.inf
     # Accept on the verified residual, not on the solver's own flag: Newton may stop at
     # max_iter with a solution that is exact to rounding when the states are large.
-    return _Attempt(w if res <= RESIDUAL_TOL else None, method, it, status, res, sign)
+    return _Attempt(w if res <= RESIDUAL_TOL else None, method, it, status, res, sign, nfac)
 
 
 def primary(tr: Transcription) -> str:
@@ -185,7 +191,9 @@ def solve_from(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> 
     """Solve G(w, p(scene)) = 0 from w0 and verify; return (w, stats) or raise SolveError.
 
     ``stats``: method, iterations, status, residual, orthonormality, cpu_s, det_sign (from
-    the last Newton factorisation; None for the other solvers).
+    the last Newton factorisation, made at the final iterate or an earlier one; None for the
+    other solvers) and factorisations (Newton's Jacobian factorisations; None for the other
+    solvers).
     """
     p = param_vector(scene)
     if method == "newton" or (method == "auto" and tr.variant.spatial):
@@ -209,7 +217,8 @@ def solve_from(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> 
             stage=Stage.VERIFICATION, scene=scene, details={"orthonormality": ortho, "w": a.w})
     stats = {"method": a.method, "iterations": sum(t.iterations for t in tries),
              "status": a.status, "residual": a.residual, "orthonormality": ortho,
-             "cpu_s": time.process_time() - t0, "det_sign": a.det_sign}
+             "cpu_s": time.process_time() - t0, "det_sign": a.det_sign,
+             "factorisations": a.factorisations}
     return a.w, stats
 
 

@@ -12,8 +12,8 @@ watches the stability of the linearised dynamics (:mod:`rodnlp.stability`):
 * every ``check_every`` points, after every branch point and whenever C_Y has moved by
   more than :data:`CHECK_SPAN` in ln C_Y since the last check, it solves the eigenvalue
   problem; where stability changed between two checks without a branch point (flutter:
-  a complex pair crossed the imaginary axis), the change is located by Brent's method on
-  the margin of the least stable mode, always keeping a bracket
+  a complex pair crossed the imaginary axis), the change is located by a secant / extrapolation
+  search on the margin of the least stable mode, always keeping a bracket
   (:func:`rodnlp.numerics.bracket_change`).
 
 It never leaves the branch it is on except by such a switch.  Where no stable branch

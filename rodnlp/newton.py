@@ -79,7 +79,11 @@ class NewtonResult:
     status: SolverStatus
     residual: float
     det_sign: float | None = None
-    """Sign of det J at the last factorised iterate (None if no step was taken)."""
+    """Sign of det J at the last factorised iterate (None if no step was taken): with chord
+    steps that iterate may be the starting guess, so a caller that needs the sign at w
+    itself confirms it (:meth:`rodnlp.continuation.Path.make_exact`)."""
+    factorisations: int = 0
+    """Jacobian factorisations made (the steps that reused one are chord steps)."""
 
 
 @dataclass(frozen=True)
@@ -203,6 +207,10 @@ class CondensedLU:
         return self.solve(rhs, _a_k=self._a0)
 
 
+THETA_MAX = 0.25
+"""Largest contraction of a chord step before the Jacobian is refactorised."""
+
+
 class CondensedNewton:
     """Newton solver and condensed linear algebra for one Transcription; built once."""
 
@@ -309,14 +317,15 @@ class CondensedNewton:
         # factors (for further right-hand sides) and the sign of each det J_Z,k
         sol = np.empty_like(stacked)
         stage_lu = []
-        flips = 0
+        diag = np.empty((N, d * n))
+        pivs = np.empty((N, d * n), dtype=np.int32)
         for k in range(N):
             lu_k, piv_k, sol[k], info = lapack.dgesv(JZ[k], stacked[k])
             if info != 0:
                 raise np.linalg.LinAlgError(f"singular stage block {k} (dgesv info {info})")
             stage_lu.append((lu_k, piv_k))
-            flips += int(np.count_nonzero(lu_k.diagonal() < 0)) + \
-                int(np.count_nonzero(piv_k != np.arange(d * n)))
+            diag[k], pivs[k] = lu_k.diagonal(), piv_k
+        flips = int(np.count_nonzero(diag < 0)) + int(np.count_nonzero(pivs != np.arange(d * n)))
         a0, A_k = (sol[:, :, :m], sol[:, :, m:]) if m else (None, sol)
         Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", self.Dz, A_k.reshape(N, d, n, n))
 
@@ -336,12 +345,11 @@ class CondensedNewton:
             blocks.append((outs[4].T, outs[5].ravel()))
         i = 0
         for jx, ja in blocks:
-            for q in range(jx.shape[0]):
-                for c in np.flatnonzero(jx[q]):
-                    put(i, off + c, jx[q, c])
-                if off:
-                    put(i, 0, ja[q])
-                i += 1
+            q, c = np.nonzero(jx)
+            ab[top + i + q - (off + c), off + c] = jx[q, c]
+            if off:
+                ab[top + i + np.arange(ja.size), 0] = ja
+            i += jx.shape[0]
         # continuity rows: dX_{k+1} - Phi_k dX_k = phi_k
         ab[top + self._phi_rows - self._phi_cols, self._phi_cols] = -Phi.ravel()
         ab[top + self._eye_rows - self._eye_cols, self._eye_cols] = 1.0
@@ -388,46 +396,86 @@ class CondensedNewton:
         return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1)).x[:, 0]
 
     def __call__(self, w0: np.ndarray, p: np.ndarray) -> NewtonResult:
+        """Newton's method with the Jacobian kept while it still contracts (chord steps).
+
+        A factorisation costs about 15 back-substitutions here (1.4 ms against 0.09 ms at
+        N = 24, d = 5), so after a fresh Newton step the same factors are reused: the
+        chord iteration contracts by theta = |dw_k| / |dw_{k-1}|, about |dw_0| times a
+        curvature constant from a good predictor.  The Jacobian is refactorised at the
+        current iterate when theta exceeds THETA_MAX or a chord step does not lower the
+        residual; fresh steps keep the backtracking line search.  A chord step is
+        accepted as the last one when the error left after it, theta / (1 - theta) |dw|,
+        is below 1e-15 of the solution's scale (a fresh one, as before, when |dw| <= 1e-8
+        of it: the error left is then of order |dw|^2).  The residual is verified by
+        the caller either way.
+        """
         w = np.array(w0, dtype=float)
         p = np.asarray(p, dtype=float)
         res = self._residual_norm(w, p)
         sign = None
+        fac, last = None, None          # factors kept for chord steps; |dw| of the last step
+        it = nfac = 0
 
-        def done(it: int, ok: bool, status: SolverStatus) -> NewtonResult:
-            return NewtonResult(w, it, ok, status, res, sign)
+        def done(ok: bool, status: SolverStatus) -> NewtonResult:
+            return NewtonResult(w, it, ok, status, res, sign, nfac)
 
-        for it in range(1, self.max_iter + 1):
+        while it < self.max_iter:
             if res <= self.abstol:
-                return done(it - 1, True, SolverStatus.SUCCESS)
+                return done(True, SolverStatus.SUCCESS)
             rhs = -self._g_last.reshape(-1, 1)
+            chord = fac is not None
             try:
-                fac = self.factorise(w, p, rhs)
-                dw = fac.first_solution(rhs)[:, 0]
+                if chord:
+                    dw = fac.solve(rhs)[:, 0]
+                else:
+                    fac = self.factorise(w, p, rhs)
+                    nfac += 1
+                    dw = fac.first_solution(rhs)[:, 0]
+                    sign = fac.det_sign
             except (np.linalg.LinAlgError, ValueError):
-                return done(it, False, SolverStatus.SINGULAR_JACOBIAN)
-            sign = fac.det_sign
+                it += 1
+                return done(False, SolverStatus.SINGULAR_JACOBIAN)
             if not np.all(np.isfinite(dw)):
-                return done(it, False, SolverStatus.SINGULAR_JACOBIAN)
-            t = 1.0
-            while True:
-                w_new = w + t * dw
-                res_new = self._residual_norm(w_new, p)
-                if res_new < (1.0 - 1e-4 * t) * res or t < 1e-3 or \
-                        np.max(np.abs(t * dw)) <= self.steptol * (1.0 + np.max(np.abs(w))):
-                    break
-                t *= 0.5
+                if chord:
+                    fac = None
+                    continue
+                it += 1
+                return done(False, SolverStatus.SINGULAR_JACOBIAN)
+            size = float(np.max(np.abs(dw)))
+            scale = 1.0 + np.max(np.abs(w))
+            if chord:
+                theta = size / last if last else np.inf
+                w_new = w + dw
+                res_new = self._residual_norm(w_new, p) if theta <= THETA_MAX else np.inf
+                if not res_new < res:
+                    fac = None              # refactorise here; the chord step is dropped
+                    continue
+                t = 1.0
+            else:
+                t = 1.0
+                while True:
+                    w_new = w + t * dw
+                    res_new = self._residual_norm(w_new, p)
+                    if res_new < (1.0 - 1e-4 * t) * res or t < 1e-3 or \
+                            t * size <= self.steptol * scale:
+                        break
+                    t *= 0.5
+            it += 1
             w, res_old, res = w_new, res, res_new
             scale = 1.0 + np.max(np.abs(w))
-            small = np.max(np.abs(t * dw))
+            small = t * size
             if small <= self.steptol * scale:
-                return done(it, True, SolverStatus.STEP_SMALL)
-            # A full step this small leaves an error of order |dw|^2 (quadratic
-            # convergence): accept it without one more Jacobian if the residual agrees.
-            if t == 1.0 and small <= 1e-8 * scale and res <= 1e-11 * scale:
-                return done(it, True, SolverStatus.CONVERGED)
+                return done(True, SolverStatus.STEP_SMALL)
+            left = theta / (1.0 - theta) * small if chord else small
+            bound = 1e-15 if chord else 1e-8
+            if t == 1.0 and left <= bound * scale and res <= 1e-11 * scale:
+                return done(True, SolverStatus.CONVERGED)
             if t < 1e-3 and res_new >= res_old:
-                return done(it, False, SolverStatus.LINE_SEARCH_FAILED)
-        return done(self.max_iter, False, SolverStatus.MAX_ITERATIONS)
+                return done(False, SolverStatus.LINE_SEARCH_FAILED)
+            last = small
+            if t < 1.0:
+                fac = None                  # a damped step: the next one fresh
+        return done(False, SolverStatus.MAX_ITERATIONS)
 
 
 @functools.lru_cache(maxsize=64)

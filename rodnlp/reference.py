@@ -23,6 +23,7 @@ the peer in the benchmarks; it needs scipy (a dependency of rodnlp).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -84,6 +85,49 @@ def _rhs(s, y, scene: Scene):
     return np.vstack([dn, dm, dq, d3, sin_t ** 3])
 
 
+@functools.lru_cache(maxsize=4)
+def _jacobian_function(spatial_dim: int = 14):
+    """CasADi Function (y, (C_Y, W, lam, eta)) -> d rhs / d y, the same equations as _rhs
+    written once more in CasADi's symbols: the exact Jacobian solve_bvp can be given."""
+    import casadi as ca
+    y = ca.SX.sym("y", spatial_dim)
+    c, wgt, lam, eta = (ca.SX.sym(k) for k in ("c", "w", "lam", "eta"))
+    n, m, q = y[0:3], y[3:6], y[6:10]
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    Rm = ca.vertcat(
+        ca.horzcat(1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)),
+        ca.horzcat(2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)),
+        ca.horzcat(2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)))
+    d3 = Rm[:, 2]
+    kap = ca.vertcat(ca.dot(m, Rm[:, 0]) * lam, ca.dot(m, Rm[:, 1]), ca.dot(m, Rm[:, 2]) * eta)
+    c31 = d3[0]
+    sin_t = ca.sqrt(ca.fmax(1.0 - c31 ** 2, 0.0))
+    f = c * sin_t * (ca.DM([1.0, 0.0, 0.0]) - c31 * d3) + ca.vertcat(0, 0, wgt)
+    k0 = ca.vertcat(0, kap)
+    dq = 0.5 * ca.vertcat(qw * k0[0] - qx * k0[1] - qy * k0[2] - qz * k0[3],
+                          qw * k0[1] + qx * k0[0] + qy * k0[3] - qz * k0[2],
+                          qw * k0[2] - qx * k0[3] + qy * k0[0] + qz * k0[1],
+                          qw * k0[3] + qx * k0[2] - qy * k0[1] + qz * k0[0])
+    rhs = ca.vertcat(-f, -ca.cross(d3, n), dq, d3, sin_t ** 3)
+    return ca.Function("bvp_jac", [y, ca.vertcat(c, wgt, lam, eta)], [ca.jacobian(rhs, y)])
+
+
+@functools.lru_cache(maxsize=256)
+def _mapped_jacobian(m: int):
+    from .newton import FastFunction             # numpy buffers: DM .full() cost more
+    return FastFunction(_jacobian_function().map(m))
+
+
+def _fun_jac(s, y, scene: Scene):
+    """Exact d rhs / d y at every node, shape (14, 14, m), as solve_bvp's fun_jac wants."""
+    m = y.shape[1]
+    par = np.array([scene.cauchy, scene.weight, scene.lam, scene.eta])
+    J = _mapped_jacobian(m)(y.T, np.broadcast_to(par, (m, 4)))[0]
+    # FastFunction gives the transpose of CasADi's [J_0 | J_1 | ...]: (14 m, 14), row k 14 + j
+    # holding column j of J_k
+    return J.reshape(m, 14, 14).transpose(2, 1, 0).copy()
+
+
 def _bc(ya, yb, p, scene: Scene):
     a = p[0] if p.size else 0.0
     q0 = _root_quaternion(a, math.radians(scene.psi0))
@@ -122,8 +166,11 @@ def _straight(scene: Scene, s: np.ndarray) -> np.ndarray:
 
 
 def solve_bvp_scene(scene: Scene, guess: BVPResult | None = None, *, tol: float = 1e-8,
-                    max_nodes: int = 100_000) -> BVPResult:
-    """Solve one scene with scipy's solve_bvp, from ``guess`` or the straight rod."""
+                    max_nodes: int = 100_000, exact_jacobian: bool = False) -> BVPResult:
+    """Solve one scene with scipy's solve_bvp, from ``guess`` or the straight rod.
+
+    ``exact_jacobian`` gives solve_bvp the exact vectorised d rhs / d y (CasADi's AD of the
+    same equations, :func:`_jacobian_function`) instead of its finite differences."""
     from scipy.integrate import solve_bvp
     spring = not scene.rigid_root
     if guess is None:
@@ -132,10 +179,15 @@ def solve_bvp_scene(scene: Scene, guess: BVPResult | None = None, *, tol: float 
     else:
         s, y0 = guess.sol.x, guess.sol.y
         p0 = np.array([guess.alpha_s]) if spring else None
+    jac = None
+    if exact_jacobian:
+        def jac(x, y, *p):
+            J = _fun_jac(x, y, scene)
+            return (J, np.zeros((14, 1, y.shape[1]))) if spring else J
     sol = solve_bvp(lambda x, y, *p: _rhs(x, y, scene),
                     (lambda ya, yb, p: _bc(ya, yb, p, scene)) if spring
                     else (lambda ya, yb: _bc(ya, yb, np.array([]), scene)),
-                    s, y0, p=p0, tol=tol, max_nodes=max_nodes)
+                    s, y0, p=p0, tol=tol, max_nodes=max_nodes, fun_jac=jac)
     if sol.status != 0:
         raise SolveError(f"solve_bvp failed at C_Y = {scene.cauchy:g}: {sol.message}",
                          stage=Stage.REFERENCE, scene=scene)
@@ -148,11 +200,13 @@ def solve_bvp_scene(scene: Scene, guess: BVPResult | None = None, *, tol: float 
                      nodes=int(sol.x.size), sol=sol)
 
 
-def sweep_bvp(scene: Scene, cauchy, *, tol: float = 1e-8) -> list[BVPResult]:
+def sweep_bvp(scene: Scene, cauchy, *, tol: float = 1e-8,
+              exact_jacobian: bool = False) -> list[BVPResult]:
     """Natural continuation in C_Y with solve_bvp, each point warm-started from the last."""
     out: list[BVPResult] = []
     prev = None
     for c in cauchy:
-        prev = solve_bvp_scene(scene.replace(cauchy=float(c)), prev, tol=tol)
+        prev = solve_bvp_scene(scene.replace(cauchy=float(c)), prev, tol=tol,
+                               exact_jacobian=exact_jacobian)
         out.append(prev)
     return out

@@ -1,5 +1,8 @@
 """Benchmark: the R3 psi0 = 45 sweep (80 log-spaced points, C_Y 0.1-1000), rodnlp against
-scipy's solve_bvp (tol 1e-8, each point warm-started from the previous solution), in one run.
+scipy's solve_bvp (tol 1e-8, each point warm-started from the previous solution; with its
+finite-difference Jacobian and with the exact one), in one run.  The default sweep includes
+what it does by default: the d + 1 error estimate and the stability checks (with the
+location of the flutter point it crosses at C_Y = 245.6).
 
 Reports CPU seconds per point (median over repeats; solver build time apart) and the max
 relative error of R and the tip coordinates against a refined reference (rodnlp with degree
@@ -66,12 +69,14 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
         rows.append(dict(solver=name, cpu_ms_per_point=1e3 * t / points,
                          max_rel_error=max_rel_err(df, ref), nodes_or_unknowns=int(df["intervals"].max())))
         print(f"{name:55s} {1e3 * t / points:8.2f} ms/pt  err {rows[-1]['max_rel_error']:.1e}", flush=True)
-    t, res = cpu(lambda: sweep_bvp(sc, cs, tol=1e-8), repeats)
-    rows.append(dict(solver="scipy solve_bvp tol 1e-8", cpu_ms_per_point=1e3 * t / points,
-                     max_rel_error=max_rel_err(res, ref), nodes_or_unknowns=max(r.nodes for r in res)))
-    print(f"{rows[-1]['solver']:55s} {1e3 * t / points:8.2f} ms/pt  err {rows[-1]['max_rel_error']:.1e}")
+    for name, exact in (("scipy solve_bvp tol 1e-8, finite-difference Jacobian", False),
+                        ("scipy solve_bvp tol 1e-8, exact Jacobian", True)):
+        t, res = cpu(lambda: sweep_bvp(sc, cs, tol=1e-8, exact_jacobian=exact), repeats)
+        rows.append(dict(solver=name, cpu_ms_per_point=1e3 * t / points,
+                         max_rel_error=max_rel_err(res, ref), nodes_or_unknowns=max(r.nodes for r in res)))
+        print(f"{name:55s} {1e3 * t / points:8.2f} ms/pt  err {rows[-1]['max_rel_error']:.1e}")
     table = pd.DataFrame(rows)
-    bvp_t = table["cpu_ms_per_point"].iloc[-1]
+    bvp_t = table["cpu_ms_per_point"].iloc[-1]        # the peer: solve_bvp with exact Jacobian
     table["speedup_vs_solve_bvp"] = bvp_t / table["cpu_ms_per_point"]
     os.makedirs(outdir, exist_ok=True)
     table.to_csv(os.path.join(outdir, "bench_forward.csv"), index=False)
@@ -89,7 +94,7 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
           f"build of the default solvers {build:.2f} s CPU (once per session)")
     print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10 on C_Y 0.1-10: {ref_err}")
     print()
-    print("| solver | CPU ms / point | max rel. error (R, tips) | speed-up vs solve_bvp |")
+    print("| solver | CPU ms / point | max rel. error (R, tips) | speed-up vs solve_bvp (exact Jacobian) |")
     print("|---|---|---|---|")
     for r in table.itertuples():
         print(f"| {r.solver} | {r.cpu_ms_per_point:.1f} | {r.max_rel_error:.1e} | {r.speedup_vs_solve_bvp:.1f}x |")

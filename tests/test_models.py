@@ -85,6 +85,26 @@ def test_condensed_newton_step_equals_full_newton_step():
         assert np.abs(cond - full).max() < 1e-10 * np.abs(full).max()
 
 
+def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
+    """From a guess 1e-3 off, Newton with chord steps (the factors of the first Jacobian
+    reused while they contract) lands on the same discrete solution as plain Newton steps
+    (each refactorised) to rounding, with one factorisation; from a poor guess (1e-1 off)
+    it refactorises and still gets there."""
+    from rodnlp.collocation import param_vector
+    from rodnlp.newton import condensed_newton
+    sc = rodnlp.Scene(cauchy=60.0, psi0=40.0, **R3)
+    eq = rodnlp.solve(sc, error_estimate=False)
+    tr, p = eq.transcription, param_vector(sc)
+    cn = condensed_newton(tr)
+    w = eq.w.copy()
+    for _ in range(4):                                  # plain Newton to rounding
+        w = w + cn.step(w, p)
+    for off, most in ((1e-3, 1), (1e-1, 4)):
+        r = cn(eq.w * (1 + off * np.sin(np.arange(eq.w.size))), p)
+        assert r.success and r.factorisations <= most and r.iterations > r.factorisations
+        assert np.abs(r.w - w).max() < 1e-12 * (1 + np.abs(w).max())
+
+
 @pytest.mark.parametrize("scene", [
     rodnlp.Scene(psi0=45.0, **R3),
     rodnlp.Scene(lam=0.5, eta=3.0, psi0=30.0, root_stiffness=2.0),
@@ -133,3 +153,23 @@ def test_profile_is_consistent_with_outputs():
     h = s[1] - s[0]
     simpson = h / 3 * (st[0] ** 3 + st[-1] ** 3 + 4 * np.sum(st[1:-1:2] ** 3) + 2 * np.sum(st[2:-1:2] ** 3))
     assert simpson == pytest.approx(eq.R, abs=1e-7)
+
+
+def test_reference_exact_jacobian():
+    """The benchmark peer's exact Jacobian (CasADi AD of the reference equations) matches
+    central differences of the reference right-hand side (step 1e-6: error ~1e-10 of its
+    size), and solve_bvp with it finds the same solution as with its own differences."""
+    from rodnlp import reference as ref
+    sc = rodnlp.Scene(cauchy=10.0, psi0=45.0, root_stiffness=2.0, **R3)
+    a = ref.solve_bvp_scene(sc, tol=1e-8)
+    b = ref.solve_bvp_scene(sc, tol=1e-8, exact_jacobian=True)
+    s, y = a.sol.x[:9], a.sol.y[:, :9]
+    J = ref._fun_jac(s, y, sc)
+    fd = np.zeros_like(J)
+    for i in range(14):
+        e = np.zeros((14, 1))
+        e[i] = 1e-6
+        fd[:, i, :] = (ref._rhs(s, y + e, sc) - ref._rhs(s, y - e, sc)) / 2e-6
+    assert np.abs(J - fd).max() < 1e-8 * np.abs(J).max()
+    for k, v in a.values.items():
+        assert b.values[k] == pytest.approx(v, rel=1e-7, abs=1e-9), k

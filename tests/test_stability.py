@@ -188,16 +188,20 @@ def test_unstable_answers_warn():
 
 
 @pytest.mark.parametrize("h, most", [
-    (lambda x: (x - 0.3137) * (1 + 0.2 * (x - 0.3137)), 10),      # smooth margin: Brent, few probes
+    (lambda x: (x - 0.3137) * (1 + 0.2 * (x - 0.3137)), 10),      # smooth margin: secant, few probes
     (lambda x: 1.0, 40),                                            # no information: bisection
     (lambda x: math.inf if x > 0.3137 else -0.05, 31),             # quasi-static torsion on one side
-    (lambda x: max(x - 0.3137, -0.05), 20),                         # flat where another mode leads
+    (lambda x: max(x - 0.3137, -0.05), 10),                         # flat where another mode leads
+    (lambda x: math.sqrt(x - 0.3137) if x > 0.3137 else -1.2e-6, 8),   # Krein collision (undamped)
+    (lambda x: math.sqrt(0.3137 - x) * (1 + 2 * (0.3137 - x)) if x < 0.3137 else 1.2e-6, 20),
 ])
 def test_bracket_change_keeps_the_change_inside(h, most):
     """Changes of stability are located by rodnlp.numerics.bracket_change: whatever the margin
     looks like, the final bracket holds the change and is at most tol wide; with a smooth
-    margin it takes far fewer probes than bisection's 30 (measured 6 and 7 here; 32 with a
-    margin of no use, 30 with an infinite one)."""
+    margin it takes far fewer probes than bisection's 30 (measured 9, 9, 5 and 16 here; 30
+    with a margin of no use or an infinite one).  The sqrt cases are flutter of an undamped
+    rod: growth rises like sqrt(C - C*) past the collision and the stable side is flat
+    (brentq took 35 probes on the R3 psi0 = 45 sweep's flutter point; this takes 10)."""
     from rodnlp.numerics import bracket_change
     calls = []
 

@@ -19,7 +19,9 @@ def test_sweep_columns_and_continuity(r3_sweep):
     assert len(df) == 30 and df.attrs["halvings"] == 0
     assert np.all(np.diff(df["R"]) < 0)          # drag reduction grows with the load
     assert np.all(np.diff(df["x_tip"]) > 0)
-    assert df["iterations"][1:].max() <= 6       # warm starts with a predictor: few iterations
+    # warm starts with a predictor: one factorisation and a few chord steps (each cutting the
+    # correction by 100x or more) per point
+    assert df["iterations"][1:].max() <= 8
     assert df.filter(like="err_").to_numpy().max() < 1e-8
 
 # unstable (flutter) at these loads; the test is about continuation
