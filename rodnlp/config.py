@@ -20,6 +20,7 @@ Example::
     objective = "mean R"
     constraints = ["z_tip >= 0.5", "abs(root_twist) <= 2"]
     starts = 3
+    method = "auto"         # or "reduced", "simultaneous"
 
     [discretisation]        # optional
     degree = 5
@@ -34,8 +35,8 @@ import re
 import sys
 
 from .collocation import Discretisation
-from .design import (check_design_tol, check_starts, check_vary, check_weights, operating_scenes,
-                     parse_objective)
+from .design import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
+                     operating_scenes, parse_objective)
 from .errors import InputError
 from .expressions import parse_constraint
 from .scene import Scene, specimen
@@ -48,7 +49,7 @@ else:  # pragma: no cover
 __all__ = ["load_design_config", "read_toml", "toml_error"]
 
 _TABLES = {"scene", "specimen", "vary", "operating_points", "design", "discretisation"}
-_DESIGN_KEYS = {"objective", "constraints", "starts", "weights", "tol"}
+_DESIGN_KEYS = {"objective", "constraints", "starts", "weights", "tol", "method"}
 
 
 def _line_of(text: str, table: str | None, key: str) -> int | None:
@@ -198,6 +199,10 @@ def load_design_config(path: str) -> dict:
         _at(path, text, "design", "starts", lambda: check_starts(d["starts"]))
     if "tol" in d:
         _at(path, text, "design", "tol", lambda: check_design_tol(d["tol"]))
+    if "method" in d:
+        stab = any(isinstance(c, str) and ("omega_1" in c or c.strip() == "stable")
+                   for c in d.get("constraints", []))
+        _at(path, text, "design", "method", lambda: check_design_method(d["method"], stab))
     if "objective" in d:
         _at(path, text, "design", "objective", lambda: parse_objective(d["objective"], spec))
     for c in d.get("constraints", []):

@@ -26,17 +26,18 @@ import pandas as pd
 
 from . import model as M
 from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
-from .core import check_disc, finish, solve_from, solve_verified, to_variant
+from .core import check_disc, corrector_method, finish, solve_from, solve_verified, to_variant
 from .errors import InputError, SolveError, SolverStatus, StabilityWarning, Stage
 from .expressions import Constraint, compile_expression, names_used, parse_constraint
 from .limits import MAX_STARTS
+from .newton import FastFunction, condensed_newton
 from .scene import Dynamics, Scene, Specimen
 from .scene import specimen as get_specimen
 from .solvers import solve
 from .stability import lowest_mode, mass_action, stability_at
 
-__all__ = ["design", "DesignResult", "DESIGN_VARIABLES", "check_vary", "check_weights", "check_starts",
-           "check_design_tol", "operating_scenes", "parse_objective", "STABLE_OMEGA"]
+__all__ = ["design", "DesignResult", "DESIGN_VARIABLES", "DESIGN_METHODS", "check_vary", "check_weights", "check_starts",
+           "check_design_tol", "check_design_method", "operating_scenes", "parse_objective", "STABLE_OMEGA"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
 MAX_RETRACKS = 5
@@ -144,7 +145,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
            objective: str = "R", constraints: list[str] | tuple = (),
            specimen: Specimen | None = None, disc: Discretisation | None = None,
            starts: int = 3, weights: list[float] | None = None, tol: float = 1e-10,
-           seed: int = 0, dynamics: Dynamics | None = None) -> DesignResult:
+           seed: int = 0, dynamics: Dynamics | None = None, method: str = "auto") -> DesignResult:
     """Minimise drag over the design variables, the equilibria being equality constraints.
 
     Parameters
@@ -185,6 +186,13 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     dynamics : Dynamics, optional
         Inertia and damping of the stability constraint and check (default: the specimen's,
         or ``Dynamics()``).
+    method : {"auto", "reduced", "simultaneous"}
+        ``"simultaneous"``: one IPOPT NLP over the design and every point's collocation
+        unknowns.  ``"reduced"``: SLSQP over the design variables alone, each point's
+        equilibrium solved by warm condensed Newton at every design and differentiated
+        exactly (implicit function theorem); no stability constraints.  ``"auto"`` (default):
+        reduced without a stability constraint, simultaneous with one (the README's
+        "Design: which method" table has the measurements behind the choice).
 
     Returns
     -------
@@ -221,11 +229,16 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"
             else parse_constraint(c) for c in _constraint_list(constraints)]
     stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
+    method = check_design_method(method, stab)
     dyn = (dynamics or (specimen.dynamics() if specimen is not None else Dynamics())) if stab else None
     names = tuple(vary)
     tr = transcription(_design_variant(ops, vary, positions=stab), disc)
-    nlp = _design_nlp(tr, len(ops), names, tuple((c.lhs, c.sense) for c in cons), kind, out_name,
-                      specimen is not None, tol, dyn)
+    shapes = tuple((c.lhs, c.sense) for c in cons)
+    if method == "reduced":
+        red = _reduced_problem(tr, len(ops), names, shapes, kind, out_name, specimen is not None)
+        nlp = red.layout
+    else:
+        nlp = _design_nlp(tr, len(ops), names, shapes, kind, out_name, specimen is not None, tol, dyn)
     lbg, ubg = nlp.bounds(cons)
     lbx, ubx = np.full(nlp.n_x, -np.inf), np.full(nlp.n_x, np.inf)
     for i, k in enumerate(names):
@@ -241,8 +254,16 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         for _ in range(MAX_RETRACKS if stab else 1):
             if kind == "max":
                 x0 = np.concatenate([x0, [0.0]])
-            sol = nlp.solver(x0=x0, p=_parameters(ops, specimen, wts, xref), lbx=lbx, ubx=ubx,
-                             lbg=lbg, ubg=ubg)
+            P = _parameters(ops, specimen, wts, xref)
+            if method == "reduced":
+                try:
+                    status, iters, sol = _solve_reduced(red, tr, ops, names, vary, kind, x0, P,
+                                                        lbx, ubx, lbg, ubg, tol)
+                except SolveError:
+                    break
+                results.append((status, iters, sol, xref, None))
+                break
+            sol = nlp.solver(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             status = SolverStatus.parse(nlp.solver.stats()["return_status"])
             verified = None
             if stab and status.ok:
@@ -275,6 +296,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     cdf = _constraint_table(sol, tags, cons, nlp)
     bdf = _bound_table(sol, x, names, vary, dsol)
     stats = {"status": status, "iterations": iters, "cpu_s": cpu, "starts": len(results),
+             "method": method,
              "start_objectives": [float(r[2]["f"]) if r[0].ok else math.nan for r in results],
              "verified_stable": [r[4] for r in results] if stab else None,
              "variant": tr.variant.name}
@@ -297,6 +319,24 @@ def _constraint_list(constraints) -> list:
     except TypeError:
         raise InputError(f"`constraints` must be a list of strings, got {constraints!r}.",
                          argument="constraints") from None
+
+
+DESIGN_METHODS = ("auto", "reduced", "simultaneous")
+
+
+def check_design_method(method, stab: bool) -> str:
+    """The method a design runs with (``auto`` resolved; ``stab``: the problem has a
+    stability constraint), else an InputError."""
+    if method not in DESIGN_METHODS:
+        raise InputError(f"`method` must be one of {', '.join(map(repr, DESIGN_METHODS))}, got "
+                         f"{method!r}.", argument="method")
+    if method == "reduced" and stab:
+        raise InputError("`method` 'reduced' cannot take a stability constraint ('stable' or "
+                         "omega_1): the tracked eigenpair needs the simultaneous NLP; use "
+                         "method='simultaneous' or 'auto'.", argument="method")
+    if method == "auto":
+        return "simultaneous" if stab else "reduced"
+    return method
 
 
 def check_starts(starts) -> int:
@@ -506,10 +546,25 @@ class DesignNLP:
         return [(cons[r].text, i) if r is not None else None for r, i in zip(self.rows, self.points)]
 
 
-@functools.lru_cache(maxsize=16)
-def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=None) -> DesignNLP:
-    """Build the simultaneous NLP (cached: see :class:`DesignNLP`).  With ``dyn`` (a stability
-    constraint) each point also carries the eigenpair (x_i, omega_i^2) of its tracked mode:
+@dataclass(frozen=True)
+class _Problem:
+    """The symbols of one design problem, shared by the simultaneous NLP and the reduced one."""
+
+    x: ca.SX            # [design, w_0..w_{K-1}(, eigenpairs)(, t)]
+    p: ca.SX            # [p_0..p_{K-1}, drag factors, weights(, references)]
+    f: ca.SX
+    g: ca.SX
+    design: ca.SX
+    equilibria: list    # G_i(w_i, p_i(design)) per point
+    rows: tuple
+    points: tuple
+    equality: tuple
+    squared: tuple
+
+
+def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None) -> _Problem:
+    """Objective and constraints of a design.  With ``dyn`` (a stability constraint) each point
+    also carries the eigenpair (x_i, omega_i^2) of its tracked mode:
     J(w_i) x_i + omega_i^2 M(w_i) x_i = 0, normalised at the tip node: x_ref,i . x_i,tip = 1."""
     npar = len(M.PARAMS)
     stab = dyn is not None
@@ -530,7 +585,7 @@ def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=Non
         equality.extend([eq] * count)
         squared.extend([sq] * count)
 
-    outs = []
+    outs, eqs = [], []
     if stab:
         Mx = mass_action(tr, dyn)
         xs = ca.SX.sym("xs", tr.n_w)
@@ -538,7 +593,9 @@ def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=Non
     for i in range(K):
         pi = Pp[i * npar:(i + 1) * npar]
         p = ca.vertcat(*[_param_entry(j, pi, dvals) for j in range(npar)])
-        add(tr.G(W[i], p), None, None, True, count=tr.n_w)
+        Gi = tr.G(W[i], p)
+        eqs.append(Gi)
+        add(Gi, None, None, True, count=tr.n_w)
         if stab:
             # normalised on the tip node only: a dense normalising row would couple every
             # unknown of the eigenvector in the KKT matrix (30x slower factorisations)
@@ -585,6 +642,15 @@ def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=Non
     else:
         obj = sum(wts[i] * fi[i] for i in range(K))
         xs_all = ca.vertcat(xd, *W, *extra)
+    return _Problem(xs_all, Pp, obj, ca.vertcat(*g), xd, eqs, tuple(rows), tuple(points),
+                    tuple(equality), tuple(squared))
+
+
+@functools.lru_cache(maxsize=16)
+def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=None) -> DesignNLP:
+    """Build the simultaneous NLP (cached: see :class:`DesignNLP`)."""
+    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn)
+    stab = dyn is not None
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
             "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
             "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
@@ -592,9 +658,135 @@ def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=Non
             # whose design columns couple every collocation block (studies/bench_design.py);
             # with the tracked eigenpairs METIS is 4x faster than AMF (25 s -> 6 s a design)
             "ipopt.mumps_pivot_order": 5 if stab else 2, "error_on_fail": False}
-    solver = ca.nlpsol("design", "ipopt", {"x": xs_all, "p": Pp, "f": obj, "g": ca.vertcat(*g)}, opts)
-    return DesignNLP(solver, tuple(rows), tuple(points), tuple(equality), tuple(squared),
-                     int(xs_all.numel()))
+    solver = ca.nlpsol("design", "ipopt", {"x": pr.x, "p": pr.p, "f": pr.f, "g": pr.g}, opts)
+    return DesignNLP(solver, pr.rows, pr.points, pr.equality, pr.squared, int(pr.x.numel()))
+
+
+@dataclass(frozen=True)
+class _Reduced:
+    """The reduced-space form of a design problem: the design variables (and the epigraph t)
+    are the only unknowns; the equilibria are solved at every design and differentiated."""
+
+    fun: FastFunction
+    """(x, p) -> f, the inequality rows of g, df/dx, dg/dx and dG_i/d design per point."""
+    ineq: np.ndarray
+    """Rows of the full g that are inequalities (the rest are the collocation equations)."""
+    layout: DesignNLP
+    """Row bookkeeping shared with the simultaneous NLP (its ``solver`` is None)."""
+
+
+@functools.lru_cache(maxsize=16)
+def _reduced_problem(tr, K, names, shapes, kind, out_name, has_specimen) -> _Reduced:
+    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen)
+    ineq = [j for j, e in enumerate(pr.equality) if not e]
+    gi = pr.g[ineq] if ineq else ca.SX(0, 1)
+    outs = [pr.f, gi, ca.jacobian(pr.f, pr.x), ca.jacobian(gi, pr.x)] + \
+        [ca.jacobian(G, pr.design) for G in pr.equilibria]
+    fun = FastFunction(ca.Function("reduced_design", [pr.x, pr.p], outs))
+    layout = DesignNLP(None, pr.rows, pr.points, pr.equality, pr.squared, int(pr.x.numel()))
+    return _Reduced(fun, np.array(ineq, int), layout)
+
+
+_SLSQP_STATUS = {0: SolverStatus.SUCCESS, 4: SolverStatus.INFEASIBLE,
+                 8: SolverStatus.LINE_SEARCH_FAILED, 9: SolverStatus.MAX_ITERATIONS}
+
+
+def _solve_reduced(red: _Reduced, tr: Transcription, ops, names, vary, kind, x0, P, lbx, ubx,
+                   lbg, ubg, tol):
+    """The reduced-space design from the full start x0: SLSQP over the design variables (and t
+    for a max objective); at each new design every operating point is solved by warm condensed
+    Newton from the last design's state (the step halved up to 4 times if a solve fails), and
+    the gradients are exact: d/d design = partial + dF/dw_i dw_i/d design, dw_i/d design =
+    -J_i^{-1} dG_i/d design from one condensed factorisation per point.  Returns (status,
+    iterations, sol) with sol in the simultaneous NLP's form (x, f, g, lam_g, lam_x; the
+    multipliers from the KKT conditions on the active set, least squares)."""
+    from scipy.optimize import minimize
+    nd, K, nw = len(names), len(ops), tr.n_w
+    cn = condensed_newton(tr)
+    method = corrector_method(tr, "auto")
+    ws = [np.array(x0[nd + i * nw: nd + (i + 1) * nw]) for i in range(K)]
+    last = [np.array(x0[:nd])]
+    cache: dict = {}
+    lo_g, hi_g = lbg[red.ineq], ubg[red.ineq]
+
+    def equilibria(xd):
+        base = last[0]
+        for n in (1, 2, 4, 8, 16):
+            cur = list(ws)
+            try:
+                for s in range(1, n + 1):
+                    dv = _design_values(base + (xd - base) * s / n, names, vary)
+                    cur = [solve_from(tr, sc.replace(**dv), w, method)[0] for sc, w in zip(ops, cur)]
+            except SolveError:
+                continue
+            ws[:], last[0] = cur, np.array(xd)
+            return
+        raise SolveError("the reduced-space design could not solve the equilibria at the design "
+                         f"{_design_values(xd, names, vary)} even in 16 steps from the last one; "
+                         "try method='simultaneous'.", stage=Stage.NEWTON)
+
+    def evaluate(z):
+        key = z.tobytes()
+        if key not in cache:
+            xd = z[:nd]
+            equilibria(xd)
+            xs = np.concatenate([xd, *ws, z[nd:]])
+            out = red.fun(xs, P)
+            f, g = float(out[0].ravel()[0]), out[1].ravel().copy()
+            df, dg = out[2].ravel().copy(), out[3].T.reshape(g.size, xs.size).copy()
+            jf, jg = np.zeros(z.size), np.zeros((g.size, z.size))
+            jf[:nd], jg[:, :nd] = df[:nd], dg[:, :nd]
+            if z.size > nd:                               # the epigraph variable t
+                jf[nd:], jg[:, nd:] = df[-1:], dg[:, -1:]
+            dv = _design_values(xd, names, vary)
+            for i, sc in enumerate(ops):
+                Gd = out[4 + i].T.reshape(nw, nd)
+                dW = cn.solve_linear(ws[i], param_vector(sc.replace(**dv)), -Gd).x
+                sl = slice(nd + i * nw, nd + (i + 1) * nw)
+                jf[:nd] += df[sl] @ dW
+                jg[:, :nd] += dg[:, sl] @ dW
+            cache.clear()
+            cache[key] = (f, g, jf, jg, xs)
+        return cache[key]
+
+    fin_lo, fin_hi = np.isfinite(lo_g), np.isfinite(hi_g)
+    cons = [{"type": "ineq",
+             "fun": lambda z: np.concatenate([evaluate(z)[1][fin_lo] - lo_g[fin_lo],
+                                              hi_g[fin_hi] - evaluate(z)[1][fin_hi]]),
+             "jac": lambda z: np.vstack([evaluate(z)[3][fin_lo], -evaluate(z)[3][fin_hi]])}]
+    z0 = np.array(x0[:nd], float)
+    bounds = list(zip(lbx[:nd], ubx[:nd]))
+    if kind == "max":                 # t starts at the worst point, feasible
+        z1 = np.concatenate([z0, [0.0]])
+        epi = [j for j, r in enumerate(red.ineq) if red.layout.rows[r] is None]
+        z0 = np.concatenate([z0, [max(-evaluate(z1)[1][epi])]])
+        bounds.append((None, None))
+    res = minimize(lambda z: evaluate(z)[0], z0, jac=lambda z: evaluate(z)[2], bounds=bounds,
+                   constraints=cons if (fin_lo.any() or fin_hi.any()) else (), method="SLSQP",
+                   options={"ftol": min(1e-12, tol * 1e-2), "maxiter": 300})
+    z = np.clip(res.x, [b[0] if b[0] is not None else -np.inf for b in bounds],
+                [b[1] if b[1] is not None else np.inf for b in bounds])
+    f, g, jf, jg, xs = evaluate(z)
+    status = _SLSQP_STATUS.get(int(res.status), SolverStatus.OTHER)
+    viol = max([0.0] + list(lo_g[fin_lo] - g[fin_lo]) + list(g[fin_hi] - hi_g[fin_hi]))
+    if viol > 1e-8:
+        status = SolverStatus.INFEASIBLE
+    # multipliers (IPOPT's convention: grad f + J^T lam_g + lam_x = 0) on the active set
+    act = (fin_lo & (g - lo_g < 1e-7)) | (fin_hi & (hi_g - g < 1e-7))
+    lbz, ubz = np.array([b[0] if b[0] is not None else -np.inf for b in bounds]), \
+        np.array([b[1] if b[1] is not None else np.inf for b in bounds])
+    bact = (z - lbz < 1e-7) | (ubz - z < 1e-7)
+    A = np.hstack([jg[act].T, np.eye(z.size)[:, bact]])
+    lam = np.linalg.lstsq(A, -jf, rcond=None)[0] if A.size else np.zeros(0)
+    g_full, lam_g = np.zeros(len(red.layout.rows)), np.zeros(len(red.layout.rows))
+    g_full[red.ineq] = g
+    lam_g[red.ineq[act]] = lam[: int(act.sum())]
+    lam_x = np.zeros(xs.size)
+    idx = np.flatnonzero(bact)
+    lam_x[np.where(idx < nd, idx, xs.size - 1)] = lam[int(act.sum()):]
+    sol = {"x": ca.DM(xs), "f": ca.DM(f), "g": ca.DM(g_full), "lam_g": ca.DM(lam_g),
+           "lam_x": ca.DM(lam_x)}
+    return status, int(res.nit), sol
 
 
 def _param_entry(j: int, p, dvals: dict):
@@ -699,5 +891,6 @@ def _infeasible_message(results, tags, lbg, ubg) -> str:
         where = (f"; most violated: {worst[0]!r}" + (f" at point {worst[1]}" if worst[1] is not None
                                                      else "") + f" (by {wv:.3g})") if worst else ""
         parts.append(f"{st}{where}")
-    return ("the design problem has no feasible solution or IPOPT failed at every start: "
+    return ("the design problem has no feasible solution or the optimiser (IPOPT, or SLSQP for "
+            "method='reduced') failed at every start: "
             + "; ".join(parts) + ". Loosen that constraint, widen the bounds of `vary`, or add starts.")

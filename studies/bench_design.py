@@ -1,5 +1,7 @@
-"""Benchmark: the simultaneous design NLP (rodnlp.design) against a nested approach on the
-same problem, in one run: CPU time and the optimum found.
+"""Benchmark: rodnlp.design's two methods (the simultaneous IPOPT NLP, and the reduced-space
+SLSQP that method='auto' picks without stability constraints) against a nested approach
+written outside the package on the same problem, in one run: CPU time and the optimum found.
+Built functions are cached and not timed (one untimed run of each method first).
 
 Problem: R3-like rod (W = 3.716, psi0 = 45), design (lam, eta) in [0.05, 1] x [0.2, 20],
 minimise the mean R over the operating points subject to z_tip >= 0.5 at each.
@@ -30,10 +32,10 @@ BOX = {"lam": (0.05, 1.0), "eta": (0.2, 20.0)}
 ZMIN = 0.5
 
 
-def simultaneous(points):
+def packaged(points, method):
     ops = [{"cauchy": c} for c in points]
     return rodnlp.design(BASE, BOX, operating_points=ops, objective="mean R",
-                         constraints=[f"z_tip >= {ZMIN}"], starts=1)
+                         constraints=[f"z_tip >= {ZMIN}"], starts=1, method=method)
 
 
 def nested(points):
@@ -74,16 +76,21 @@ def nested(points):
 
 
 def run(repeats: int) -> None:
-    print("| problem | simultaneous CPU s | nested CPU s | speed-up | optimum (simultaneous) | optimum (nested) |")
-    print("|---|---|---|---|---|---|")
+    print("| problem | simultaneous (IPOPT) CPU s | reduced (SLSQP, method='auto') CPU s | nested "
+          "(SLSQP over rodnlp.solve) CPU s | auto vs nested | auto vs simultaneous | optimum R: "
+          "simultaneous / reduced / nested | design (lam, eta): reduced |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, pts in (("1 point", [100.0]), ("5 points", [20.0, 40.0, 60.0, 80.0, 100.0])):
-        rodnlp.solve(BASE)  # build the forward solvers once for both
-        ts, rs = cpu(lambda: simultaneous(pts), repeats)
+        rodnlp.solve(BASE)  # build the forward solvers once for all
+        packaged(pts, "simultaneous")
+        packaged(pts, "reduced")            # build each method's functions once (cached)
+        ts, rs = cpu(lambda: packaged(pts, "simultaneous"), repeats)
+        tr, rr = cpu(lambda: packaged(pts, "auto"), repeats)
         tn, (rn, nev) = cpu(lambda: nested(pts), repeats)
-        ls, es = rs.design["lam"], rs.design["eta"]
-        ln, en = rn.x[0], math.exp(rn.x[1])
-        print(f"| {name} | {ts:.2f} | {tn:.2f} | {tn / ts:.1f}x | R = {rs.objective:.10f} (lam {ls:.5f}, "
-              f"eta {es:.4f}) | R = {rn.fun:.10f} (lam {ln:.5f}, eta {en:.4f}; {nev} designs solved) |")
+        assert rr.stats["method"] == "reduced"
+        print(f"| {name} | {ts:.2f} | {tr:.2f} | {tn:.2f} | {tn / tr:.1f}x | {ts / tr:.1f}x | "
+              f"{rs.objective:.10f} / {rr.objective:.10f} / {rn.fun:.10f} | "
+              f"({rr.design['lam']:.7f}, {rr.design['eta']:.5f}) |", flush=True)
 
 
 if __name__ == "__main__":

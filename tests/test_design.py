@@ -39,7 +39,7 @@ def test_optimum_beats_brute_force_grid(upright):
     assert best - upright.objective < 5e-3
     eq = upright.equilibria[0]
     assert eq.z_tip >= 0.7 - 1e-8 and abs(eq.R - upright.objective) < 1e-8
-    assert upright.stats["status"] == "Solve_Succeeded"
+    assert upright.stats["status"].ok
 
 
 def test_kkt_conditions_with_exact_gradients(upright):
@@ -98,6 +98,11 @@ def test_two_speeds_worst_case_for_a_specimen():
                  disc=SMALL, starts=2)
     drags = [r3.drag(e.R, r3.speed(e.scene.cauchy)) for e in res.equilibria]
     assert res.objective == pytest.approx(max(drags), rel=1e-8)
+    # the worst case through an epigraph variable, in both methods (auto = reduced here)
+    sim = design(sc, BOX, specimen=r3, operating_points=[{"U": 15.0}, {"U": 25.0}],
+                 objective="max drag", constraints=["z_tip[1] >= 0.6", "abs(root_twist) <= 3"],
+                 disc=SMALL, starts=2, method="simultaneous")
+    assert res.stats["method"] == "reduced" and sim.objective == pytest.approx(res.objective, rel=1e-9)
     assert res.equilibria[1].z_tip >= 0.6 - 1e-8
     assert all(abs(e.root_twist) <= 3 + 1e-8 for e in res.equilibria)
 
@@ -127,6 +132,8 @@ def test_infeasible_design_fails_clearly():
     (dict(vary=BOX, objective="least R"), "`objective` must be"),
     (dict(vary=BOX, operating_points=[{"speed": 3}]), "unknown field"),
     (dict(vary=BOX, starts=0), "`starts`"),
+    (dict(vary=BOX, method="fast"), "`method` must be one of"),
+    (dict(vary=BOX, method="reduced", constraints=["stable"]), "cannot take a stability"),
 ])
 def test_bad_design_input(kw, msg):
     with pytest.raises(rodnlp.InputError, match=msg):
@@ -158,3 +165,28 @@ def test_stability_constraint_on_the_psi0_free_design():
     with pytest.raises(rodnlp.SolveError, match="Infeasible"):
         design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "omega_1 >= 2"],
                disc=SMALL, starts=1)
+
+
+@pytest.mark.parametrize("case", [
+    dict(vary=BOX, constraints=["z_tip >= 0.7"]),
+    dict(vary={"eta": (0.2, 20.0), "root_stiffness": (0.5, 50.0)}, constraints=["z_tip >= 0.6"],
+         operating_points=[{"cauchy": 50.0}]),
+])
+def test_reduced_and_simultaneous_designs_agree(case):
+    """The two methods solve the same discrete problem: the same optimum (objective to 1e-9;
+    designs to 1e-6 relative, IPOPT's tol 1e-10 on the scaled axis leaves ~1e-7 at an
+    active bound), the same active set and multipliers (the reduced ones from the KKT
+    conditions on the active set; 1e-5 relative)."""
+    a = design(BASE, disc=SMALL, starts=1, method="simultaneous", **case)
+    b = design(BASE, disc=SMALL, starts=1, method="reduced", **case)
+    assert a.stats["method"] == "simultaneous" and b.stats["method"] == "reduced"
+    assert b.objective == pytest.approx(a.objective, rel=1e-9)
+    for k, v in a.design.items():
+        assert b.design[k] == pytest.approx(v, rel=1e-6), k
+    act_a, act_b = a.constraints[a.constraints.active], b.constraints[b.constraints.active]
+    assert list(act_a.constraint) == list(act_b.constraint) and len(act_a) >= 1
+    assert np.allclose(act_b.multiplier, act_a.multiplier, rtol=1e-5, atol=1e-9)
+    ba, bb = a.bounds.set_index(["variable", "side"]), b.bounds.set_index(["variable", "side"])
+    for key in ba.index[ba.active]:
+        assert bb.loc[key, "active"]
+        assert bb.loc[key, "multiplier"] == pytest.approx(ba.loc[key, "multiplier"], rel=1e-4, abs=1e-9)
