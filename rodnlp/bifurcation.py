@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from . import model as M
 from .collocation import Discretisation, param_vector, transcription

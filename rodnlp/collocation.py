@@ -137,35 +137,43 @@ class Transcription:
         self.n_w = (N * (d + 1) + 1) * n + (1 if variant.spring else 0)
         w = ca.SX.sym("w", self.n_w)
         p = ca.SX.sym("p", len(M.PARAMS))
+        # One interval written once and mapped over the mesh (CasADi evaluates the map on
+        # the symbols in C++): building costs about the same for any N, 10x less than
+        # writing every interval out in Python at N = 24.
         xs = ca.SX.sym("x", n)
         f = ca.Function("rhs", [xs, p], [M.rhs(variant, xs, p)], ["x", "p"], ["dxds"])
+        blk, nxt, hk = ca.SX.sym("blk", (d + 1) * n), ca.SX.sym("next", n), ca.SX.sym("h")
+        Xk = [blk[r * n:(r + 1) * n] for r in range(d + 1)]
+        res, Rk, posk = [], 0, [0, 0, 0]
+        for j in range(1, d + 1):
+            dx = sum(float(self.C[r, j - 1]) * Xk[r] for r in range(d + 1))
+            res.append(dx - hk * f(Xk[j], p))
+            q = M.physical(variant, Xk[j])
+            wq = hk * float(self.B[j - 1])
+            Rk += wq * M.sin_theta(q) ** 3
+            posk = [posk[i] + wq * q[c] for i, c in enumerate(("c31", "c32", "c33"))]
+        res.append(nxt - sum(float(self.D[r]) * Xk[r] for r in range(d + 1)))
+        interval = ca.Function("interval", [blk, nxt, hk, p],
+                               [ca.vertcat(*res), ca.vertcat(Rk, *posk)]).map(N, "serial")
 
         alpha = w[-1] if variant.spring else 0
-        X = self._blocks(w)
-        g = [M.root_bc(variant, X[0][0], alpha, p)]
-        R = 0
-        pos = [0, 0, 0]
-        for k in range(N):
-            hk = float(self.h[k])
-            for j in range(1, d + 1):
-                dx = sum(float(self.C[r, j - 1]) * X[k][r] for r in range(d + 1))
-                g.append(dx - hk * f(X[k][j], p))
-                q = M.physical(variant, X[k][j])
-                wq = hk * float(self.B[j - 1])
-                R += wq * M.sin_theta(q) ** 3
-                pos = [pos[i] + wq * q[c] for i, c in enumerate(("c31", "c32", "c33"))]
-            g.append(X[k + 1][0] - sum(float(self.D[r]) * X[k][r] for r in range(d + 1)))
-        g.append(M.tip_bc(variant, X[N][0]))
+        m = N * (d + 1) * n
+        blocks = ca.reshape(w[:m], (d + 1) * n, N)               # column k: X_k0 .. X_kd
+        tipx = w[m: m + n]
+        nexts = ca.horzcat(blocks[:n, 1:], tipx) if N > 1 else tipx
+        G_int, quad = interval(blocks, nexts, ca.DM(self.h).T, p)
+        x0 = blocks[:n, 0]
+        g = [M.root_bc(variant, x0, alpha, p), ca.vec(G_int), M.tip_bc(variant, tipx)]
         if variant.spring:
-            g.append(M.root_alpha_residual(variant, X[0][0], alpha, p))
+            g.append(M.root_alpha_residual(variant, x0, alpha, p))
         g = ca.vertcat(*g)
         assert g.numel() == self.n_w, (g.numel(), self.n_w)  # internal invariant, not user input
+        R = ca.sum2(quad[0, :])
+        pos = [ca.sum2(quad[1 + i, :]) for i in range(3)]
         if variant.positions:
             k0 = len(variant.core_states)
-            tip = X[N][0]
-            pos = [tip[k0], tip[k0 + 1], tip[k0 + 2]] if variant.spatial else \
-                [tip[k0], 0, tip[k0 + 1]]
-        x0 = X[0][0]
+            pos = [tipx[k0], tipx[k0 + 1], tipx[k0 + 2]] if variant.spatial else \
+                [tipx[k0], 0, tipx[k0 + 1]]
         outs = [R, pos[0], pos[1], pos[2],
                 M.moment_about(variant, x0, p, axis=2),
                 M.physical(variant, x0)["tau"], alpha]
@@ -177,16 +185,6 @@ class Transcription:
         derivatives built on this transcription."""
 
     # -- layout -------------------------------------------------------------
-    def _blocks(self, w):
-        """X[k][r]: state at interval k, point r (r = 0 start, 1..d Gauss); X[N][0] = tip."""
-        d, N, n = self.disc.degree, self.disc.intervals, self.variant.n_state
-        X = []
-        for k in range(N):
-            base = k * (d + 1) * n
-            X.append([w[base + r * n: base + (r + 1) * n] for r in range(d + 1)])
-        X.append([w[N * (d + 1) * n: (N * (d + 1) + 1) * n]])
-        return X
-
     def points(self) -> np.ndarray:
         """Arclength of every state block of w, in storage order, shape (N (d+1) + 1,)."""
         s = [self.mesh[k] + np.concatenate(([0.0], self.tau)) * self.h[k]

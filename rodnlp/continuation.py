@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from .collocation import OUTPUTS, Transcription, param_vector
 from .core import (coordinate, corrector_method, det_sign, finer, g_and_dparam, parameter, resample,

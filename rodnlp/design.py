@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from . import model as M
 from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from . import model as M
 from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription

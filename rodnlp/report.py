@@ -8,7 +8,7 @@ import os
 import time
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from .errors import InputError
 from .scene import Scene, Specimen

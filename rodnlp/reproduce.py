@@ -28,7 +28,7 @@ import time
 import warnings
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from .bifurcation import bifurcation_diagram
 from .errors import InputError, StabilityWarning

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from .collocation import OUTPUTS, param_vector
 from .core import lift, param_jacobians

@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from . import model as M
 from .collocation import Discretisation, Transcription, param_vector, transcription

@@ -44,7 +44,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 import scipy.sparse.linalg as spla
 
 from . import model as M
@@ -411,9 +411,9 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
     dyn = check_dynamics(dynamics, specimen)
-    table, sig, st, x, tr = _modes(eq.transcription, eq.scene, np.asarray(eq.w), dyn, int(n),
-                                   specimen.time_unit if specimen is not None else None)
-    return Modes(eq, dyn, table, sig, st, x, tr)
+    rows, sig, st, x, tr = _modes(eq.transcription, eq.scene, np.asarray(eq.w), dyn, int(n),
+                                  specimen.time_unit if specimen is not None else None)
+    return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, tr)
 
 
 def _modes(src: Transcription, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
@@ -448,7 +448,7 @@ def _modes(src: Transcription, scene: Scene, w: np.ndarray, dyn: Dynamics, n: in
             r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
         rows.append(r)
     st = _stability(rows, sig, hidden, dyn.j_z == 0.0)
-    return pd.DataFrame(rows), sig, st, x, lin.tr
+    return rows, sig, st, x, lin.tr            # rows, not a DataFrame: checks need no pandas
 
 
 def stability_at(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynamics | None = None,
@@ -534,8 +534,8 @@ def mass_action(tr: Transcription, dyn: Dynamics):
 def lowest_mode(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynamics):
     """(omega^2, real eigenvector x on ``tr``) of the lowest undamped mode at (w, scene): the
     start of the eigenpair a design tracks.  ``tr`` is the 3-D model with positions."""
-    table, sig, st, x, tr2 = _modes(tr, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z),
-                                    4, None)
+    _, sig, st, x, tr2 = _modes(tr, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z),
+                                4, None)
     # the lowest in omega^2 = -sigma^2 among the modes whose sigma^2 is real (a divergence,
     # omega^2 < 0, comes first); a flutter pair has complex sigma^2 and cannot be tracked
     om2 = -(sig ** 2)

@@ -55,7 +55,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
+from .lazy import pandas as pd
 
 from .collocation import Discretisation
 from .config import read_toml, toml_error

@@ -11,7 +11,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "numerics", "limits"},
+    {"errors", "numerics", "limits", "lazy"},
     {"scene"},
     {"model"},
     {"collocation"},
@@ -29,7 +29,8 @@ LAYERS = [
     {"__init__"},
 ]
 """From the bottom up: a module may import only from its own layer or the ones below
-(reference, the independent solver, depends on nothing above scene)."""
+(reference, the independent solver, uses no model code: scene, errors and newton's
+FastFunction evaluator only)."""
 
 
 def _imports(path: pathlib.Path):

@@ -148,3 +148,17 @@ def test_command_runs_with_one_blas_thread_unless_told(env, expect):
         lib = subprocess.run([sys.executable, "-c", code.format("notebook")], env=base,
                              capture_output=True, text=True, check=True).stdout.strip()
         assert lib == "None"
+
+
+def test_a_one_point_solve_imports_no_pandas():
+    """Start-up: a one-point solve (the stability check included) never needs pandas, whose
+    import was 40 % of importing rodnlp; sweeps and tables load it on first use
+    (rodnlp.lazy)."""
+    import subprocess
+    import sys
+    code = ("import sys, rodnlp; eq = rodnlp.solve(rodnlp.specimen('R3').scene(U=20.0, psi0=45.0)); "
+            "print('pandas' in sys.modules, eq.stats['stable']); rodnlp.sweep(rodnlp.Scene(), "
+            "cauchy=[1.0, 2.0]); print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["False", "True", "True"]
