@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-
-import numpy as np
 from collections.abc import Callable
 
 __all__ = ["bisect", "bracket_change", "golden_section"]

@@ -63,7 +63,7 @@ from .errors import InputError, RodnlpError
 from .limits import MAX_POINTS, MAX_TASKS
 from .scene import SPECIMENS, Scene, specimen
 
-__all__ = ["Study", "load_study", "run_study", "collect", "run_task", "SCHEDULER_PATTERN",
+__all__ = ["Study", "load_study", "run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN",
            "KNOWN_COLUMNS"]
 
 _TABLES = {"study", "grid", "sweep", "output", "discretisation"}
@@ -444,6 +444,28 @@ def _no_sigint():
         signal.signal(signal.SIGINT, old)
 
 
+WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 128 * 2 ** 20,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "5s",
+}
+"""Dask settings of the local workers.  A task ran 17 % more CPU in a Dask worker than in a
+plain process (studies/bench_study.py: 10.4 s against 8.9 s for the 16 benchmark sweeps):
+Dask's statistical profiler samples the task thread every 10 ms, and the nanny sets
+MALLOC_TRIM_THRESHOLD_ = 64 kB, so glibc hands the solver's short-lived arrays back to the
+kernel and faults them in again; with these settings 9.2-9.5 s."""
+
+
+def local_cluster(n_workers: int, **kwargs):
+    """A Dask LocalCluster of ``n_workers`` one-thread processes with :data:`WORKER_CONFIG`."""
+    import dask
+    from dask.distributed import LocalCluster
+    opts = dict(threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=50)
+    with dask.config.set(WORKER_CONFIG):
+        return LocalCluster(n_workers=n_workers, **{**opts, **kwargs})
+
+
 def run_study(study: Study, outdir: str, *, scheduler: str | None = None, workers: int | None = None,
               progress: bool | None = None, client=None, connect_timeout: float = 10.0) -> dict:
     """Run every unfinished (or damaged) task of ``study`` on Dask, writing under ``outdir``.
@@ -455,7 +477,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
     with reasons, what was repaired, wall time).  Ctrl-C, or losing the scheduler, stops
     the run with one clear error; what finished is kept and a new run resumes.
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import Client, as_completed
     if scheduler is not None:
         scheduler = _check_scheduler(scheduler)
     if os.path.exists(outdir) and not os.path.isdir(outdir):
@@ -492,8 +514,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
         if client is None:
             nw = max(1, min(workers or os.cpu_count() or 1, len(todo)))
             with _no_sigint():
-                cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=50)
+                cluster = local_cluster(nw)
             client = own = Client(cluster)
         show = sys.stderr.isatty() if progress is None else progress
         futures = [client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,

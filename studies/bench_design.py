@@ -17,6 +17,10 @@ peer gets the best gradients available.  Same start, same discretisation, tolera
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread, as the rodnlp command and the tests
+
 import argparse
 import math
 

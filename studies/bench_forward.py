@@ -13,8 +13,11 @@ relative error of R and the tip coordinates against a refined reference (rodnlp 
 
 from __future__ import annotations
 
-import argparse
 import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread, as the rodnlp command and the tests
+
+import argparse
 import time
 
 import numpy as np

@@ -8,15 +8,18 @@ of repeats; cluster start-up is reported apart.
 
 from __future__ import annotations
 
-import argparse
 import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread, as the rodnlp command and the tests
+
+import argparse
 import shutil
 import statistics
 import tempfile
 import time
 
 import rodnlp  # noqa: F401  (imported so the workers' import cost is comparable)
-from rodnlp.study import load_study, run_study, run_task
+from rodnlp.study import load_study, local_cluster, run_study, run_task
 
 STUDY = """
 [study]
@@ -31,15 +34,14 @@ points = 40
 
 
 def run(repeats: int) -> None:
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
     tmp = tempfile.mkdtemp()
     path = os.path.join(tmp, "s.toml")
     with open(path, "w") as fh:
         fh.write(STUDY)
     study = load_study(path)
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=40)
+    cluster = local_cluster(2)       # the workers run_study starts (WORKER_CONFIG)
     client = Client(cluster)
     startup = time.perf_counter() - t0
     serial, dask2 = [], []
@@ -61,8 +63,7 @@ def run(repeats: int) -> None:
     st2 = load_study(path)
     client.close()
     cluster.close()
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=40)
+    cluster = local_cluster(1)
     client = Client(cluster)       # one worker: the difference to the loop is pure overhead
     run_study(st2, os.path.join(tmp, "tiny_warm"), client=client, progress=False)   # builds
     t0 = time.perf_counter()

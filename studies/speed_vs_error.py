@@ -19,8 +19,11 @@ the table for the README.
 
 from __future__ import annotations
 
-import argparse
 import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread, as the rodnlp command and the tests
+
+import argparse
 
 import numpy as np
 import pandas as pd
