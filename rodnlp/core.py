@@ -125,10 +125,10 @@ class _Attempt:
     factorisations: int | None = None
 
 
-def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> _Attempt:
+def _run(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str, reuse: bool = False) -> _Attempt:
     sign = nfac = None
     if method == "newton":
-        r = condensed_newton(tr)(w0, p)
+        r = condensed_newton(tr)(w0, p, reuse=reuse)
         w, it, status, sign, nfac = r.w, r.iterations, r.status, r.det_sign, r.factorisations
     elif method == "rootfinder":
         rf = rootfinder(tr)
@@ -166,12 +166,13 @@ def corrector_method(tr: Transcription, method: str) -> str:
     return primary(tr) if method == "auto" else method
 
 
-def _attempts(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str) -> list[_Attempt]:
+def _attempts(tr: Transcription, w0: np.ndarray, p: np.ndarray, method: str,
+              reuse: bool = False) -> list[_Attempt]:
     """Try the method(s); the last attempt in the list is the one that counts."""
     order = (primary(tr), "ipopt") if method == "auto" else (method,)
     tries = []
     for m in order:
-        a = _run(tr, w0, p, m)
+        a = _run(tr, w0, p, m, reuse)
         tries.append(a)
         if a.w is not None:
             break
@@ -187,8 +188,12 @@ def _fail_message(scene: Scene, tries: list[_Attempt]) -> str:
             "(rodnlp.sweep), method='ipopt', or a finer Discretisation.")
 
 
-def solve_from(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> tuple[np.ndarray, dict]:
+def solve_from(tr: Transcription, scene: Scene, w0: np.ndarray, method: str, *,
+               reuse: bool = False) -> tuple[np.ndarray, dict]:
     """Solve G(w, p(scene)) = 0 from w0 and verify; return (w, stats) or raise SolveError.
+
+    ``reuse``: Newton starts from the factors of its previous solve on ``tr`` (see
+    :class:`rodnlp.newton.CondensedNewton`); det_sign is then not of this point.
 
     ``stats``: method, iterations, status, residual, orthonormality, cpu_s, det_sign (from
     the last Newton factorisation, made at the final iterate or an earlier one; None for the
@@ -201,7 +206,7 @@ def solve_from(tr: Transcription, scene: Scene, w0: np.ndarray, method: str) -> 
     elif method in ("rootfinder", "auto"):
         rootfinder(tr)
     t0 = time.process_time()
-    tries = _attempts(tr, w0, p, method)
+    tries = _attempts(tr, w0, p, method, reuse)
     a = tries[-1]
     if a.w is None:
         raise SolveError(_fail_message(scene, tries), stage=a.method, scene=scene,
@@ -247,9 +252,12 @@ def solve_verified(tr: Transcription, scene: Scene, w0: np.ndarray, method: str,
 
 def _estimate_error(tr: Transcription, w: np.ndarray, scene: Scene, values: dict,
                     method: str) -> dict:
-    """|outputs(d) - outputs(d + 1)| on the same mesh, the d + 1 solve warm-started from w."""
+    """|outputs(d) - outputs(d + 1)| on the same mesh, the d + 1 solve warm-started from w
+    (and, along a sweep, from the factors of the previous point's d + 1 solve: the
+    resampled w is off by the discretisation error only, so chord steps on those factors
+    usually converge without a factorisation)."""
     ref = transcription(tr.variant, tr.disc.refined())
-    w_ref, _ = solve_from(ref, scene, resample(tr, w, ref), method)
+    w_ref, _ = solve_from(ref, scene, resample(tr, w, ref), method, reuse=True)
     vr = ref.values(w_ref, param_vector(scene))
     return {k: abs(values[k] - vr[k]) for k in OUTPUTS}
 

@@ -266,6 +266,7 @@ class CondensedNewton:
         self._eye_rows = (i0 + kk * n + mm).ravel()
         self._eye_cols = (self.off + (kk + 1) * n + mm).ravel()
         self._g_last: np.ndarray | None = None
+        self._kept: CondensedLU | None = None     # the last call's factors (``reuse``)
 
     # -- helpers ------------------------------------------------------------
     def split(self, w: np.ndarray):
@@ -395,7 +396,7 @@ class CondensedNewton:
             g = self.G(w, p)[0].ravel()
         return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1)).x[:, 0]
 
-    def __call__(self, w0: np.ndarray, p: np.ndarray) -> NewtonResult:
+    def __call__(self, w0: np.ndarray, p: np.ndarray, *, reuse: bool = False) -> NewtonResult:
         """Newton's method with the Jacobian kept while it still contracts (chord steps).
 
         A factorisation costs about 15 back-substitutions here (1.4 ms against 0.09 ms at
@@ -408,15 +409,26 @@ class CondensedNewton:
         is below 1e-15 of the solution's scale (a fresh one, as before, when |dw| <= 1e-8
         of it: the error left is then of order |dw|^2).  The residual is verified by
         the caller either way.
+
+        ``reuse``: start with chord steps on the factors this solver kept from its last
+        call (another point of a sweep, another parameter value): the first step must
+        cut the residual by THETA_MAX, else the Jacobian is factorised here.  The sign of
+        det J is then from that other point: use it only where no sign is needed (the
+        error estimate's d + 1 solve).
         """
         w = np.array(w0, dtype=float)
         p = np.asarray(p, dtype=float)
         res = self._residual_norm(w, p)
         sign = None
         fac, last = None, None          # factors kept for chord steps; |dw| of the last step
+        stale = reuse and self._kept is not None
+        if stale:
+            fac = self._kept
         it = nfac = 0
 
         def done(ok: bool, status: SolverStatus) -> NewtonResult:
+            if fac is not None:
+                self._kept = fac
             return NewtonResult(w, it, ok, status, res, sign, nfac)
 
         while it < self.max_iter:
@@ -444,10 +456,15 @@ class CondensedNewton:
             size = float(np.max(np.abs(dw)))
             scale = 1.0 + np.max(np.abs(w))
             if chord:
-                theta = size / last if last else np.inf
                 w_new = w + dw
-                res_new = self._residual_norm(w_new, p) if theta <= THETA_MAX else np.inf
-                if not res_new < res:
+                if stale:                   # factors from elsewhere: judged by the residual
+                    res_new = self._residual_norm(w_new, p)
+                    theta = res_new / res if res > 0 else np.inf
+                    stale = False
+                else:
+                    theta = size / last if last else np.inf
+                    res_new = self._residual_norm(w_new, p) if theta <= THETA_MAX else np.inf
+                if not (res_new < res and theta <= THETA_MAX):
                     fac = None              # refactorise here; the chord step is dropped
                     continue
                 t = 1.0

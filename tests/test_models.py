@@ -89,7 +89,8 @@ def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
     """From a guess 1e-3 off, Newton with chord steps (the factors of the first Jacobian
     reused while they contract) lands on the same discrete solution as plain Newton steps
     (each refactorised) to rounding, with one factorisation; from a poor guess (1e-1 off)
-    it refactorises and still gets there."""
+    it refactorises and still gets there.  With ``reuse`` it starts from the factors of its
+    previous call (the error estimate's d + 1 solve along a sweep)."""
     from rodnlp.collocation import param_vector
     from rodnlp.newton import condensed_newton
     sc = rodnlp.Scene(cauchy=60.0, psi0=40.0, **R3)
@@ -103,6 +104,20 @@ def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
         r = cn(eq.w * (1 + off * np.sin(np.arange(eq.w.size))), p)
         assert r.success and r.factorisations <= most and r.iterations > r.factorisations
         assert np.abs(r.w - w).max() < 1e-12 * (1 + np.abs(w).max())
+    # reuse: the factors kept from that solve serve a close guess at a nearby load without a
+    # factorisation;
+    # from a far one (C_Y 60 -> 600) the first chord step fails its test and Newton refactorises
+    p2 = param_vector(sc.replace(cauchy=61.0))
+    exact = cn(eq.w, p2)
+    near = eq.w * (1 + 1e-4 * np.sin(np.arange(eq.w.size)))
+    cn(near, p)                                          # keeps factors at C_Y = 60
+    r = cn(exact.w * (1 + 1e-6 * np.sin(np.arange(eq.w.size))), p2, reuse=True)
+    assert r.success and r.factorisations == 0
+    assert np.abs(r.w - exact.w).max() < 1e-12 * (1 + np.abs(exact.w).max())
+    far = rodnlp.solve(sc.replace(cauchy=600.0), guess=eq, error_estimate=False, check_stability=False)
+    cn(near, p)
+    r = cn(far.w, param_vector(far.scene), reuse=True)
+    assert r.success and r.factorisations >= 1
 
 
 @pytest.mark.parametrize("scene", [
