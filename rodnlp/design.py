@@ -72,7 +72,8 @@ class DesignResult:
     bounds : DataFrame
         Design-variable bounds, whether active, and their multipliers.
     stats : dict
-        IPOPT status, iterations, CPU time, number of starts, objective of every start.
+        The optimiser's status and iterations (IPOPT, or SLSQP for ``method="reduced"``),
+        ``method``, CPU time, number of starts, objective of every start.
     """
 
     design: dict
@@ -85,7 +86,8 @@ class DesignResult:
     def summary(self) -> str:
         d = ", ".join(f"{k} = {v:.6g}" for k, v in self.design.items())
         lines = [f"optimal design: {d}", f"objective = {self.objective:.10g}  "
-                 f"({self.stats['status']}, {self.stats['iterations']} IPOPT iterations, "
+                 f"({self.stats['status']}, {self.stats['iterations']} "
+                 f"{'SLSQP' if self.stats.get('method') == 'reduced' else 'IPOPT'} iterations, "
                  f"best of {self.stats['starts']} starts, {self.stats['cpu_s']:.2f} s CPU)"]
         for i, eq in enumerate(self.equilibria):
             lines.append(f"  point {i}: C_Y = {eq.scene.cauchy:g}: R = {eq.R:.6g}, tip = "

@@ -15,8 +15,11 @@ unconstrained fronts.
     python studies/design_fiber_placement.py [--out studies/results/design] [--points 8]
     python studies/design_fiber_placement.py --stable --out studies/results/design_stable
 
-The first takes about 7 minutes of CPU (4 fronts x 8 designs x 3 starts), the second about
-20 (2 fronts x 8 designs, each with and without the constraint).
+The first takes about 30 s of CPU (4 fronts x 8 designs x 3 starts, method "auto" = the
+reduced-space method; about 7 minutes with the simultaneous NLP, which produced the committed
+results: the 32 designs agree to 1e-9 in drag), the second about 20 minutes (2 fronts x 8
+designs, each with and without the constraint: the stability constraint needs the
+simultaneous NLP).
 """
 
 from __future__ import annotations
