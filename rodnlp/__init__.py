@@ -3,6 +3,7 @@
 Public names::
 
     Scene, Specimen, specimen, SPECIMENS      loading cases and real rods
+    Segments                                  lam / eta graded along the rod (piecewise constant)
     Dynamics                                  rotary inertia and mass number of the dynamics
     Discretisation                            collocation settings
     solve, Equilibrium                        one verified equilibrium
@@ -39,7 +40,7 @@ from .equilibrium import Equilibrium
 from .errors import (AccuracyWarning, InputError, RodnlpError, SolveError, SolverStatus,
                      StabilityWarning, Stage)
 from .model import Variant
-from .scene import SPECIMENS, Dynamics, Scene, Specimen, specimen
+from .scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
 from .sensitivity import sensitivities, sensitivity_sweep
 from .solvers import continue_in, solve, sweep
 from .stability import modes, stability
@@ -48,7 +49,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AccuracyWarning", "Branch", "Dynamics", "DesignResult", "Discretisation", "Equilibrium", "InputError",
-    "RodnlpError", "SPECIMENS", "Scene", "SolveError", "SolverStatus", "SpecialPoint", "Specimen",
+    "RodnlpError", "SPECIMENS", "Scene", "Segments", "SolveError", "SolverStatus", "SpecialPoint", "Specimen",
     "StabilityWarning", "Stage", "Variant", "__version__", "continue_in", "design", "modes", "sensitivities",
     "sensitivity_sweep", "solve", "specimen", "stability", "sweep",
 ]

@@ -20,6 +20,7 @@ quadrature outputs R and the tip), order d + 1 in between.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -53,6 +54,10 @@ class Discretisation:
     """Number of mesh intervals N, >= 1."""
     grading: float = 3.0
     """Mesh nodes s_k = (k/N)^grading; > 1 crowds intervals toward the root, 1 is uniform."""
+    breaks: tuple = ()
+    """Points of s where a graded rod's stiffness jumps (set from the scene by the solvers):
+    the mesh puts a node on each, and the N intervals are shared among the segments in
+    proportion to their length in the graded coordinate (k/N), at least one each."""
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("degree", 1, 9), ("intervals", 1, 4000)):
@@ -65,11 +70,44 @@ class Discretisation:
                 or not (1.0 <= float(g) <= 4.0):
             raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.", argument='grading')
         object.__setattr__(self, "grading", float(g))
+        br = tuple(float(b) for b in self.breaks)
+        if any(not 0.0 < b < 1.0 for b in br) or any(b >= c for b, c in zip(br, br[1:])):
+            raise InputError(f"`breaks` must be increasing points inside (0, 1), got {list(br)}.",
+                             argument="breaks")
+        if len(br) + 1 > self.intervals:
+            raise InputError(f"{len(br) + 1} segments need at least as many intervals, got "
+                             f"{self.intervals}; raise `intervals`.", argument="intervals")
+        object.__setattr__(self, "breaks", br)
 
     def mesh(self) -> np.ndarray:
-        """Mesh nodes, shape (intervals + 1,), from 0 to 1."""
-        k = np.arange(self.intervals + 1) / self.intervals
-        return k ** self.grading
+        """Mesh nodes, shape (intervals + 1,), from 0 to 1 (a node on every break)."""
+        if not self.breaks:
+            k = np.arange(self.intervals + 1) / self.intervals
+            return k ** self.grading
+        u = np.array((0.0,) + tuple(b ** (1.0 / self.grading) for b in self.breaks) + (1.0,))
+        share = np.diff(u) * self.intervals
+        n = np.maximum(1, np.floor(share).astype(int))
+        while n.sum() < self.intervals:                   # largest remainder first
+            n[int(np.argmax(share - n))] += 1
+        while n.sum() > self.intervals:
+            n[int(np.argmax(np.where(n > 1, n - share, -np.inf)))] -= 1
+        nodes = [u[0]]
+        for a, b, m in zip(u[:-1], u[1:], n):
+            nodes += list(a + (b - a) * np.arange(1, m + 1) / m)
+        out = np.array(nodes) ** self.grading
+        for b in self.breaks:                             # exactly on the breaks
+            out[int(np.argmin(np.abs(out - b)))] = b
+        out[-1] = 1.0
+        return out
+
+    def with_breaks(self, breaks: tuple) -> "Discretisation":
+        """The same settings with the mesh cut at ``breaks`` (a scene's :attr:`Scene.breaks`)."""
+        return self if tuple(breaks) == self.breaks else dataclasses.replace(self, breaks=tuple(breaks))
+
+    def segment_of(self) -> np.ndarray:
+        """The segment (0 = at the root) of every mesh interval."""
+        mid = 0.5 * (self.mesh()[1:] + self.mesh()[:-1])
+        return np.searchsorted(np.array(self.breaks), mid)
 
     @property
     def order(self) -> int:
@@ -78,7 +116,7 @@ class Discretisation:
 
     def refined(self) -> "Discretisation":
         """The discretisation used for the error estimate: one degree higher."""
-        return Discretisation(self.degree + 1, self.intervals, self.grading)
+        return Discretisation(self.degree + 1, self.intervals, self.grading, self.breaks)
 
 
 def gauss_coefficients(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -135,25 +173,33 @@ class Transcription:
         self.mesh = disc.mesh()
         self.h = np.diff(self.mesh)
         self.n_w = (N * (d + 1) + 1) * n + (1 if variant.spring else 0)
+        self.segments = len(disc.breaks) + 1
+        self.segment = disc.segment_of()                         # segment of every interval
+        self.n_p = len(M.PARAMS) + (2 * self.segments if self.segments > 1 else 0)
         w = ca.SX.sym("w", self.n_w)
-        p = ca.SX.sym("p", len(M.PARAMS))
+        p = ca.SX.sym("p", self.n_p)
+        P_int, jump = self._interval_params(p, ca), self._jumps(p, ca)
+        p_root = P_int[:, 0]
         # One interval written once and mapped over the mesh (CasADi evaluates the map on
         # the symbols in C++): building costs about the same for any N, 10x less than
         # writing every interval out in Python at N = 24.
         xs = ca.SX.sym("x", n)
-        f = ca.Function("rhs", [xs, p], [M.rhs(variant, xs, p)], ["x", "p"], ["dxds"])
+        pk = ca.SX.sym("pk", len(M.PARAMS))                      # one interval's parameters
+        f = ca.Function("rhs", [xs, pk], [M.rhs(variant, xs, pk)], ["x", "p"], ["dxds"])
         blk, nxt, hk = ca.SX.sym("blk", (d + 1) * n), ca.SX.sym("next", n), ca.SX.sym("h")
+        jk = ca.SX.sym("jump", n)
         Xk = [blk[r * n:(r + 1) * n] for r in range(d + 1)]
         res, Rk, posk = [], 0, [0, 0, 0]
         for j in range(1, d + 1):
             dx = sum(float(self.C[r, j - 1]) * Xk[r] for r in range(d + 1))
-            res.append(dx - hk * f(Xk[j], p))
+            res.append(dx - hk * f(Xk[j], pk))
             q = M.physical(variant, Xk[j])
             wq = hk * float(self.B[j - 1])
             Rk += wq * M.sin_theta(q) ** 3
             posk = [posk[i] + wq * q[c] for i, c in enumerate(("c31", "c32", "c33"))]
-        res.append(nxt - sum(float(self.D[r]) * Xk[r] for r in range(d + 1)))
-        interval = ca.Function("interval", [blk, nxt, hk, p],
+        # continuity; at a break the curvatures jump so that the moments are continuous
+        res.append(nxt - jk * sum(float(self.D[r]) * Xk[r] for r in range(d + 1)))
+        interval = ca.Function("interval", [blk, nxt, hk, pk, jk],
                                [ca.vertcat(*res), ca.vertcat(Rk, *posk)]).map(N, "serial")
 
         alpha = w[-1] if variant.spring else 0
@@ -161,11 +207,11 @@ class Transcription:
         blocks = ca.reshape(w[:m], (d + 1) * n, N)               # column k: X_k0 .. X_kd
         tipx = w[m: m + n]
         nexts = ca.horzcat(blocks[:n, 1:], tipx) if N > 1 else tipx
-        G_int, quad = interval(blocks, nexts, ca.DM(self.h).T, p)
+        G_int, quad = interval(blocks, nexts, ca.DM(self.h).T, P_int, jump)
         x0 = blocks[:n, 0]
-        g = [M.root_bc(variant, x0, alpha, p), ca.vec(G_int), M.tip_bc(variant, tipx)]
+        g = [M.root_bc(variant, x0, alpha, p_root), ca.vec(G_int), M.tip_bc(variant, tipx)]
         if variant.spring:
-            g.append(M.root_alpha_residual(variant, x0, alpha, p))
+            g.append(M.root_alpha_residual(variant, x0, alpha, p_root))
         g = ca.vertcat(*g)
         assert g.numel() == self.n_w, (g.numel(), self.n_w)  # internal invariant, not user input
         R = ca.sum2(quad[0, :])
@@ -175,7 +221,7 @@ class Transcription:
             pos = [tipx[k0], tipx[k0 + 1], tipx[k0 + 2]] if variant.spatial else \
                 [tipx[k0], 0, tipx[k0 + 1]]
         outs = [R, pos[0], pos[1], pos[2],
-                M.moment_about(variant, x0, p, axis=2),
+                M.moment_about(variant, x0, p_root, axis=2),
                 M.physical(variant, x0)["tau"], alpha]
         self.G = ca.Function("collocation_residual", [w, p], [g], ["w", "p"], ["g"])
         self.outputs = ca.Function("outputs", [w, p], [ca.vertcat(*[ca.SX(o) if isinstance(o, (int, float)) else o for o in outs])],
@@ -183,6 +229,47 @@ class Transcription:
         self.w_sym, self.p_sym, self.g_sym = w, p, g
         """The symbolic unknowns, parameters and residual (CasADi SX), for solvers and
         derivatives built on this transcription."""
+
+    # -- graded rods --------------------------------------------------------
+    def _interval_params(self, p, lib=np):
+        """The six scene parameters of every interval, shape (6, N): lam and eta those of
+        the interval's segment (p = [6 scene parameters, lam_0..lam_{S-1}, eta_0..eta_{S-1}]
+        for S > 1 segments)."""
+        N, S, n6 = self.disc.intervals, self.segments, len(M.PARAMS)
+        if S == 1:
+            return lib.repmat(p, 1, N) if lib is ca else np.tile(np.asarray(p, float)[:, None], (1, N))
+        cols = []
+        for k in range(N):
+            s = int(self.segment[k])
+            cols.append([p[0], p[n6 + s], p[n6 + S + s], p[3], p[4], p[5]])
+        return ca.horzcat(*[ca.vertcat(*c) for c in cols]) if lib is ca else np.array(cols, float).T
+
+    def _jumps(self, p, lib=np):
+        """Factors of the continuity equations, shape (n, N): 1, except at the end of an
+        interval followed by a break, where kappa_x is scaled by lam_next / lam and tau by
+        eta_next / eta (M_x = kappa_x / lam and M_z = tau / eta continuous)."""
+        N, S, n, n6 = self.disc.intervals, self.segments, self.variant.n_state, len(M.PARAMS)
+        if S == 1 or not self.variant.spatial:
+            return ca.DM.ones(n, N) if lib is ca else np.ones((n, N))
+        cols = []
+        for k in range(N):
+            col = [1.0] * n
+            if k + 1 < N and self.segment[k + 1] != self.segment[k]:
+                a, b = int(self.segment[k]), int(self.segment[k + 1])
+                col[3] = p[n6 + b] / p[n6 + a]
+                col[5] = p[n6 + S + b] / p[n6 + S + a]
+            cols.append(col)
+        if lib is ca:
+            return ca.horzcat(*[ca.vertcat(*c) for c in cols])
+        return np.array([[float(v) for v in c] for c in cols]).T
+
+    def interval_params(self, p: np.ndarray) -> np.ndarray:
+        """Numeric :meth:`_interval_params`, shape (N, 6) (the layout of the Newton solver)."""
+        return self._interval_params(np.asarray(p, float)).T
+
+    def jumps(self, p: np.ndarray) -> np.ndarray:
+        """Numeric continuity factors, shape (N, n)."""
+        return self._jumps(np.asarray(p, float)).T
 
     # -- layout -------------------------------------------------------------
     def points(self) -> np.ndarray:
@@ -287,7 +374,12 @@ def transcription(variant: M.Variant, disc: Discretisation) -> Transcription:
 
 
 def param_vector(scene) -> np.ndarray:
-    """The NLP parameter vector of a scene, ordered as :data:`rodnlp.model.PARAMS`."""
+    """The NLP parameter vector of a scene, ordered as :data:`rodnlp.model.PARAMS`; for a
+    graded rod (S > 1 segments) the root's lam and eta, then lam and eta of every segment."""
     comp = 0.0 if math.isinf(scene.root_stiffness) else 1.0 / scene.root_stiffness
-    return np.array([scene.cauchy, scene.lam, scene.eta, scene.weight,
-                     math.radians(scene.psi0), comp])
+    if not scene.breaks:
+        return np.array([scene.cauchy, scene.lam, scene.eta, scene.weight,
+                         math.radians(scene.psi0), comp])
+    lam, eta = scene.segment_values("lam"), scene.segment_values("eta")
+    return np.array([scene.cauchy, lam[0], eta[0], scene.weight, math.radians(scene.psi0), comp,
+                     *lam, *eta])

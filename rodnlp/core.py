@@ -232,7 +232,7 @@ def finer(tr: Transcription) -> Transcription | None:
     d = tr.disc
     if 2 * d.intervals > MAX_INTERVALS:
         return None
-    return transcription(tr.variant, Discretisation(d.degree, 2 * d.intervals, d.grading))
+    return transcription(tr.variant, Discretisation(d.degree, 2 * d.intervals, d.grading, d.breaks))
 
 
 def solve_verified(tr: Transcription, scene: Scene, w0: np.ndarray, method: str,

@@ -226,6 +226,10 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
                          argument="dynamics")
     ops = operating_scenes(scene, operating_points, specimen)
+    if any(sc.breaks for sc in ops):
+        raise InputError("designing a graded rod (Segments lam / eta) is not available yet; "
+                         "design uniform rods, or solve graded candidates with rodnlp.solve.",
+                         argument="scene")
     wts = check_weights(weights, len(ops))
     kind, out_name = parse_objective(objective, specimen)
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"

@@ -110,8 +110,10 @@ class CondensedLU:
 
     def __init__(self, cn: "CondensedNewton", stage_lu: list, A_k: np.ndarray, a0: np.ndarray | None,
                  band: np.ndarray, piv: np.ndarray, scale: tuple[np.ndarray, np.ndarray] | None,
-                 anorm: float | None, det_sign: float) -> None:
+                 anorm: float | None, det_sign: float, jump: np.ndarray | None = None) -> None:
         self._cn, self._stage_lu, self._A, self._a0 = cn, stage_lu, A_k, a0
+        self._jump = jump
+        """Continuity factors (N, n) of a graded rod (None: all 1)."""
         self._lu, self._piv, self._scale, self._anorm = band, piv, scale, anorm
         self.det_sign = det_sign
         """Sign of det J, up to a factor fixed by the layout (the same along a branch): the
@@ -147,7 +149,10 @@ class CondensedLU:
         cn = self._cn
         N, d, n, off, m = cn.N, cn.d, cn.n, cn.off, rhs.shape[1]
         a_k = self._stage(rhs[cn.rows_colloc]) if _a_k is None else _a_k     # (N, dn, m)
-        phi = np.einsum("j,kjnc->knc", cn.Dz, a_k.reshape(N, d, n, m)) + rhs[cn.rows_cont]
+        phi = np.einsum("j,kjnc->knc", cn.Dz, a_k.reshape(N, d, n, m))
+        if self._jump is not None:
+            phi = self._jump[:, :, None] * phi
+        phi = phi + rhs[cn.rows_cont]
         b = np.zeros((cn.size, m))
         i = 0
         for rows in (cn.rows_root, cn.rows_spring):
@@ -186,6 +191,8 @@ class CondensedLU:
         unit[rows, np.arange(rows.size)] = 1.0
         S = self._stage(np.broadcast_to(unit, (N, d * n, rows.size)).copy())       # (N, dn, r)
         S_phi = np.einsum("j,kjnr->knr", cn.Dz, S.reshape(N, d, n, rows.size))      # (N, n, r)
+        if self._jump is not None:
+            S_phi = self._jump[:, :, None] * S_phi
         S_sel, A_sel = S[:, cols, :], self._A[:, cols, :]
         i0 = cn.m0                                            # first continuity row
         lu, piv, kl, ku, off, size = self._lu, self._piv, cn.kl, cn.ku, cn.off, cn.size
@@ -305,8 +312,9 @@ class CondensedNewton:
         """
         d, N, n, off = self.d, self.N, self.n, self.off
         Xn, Z, alpha = self.split(w)
-        P = np.tile(np.asarray(p, float).reshape(-1, 1), (1, N))
-        _, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P.T)
+        P = self.tr.interval_params(p)                            # (N, 6)
+        jump = self.tr.jumps(p) if self.tr.segments > 1 else None  # (N, n) continuity factors
+        _, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P)
         # column-major CasADi blocks -> (N, rows, cols)
         JX = JX.reshape(N, n, d * n).transpose(0, 2, 1)
         JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1).copy()
@@ -329,6 +337,8 @@ class CondensedNewton:
         flips = int(np.count_nonzero(diag < 0)) + int(np.count_nonzero(pivs != np.arange(d * n)))
         a0, A_k = (sol[:, :, :m], sol[:, :, m:]) if m else (None, sol)
         Phi = self.D0 * np.eye(n)[None] + np.einsum("j,kjmn->kmn", self.Dz, A_k.reshape(N, d, n, n))
+        if jump is not None:
+            Phi = jump[:, :, None] * Phi
 
         # banded condensed matrix, unknowns u = [dalpha?, dX_0, ..., dX_N], in LAPACK band
         # storage with kl spare rows on top for the LU fill-in
@@ -339,7 +349,7 @@ class CondensedNewton:
         def put(row: int, col: int, val) -> None:
             ab[top + row - col, col] = val
 
-        outs = self.root(Xn[0], alpha, p)
+        outs = self.root(Xn[0], alpha, P[0])
         # root outputs: residual (1, r), Jacobian wrt X_0 stored (n, r), wrt alpha (1, r)
         blocks = [(outs[1].T, outs[2].ravel())]
         if off:
@@ -376,7 +386,8 @@ class CondensedNewton:
         if info != 0:
             raise np.linalg.LinAlgError(f"singular condensed Jacobian (dgbtrf info {info})")
         flips += int(np.count_nonzero(lu[kl + ku] < 0)) + int(np.count_nonzero(piv != np.arange(size)))
-        return CondensedLU(self, stage_lu, A_k, a0, lu, piv, scale, anorm, -1.0 if flips % 2 else 1.0)
+        return CondensedLU(self, stage_lu, A_k, a0, lu, piv, scale, anorm, -1.0 if flips % 2 else 1.0,
+                           jump)
 
     def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray, *,
                      rcond: bool = False) -> LinearSolution:

@@ -32,7 +32,7 @@ import numpy as np
 from .errors import SolveError, Stage
 from .scene import Scene
 
-__all__ = ["BVPResult", "solve_bvp_scene", "sweep_bvp"]
+__all__ = ["BVPResult", "solve_bvp_scene", "sweep_bvp", "sweep_bvp_graded"]
 
 
 def _rotation(q: np.ndarray) -> np.ndarray:
@@ -209,4 +209,58 @@ def sweep_bvp(scene: Scene, cauchy, *, tol: float = 1e-8,
         prev = solve_bvp_scene(scene.replace(cauchy=float(c)), prev, tol=tol,
                                exact_jacobian=exact_jacobian)
         out.append(prev)
+    return out
+
+
+def sweep_bvp_graded(scene: Scene, cauchy, *, tol: float = 1e-8) -> list[BVPResult]:
+    """A graded rod (``Segments`` lam / eta) by multi-domain solve_bvp, each point warm-started
+    from the last (the first from the straight rod).
+
+    Each segment [a_i, b_i] is mapped to t in [0, 1] (s = a_i + (b_i - a_i) t) with its own
+    constant stiffnesses, and the segments are stacked into one system of 14 S states.
+    Junction conditions: all 14 states continuous, y_i(1) = y_{i+1}(0).  In this fixed-frame
+    form the states are the force n, the *moment* m, the quaternion, the position and the
+    drag integral, all continuous across a break (the curvatures m . d_i / B_i jump), so
+    the conditions are the mechanics written out; rodnlp writes the same jump as a scaling
+    of its curvature states.  Rigid root only.
+    """
+    from scipy.integrate import solve_bvp
+    if not scene.rigid_root:
+        raise ValueError("sweep_bvp_graded: rigid root only")
+    edges = (0.0,) + scene.breaks + (1.0,)
+    S = len(edges) - 1
+    lam, eta = scene.segment_values("lam"), scene.segment_values("eta")
+    out: list[BVPResult] = []
+    sol = None
+    for c in cauchy:
+        segs = [scene.replace(cauchy=float(c), lam=lam[i], eta=eta[i]) for i in range(S)]
+
+        def fun(t, Y):
+            return np.vstack([(edges[i + 1] - edges[i]) * _rhs(None, Y[14 * i:14 * (i + 1)], segs[i])
+                              for i in range(S)])
+
+        def bc(Ya, Yb):
+            q0 = _root_quaternion(0.0, math.radians(scene.psi0))
+            res = [*(Ya[6:10] - q0), *Ya[10:14]]
+            for i in range(S - 1):
+                res += list(Yb[14 * i:14 * (i + 1)] - Ya[14 * (i + 1):14 * (i + 2)])
+            res += list(Yb[14 * (S - 1):14 * (S - 1) + 6])
+            return np.array(res)
+
+        if sol is None:
+            t = np.linspace(0.0, 1.0, 21)
+            Y0 = np.vstack([_straight(segs[i], edges[i] + (edges[i + 1] - edges[i]) * t)
+                            for i in range(S)])
+        else:
+            t, Y0 = sol.x, sol.y
+        sol = solve_bvp(fun, bc, t, Y0, tol=tol, max_nodes=100_000)
+        if sol.status != 0:
+            raise SolveError(f"multi-domain solve_bvp failed at C_Y = {c:g}: {sol.message}",
+                             stage=Stage.REFERENCE, scene=scene)
+        y0, y1 = sol.y[:14, 0], sol.y[14 * (S - 1):, -1]
+        R0 = _rotation(y0[6:10, None])
+        tau0 = _curvatures(y0[3:6, None], R0, segs[0])[2, 0]
+        out.append(BVPResult(R=float(y1[13]), x_tip=float(y1[10]), y_tip=float(y1[11]),
+                             z_tip=float(y1[12]), root_torque=float(y0[5]), root_twist=float(tau0),
+                             alpha_s=0.0, nodes=int(sol.x.size), sol=sol))
     return out

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from .errors import InputError
 from .limits import MIN_ROOT_STIFFNESS
 
-__all__ = ["Scene", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
+__all__ = ["Scene", "Segments", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
 
 G_ACCEL = 9.81
 """Gravitational acceleration used for the weight number W = m g L^2 / (EI)_y, in m/s^2."""
@@ -57,6 +57,60 @@ def check_range(name: str, value: object, *, lo: float | None = None, hi: float 
 
 
 @dataclass(frozen=True)
+class Segments:
+    """A piecewise-constant profile along the arclength s in [0, 1] (a graded rod).
+
+    ``breaks``: increasing interior points in (0, 1); ``values``: one per segment
+    (``len(breaks) + 1``), root first.  Used for a scene's ``lam`` or ``eta``: across a break
+    the bending and twisting moments are continuous and the curvatures jump (the mesh puts
+    a node on every break, so the collocation order is kept).
+
+    Examples
+    --------
+    >>> import rodnlp
+    >>> sc = rodnlp.Scene(cauchy=30.0, lam=rodnlp.Segments([0.5], [0.2, 1.0]), psi0=45.0)
+    >>> sc.lam.at(0.25), sc.lam.at(0.75)
+    (0.2, 1.0)
+    """
+
+    breaks: tuple
+    values: tuple
+
+    def __post_init__(self) -> None:
+        try:
+            br = tuple(float(b) for b in self.breaks)
+            vals = tuple(float(v) for v in self.values)
+        except (TypeError, ValueError):
+            raise InputError(f"Segments(breaks, values) needs two lists of numbers, got {self.breaks!r}, "
+                             f"{self.values!r}.", argument="breaks") from None
+        if any(not (0.0 < b < 1.0) for b in br) or any(b >= c for b, c in zip(br, br[1:])):
+            raise InputError(f"Segments: `breaks` must be increasing points inside (0, 1), got {list(br)}.",
+                             argument="breaks")
+        if len(vals) != len(br) + 1:
+            raise InputError(f"Segments: {len(br)} break(s) need {len(br) + 1} value(s), got {len(vals)}.",
+                             argument="values")
+        if any(not math.isfinite(v) for v in vals):
+            raise InputError(f"Segments: every value must be a finite number, got {list(vals)}.",
+                             argument="values")
+        object.__setattr__(self, "breaks", br)
+        object.__setattr__(self, "values", vals)
+
+    def at(self, s: float) -> float:
+        """The value at arclength s (a break belongs to the segment after it)."""
+        k = sum(1 for b in self.breaks if s >= b)
+        return self.values[k]
+
+    def on(self, breaks: tuple) -> tuple:
+        """The values on the finer segments cut by ``breaks`` (which contain this profile's)."""
+        edges = (0.0,) + tuple(breaks)
+        return tuple(self.at(e) for e in edges)
+
+    def __format__(self, spec: str) -> str:
+        vals = ", ".join(format(v, spec or "g") for v in self.values)
+        return f"[{vals}] (breaks {', '.join(f'{b:g}' for b in self.breaks)})"
+
+
+@dataclass(frozen=True)
 class Scene:
     """One dimensionless loading case of the rod (paper Eqs. 19-29).
 
@@ -71,9 +125,10 @@ class Scene:
     cauchy: float = 1.0
     """Cauchy number C_Y = C_D rho U^2 L^3 d / (2 (EI)_y) (Eq. 19), >= 0."""
     lam: float = 1.0
-    """Bending rigidity ratio lambda = (EI)_y / (EI)_x (Eq. 22), in (0, 1]."""
+    """Bending rigidity ratio lambda = (EI)_y / (EI)_x (Eq. 22), in (0, 1]; or a
+    :class:`Segments` profile along s (a graded rod)."""
     eta: float = 1.0
-    """Twist-to-bend ratio eta = (EI)_y / GJ (Eq. 23), > 0."""
+    """Twist-to-bend ratio eta = (EI)_y / GJ (Eq. 23), > 0; or a :class:`Segments` profile."""
     weight: float = 0.0
     """Weight number W = m g L^2 / (EI)_y (m the total mass), >= 0; gravity along +Z."""
     psi0: float = 0.0
@@ -85,10 +140,10 @@ class Scene:
         set_ = object.__setattr__
         set_(self, "cauchy", check_range("cauchy", self.cauchy, lo=0.0, hi=1e7,
                                     what="the Cauchy number C_Y"))
-        set_(self, "lam", check_range("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
-                                 what="lambda = (EI)_y/(EI)_x; swap the axes if it is above 1"))
-        set_(self, "eta", check_range("eta", self.eta, lo=0.0, lo_open=True, hi=1e6,
-                                 what="eta = (EI)_y/GJ"))
+        set_(self, "lam", _profile("lam", self.lam, dict(lo=0.0, hi=1.0, lo_open=True,
+                                   what="lambda = (EI)_y/(EI)_x; swap the axes if it is above 1")))
+        set_(self, "eta", _profile("eta", self.eta, dict(lo=0.0, lo_open=True, hi=1e6,
+                                   what="eta = (EI)_y/GJ")))
         set_(self, "weight", check_range("weight", self.weight, lo=0.0, hi=1e4,
                                     what="the weight number W"))
         set_(self, "psi0", check_range("psi0", self.psi0, lo=0.0, hi=90.0,
@@ -112,7 +167,22 @@ class Scene:
         (isotropic section).  At psi0 = 90 with lam < 1 the planar state is only the
         symmetric branch, which loses stability at the pitchfork, so it is not planar here.
         """
-        return self.psi0 == 0.0 or self.lam == 1.0
+        lams = self.lam.values if isinstance(self.lam, Segments) else (self.lam,)
+        return self.psi0 == 0.0 or all(v == 1.0 for v in lams)
+
+    @property
+    def breaks(self) -> tuple:
+        """The breaks of a graded rod (the union of those of ``lam`` and ``eta``); () if uniform."""
+        out = set()
+        for v in (self.lam, self.eta):
+            if isinstance(v, Segments):
+                out.update(v.breaks)
+        return tuple(sorted(out))
+
+    def segment_values(self, name: str) -> tuple:
+        """``lam`` or ``eta`` on each segment cut by :attr:`breaks` (root first)."""
+        v = getattr(self, name)
+        return v.on(self.breaks) if isinstance(v, Segments) else (v,) * (len(self.breaks) + 1)
 
     def replace(self, **changes: float) -> "Scene":
         """Return a copy with some fields changed (validated again)."""
@@ -121,6 +191,15 @@ class Scene:
     def as_dict(self) -> dict[str, float]:
         """The six fields as a plain dict."""
         return dataclasses.asdict(self)
+
+
+def _profile(name: str, value, limits: dict):
+    """A uniform value (a float), or a Segments profile with each value checked; a profile
+    with no breaks is its one value."""
+    if isinstance(value, Segments):
+        vals = tuple(check_range(f"{name}[{i}]", v, **limits) for i, v in enumerate(value.values))
+        return vals[0] if not value.breaks else Segments(value.breaks, vals)
+    return check_range(name, value, **limits)
 
 
 @dataclass(frozen=True)

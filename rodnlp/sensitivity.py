@@ -228,6 +228,10 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
+    if eq.scene.breaks:
+        raise InputError("sensitivities of a graded rod (Segments lam / eta) are not available "
+                         "yet: the derivatives with respect to each segment's values are still to "
+                         "be written; use central differences of rodnlp.solve for now.", argument="eq")
     tr, w = lift(eq)
     p = param_vector(eq.scene)
     Gp, yw, yp = (a.T.copy() for a in param_jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)

@@ -167,7 +167,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
                          argument="scene")
-    disc = check_disc(disc)
+    disc = check_disc(disc).with_breaks(scene.breaks)     # a graded rod: nodes on its breaks
     method = check_method(method)
     tol = check_tol(tol)
     variant = M.variant_for(scene, full=full_model, positions=positions)
@@ -448,6 +448,10 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
                          argument="scene")
     vals = _points(param, values)
+    if scene.breaks and param in ("lam", "eta"):
+        raise InputError(f"continuing a graded rod in `{param}` is not supported yet (its "
+                         "segment values are separate parameters); vary the Segments values in "
+                         "a loop of solves.", argument="param")
     if param == "root_stiffness" and scene.rigid_root:
         raise InputError("continuing in `root_stiffness` needs a spring root to start from.",
                          argument="param")

@@ -53,7 +53,7 @@ from .core import full_variant, solve_from, straight_guess, to_variant
 from .equilibrium import Equilibrium
 from .errors import InputError, SolveError, Stage
 from .newton import condensed_newton
-from .scene import Dynamics, Scene, Specimen
+from .scene import Dynamics, Scene, Segments, Specimen
 
 __all__ = ["Dynamics", "Modes", "Stability", "check_dynamics", "modes", "stability", "stability_at", "mass_action",
            "lowest_mode", "MODE_KINDS", "GROWTH_TOL"]
@@ -115,7 +115,8 @@ def _linearise(src: Transcription, scene: Scene, w_src: np.ndarray, dyn: Dynamic
     Cb = np.zeros((N, d, nr, nc))
     Mb[:, :, 0:3, 0:3] = E                                 # r_tt . e_i
     if rot:
-        lam, eta = scene.lam, scene.eta
+        P = tr.interval_params(p)                          # a graded rod: each interval's own
+        lam, eta = P[:, 1, None, None], P[:, 2, None, None]
         # theta_x = -e_y . d e_z, theta_y = e_x . d e_z, theta_z = e_y . d e_x; rows kappa: j_i theta_i / B_i
         Mb[:, :, 3, 6:9] = -lam * dyn.j_x * ey
         Mb[:, :, 4, 6:9] = dyn.j_y * ex
@@ -147,8 +148,9 @@ def _linearise(src: Transcription, scene: Scene, w_src: np.ndarray, dyn: Dynamic
 def _reference_sign(tr: Transcription) -> float:
     """Sign of det J_s of the unloaded straight rod (stable) on this transcription: the
     reference of the parity check (the layout factor of the sign)."""
-    sc = Scene(cauchy=0.0, lam=0.5, eta=1.0, weight=1.0, psi0=30.0,
-               root_stiffness=1.0 if tr.variant.spring else math.inf)
+    br = tr.disc.breaks
+    sc = Scene(cauchy=0.0, lam=Segments(br, [0.5] * (len(br) + 1)) if br else 0.5, eta=1.0,
+               weight=1.0, psi0=30.0, root_stiffness=1.0 if tr.variant.spring else math.inf)
     p = param_vector(sc)
     w, _ = solve_from(tr, sc, straight_guess(tr, p), "newton")
     return condensed_newton(tr).factorise(w, p).det_sign
@@ -365,13 +367,14 @@ def _shares(lin: _Linear, x: np.ndarray, scene: Scene) -> np.ndarray:
     N, d, n = cn.N, cn.d, cn.n
     B = lin.tr.B
     h = lin.tr.h
+    P = lin.tr.interval_params(param_vector(scene))            # each interval's lam, eta
     out = []
     for xi in x.T:
         S = lin.tr.states(xi)[: N * (d + 1)].reshape(N, d + 1, n)[:, 1:, :]   # stage values
         wq = h[:, None] * B[None, :]
-        e = np.array([np.sum(wq * np.abs(S[:, :, 3]) ** 2) / scene.lam,
+        e = np.array([np.sum(wq * np.abs(S[:, :, 3]) ** 2 / P[:, 1, None]),
                       np.sum(wq * np.abs(S[:, :, 4]) ** 2),
-                      np.sum(wq * np.abs(S[:, :, 5]) ** 2) / scene.eta])
+                      np.sum(wq * np.abs(S[:, :, 5]) ** 2 / P[:, 2, None])])
         out.append(e / e.sum() if e.sum() > 0 else e)
     return np.array(out).reshape(-1, 3)
 

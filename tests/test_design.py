@@ -145,7 +145,8 @@ def test_stability_constraint_on_the_psi0_free_design():
     design turns the stiff direction into the flow (psi0 = 90) and sits on the symmetric state
     past its pitchfork (unstable, a StabilityWarning).  With 'stable' the tracked lowest mode's
     omega^2 becomes a constraint: the optimum leaves psi0 = 90 (measured 86.41 deg, lam 0.1521)
-    and pays drag for it (measured +4.1 %); its equilibrium is verified stable."""
+    and pays drag for it (measured +4.1 %); its equilibrium is verified stable.  A margin
+    omega_1 >= 2 moves it further (psi0 85.50, lam 0.1367), checked by an eigenvalue solve."""
     r3 = rodnlp.specimen("R3")
     box = {"lam": (0.02, 1.0), "psi0": (0.0, 90.0)}
     sc = r3.scene(U=30.0, psi0=45.0)
@@ -162,9 +163,17 @@ def test_stability_constraint_on_the_psi0_free_design():
     assert eq.z_tip >= 0.85 - 1e-8
     row = safe.constraints.set_index("constraint").loc["stable"]
     assert row.active and row.value == pytest.approx(0.01, rel=1e-4) and row.multiplier > 0   # binds
-    with pytest.raises(rodnlp.SolveError, match="Infeasible"):
-        design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "omega_1 >= 2"],
-               disc=SMALL, starts=1)
+    # a margin: the lowest undamped frequency at least 2 (sqrt((EI)_y/(mu L^4)) units).  An
+    # earlier IPOPT path ended "infeasible" here; the design exists (lam 0.1367, psi0 85.50):
+    # its tracked mode is the lowest (retracking checked), and it costs more than 'stable'.
+    margin = design(sc, box, specimen=r3, objective="drag",
+                    constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
+    row = margin.constraints.set_index("constraint").loc["omega_1 >= 2"]
+    assert row.active and row.value == pytest.approx(2.0, rel=1e-6)
+    assert margin.objective > safe.objective and margin.equilibria[0].stats["stable"]
+    d = r3.dynamics()
+    undamped = rodnlp.modes(margin.equilibria[0], dynamics=rodnlp.Dynamics(d.j_x, d.j_y, d.j_z))
+    assert undamped.table["omega"].min() == pytest.approx(2.0, rel=1e-6)
 
 
 @pytest.mark.parametrize("case", [

@@ -1,0 +1,81 @@
+"""Graded rods: lam and eta piecewise constant along s (rodnlp.Segments).
+
+Across a break the moments are continuous and the curvatures jump; rodnlp writes that as a
+scaling of its curvature states in the continuity equation of the interval that ends on
+the break (the mesh has a node on every break).  Checked against an independent
+multi-domain solve_bvp whose states are the moments themselves (rodnlp/reference.py)."""
+
+import numpy as np
+import pytest
+
+import rodnlp
+from rodnlp import Segments
+from rodnlp.reference import sweep_bvp_graded
+
+KEYS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist")
+
+
+def test_segments_validation():
+    with pytest.raises(rodnlp.InputError, match="increasing points inside"):
+        Segments([0.6, 0.4], [0.2, 0.5, 1.0])
+    with pytest.raises(rodnlp.InputError, match="1 break.*need 2 value"):
+        Segments([0.5], [0.2])
+    with pytest.raises(rodnlp.InputError, match="`lam\\[1\\]` must lie in"):
+        rodnlp.Scene(lam=Segments([0.5], [0.2, 1.5]))
+    with pytest.raises(rodnlp.InputError, match="at least as many intervals"):
+        rodnlp.solve(rodnlp.Scene(lam=Segments([0.2, 0.4, 0.6], [0.2, 0.4, 0.6, 0.8]), psi0=30.0),
+                     disc=rodnlp.Discretisation(3, 3))
+    sc = rodnlp.Scene(cauchy=5.0, lam=Segments([0.5], [0.2, 1.0]), psi0=45.0)
+    with pytest.raises(rodnlp.InputError, match="graded rod"):
+        rodnlp.sensitivities(rodnlp.solve(sc))
+    with pytest.raises(rodnlp.InputError, match="graded rod"):
+        rodnlp.design(sc, {"psi0": (0.0, 90.0)})
+    with pytest.raises(rodnlp.InputError, match="graded rod"):
+        rodnlp.continue_in(sc, "lam", [0.2, 0.3])
+
+
+def test_a_uniform_rod_written_as_segments_gives_todays_results():
+    """No break: the same float (the same transcription, bit for bit).  Equal values on both
+    sides of a break: a node moves onto the break and the answer agrees to rounding
+    (measured 4e-16 in R; 1e-12 allowed)."""
+    base = dict(cauchy=30.0, eta=1.2, weight=3.716, psi0=45.0)
+    a = rodnlp.solve(rodnlp.Scene(lam=0.21, **base))
+    assert rodnlp.Scene(lam=Segments([], [0.21]), **base).lam == 0.21
+    b = rodnlp.solve(rodnlp.Scene(lam=Segments([0.5], [0.21, 0.21]), **base))
+    assert 0.5 in b.transcription.mesh and b.transcription.mesh.size == a.transcription.mesh.size
+    for k in KEYS:
+        assert getattr(b, k) == pytest.approx(getattr(a, k), rel=1e-12, abs=1e-13), k
+
+
+@pytest.mark.parametrize("lam, eta, psi0", [
+    (Segments([0.4], [0.21, 0.6]), Segments([0.4], [1.2, 3.0]), 45.0),   # both jump, one break
+    (Segments([0.3], [0.5, 0.15]), Segments([0.6], [0.8, 4.0]), 30.0),   # three segments
+])
+def test_graded_rod_against_multidomain_solve_bvp(lam, eta, psi0):
+    """Two graded rods, psi0 neither 0 nor 90, against solve_bvp at tol 1e-8 over C_Y 0.1-10
+    (each segment its own domain, junctions written out): measured agreement 1e-12; the
+    bound 1e-9 is solve_bvp's (its tol bounds residuals, not errors)."""
+    sc = rodnlp.Scene(lam=lam, eta=eta, psi0=psi0, weight=3.716)
+    cs = np.geomspace(0.1, 10.0, 6)
+    ref = sweep_bvp_graded(sc, cs, tol=1e-8)
+    ours = rodnlp.sweep(sc, cauchy=cs)
+    for i in (2, 5):
+        for k in KEYS:
+            assert ours[k].iloc[i] == pytest.approx(getattr(ref[i], k), abs=1e-9), (cs[i], k)
+    assert abs(ours["y_tip"].iloc[-1]) > 0.05          # a twisted, 3-D state
+
+
+def test_collocation_order_is_kept_with_breaks_on_nodes():
+    """Degree 3 (order 6 at the nodes and for R, the tips): the error against degree 7 on 48
+    intervals falls by about 2^6 per halving of the mesh, breaks included (measured orders
+    5.9 and 5.1 from N = 6, 12, 24: the intervals are shared among the segments by rounding,
+    so the mesh is not an exact halving)."""
+    sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.35], [0.21, 0.7]), eta=Segments([0.35], [1.2, 5.0]),
+                      psi0=45.0, weight=3.716)
+    ref = rodnlp.solve(sc, disc=rodnlp.Discretisation(7, 48), error_estimate=False, tol=None)
+    errs = []
+    for N in (6, 12, 24):
+        eq = rodnlp.solve(sc, disc=rodnlp.Discretisation(3, N), error_estimate=False, tol=None)
+        errs.append(max(abs(getattr(eq, k) - getattr(ref, k)) for k in ("R", "x_tip", "y_tip", "z_tip")))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 4.5), (errs, orders)
