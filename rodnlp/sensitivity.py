@@ -28,11 +28,11 @@ from .core import lift, param_jacobians
 from .equilibrium import Equilibrium
 from .errors import InputError
 from .newton import condensed_newton
-from .scene import Scene, Specimen
+from .scene import Scene, Segments, Specimen
 from .solvers import sweep
 
 __all__ = ["sensitivities", "sensitivity_sweep", "Sensitivity", "equivalent", "torsion_length",
-           "loglog_vogel", "SCENE_INPUTS", "SPECIMEN_INPUTS", "SINGULAR_RCOND"]
+           "loglog_vogel", "scene_inputs", "input_values", "SCENE_INPUTS", "SPECIMEN_INPUTS", "SINGULAR_RCOND"]
 
 SCENE_INPUTS = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
 """Dimensionless inputs (psi0 in degrees, root_stiffness = k_s L/(EI)_y)."""
@@ -61,12 +61,37 @@ _EXPLICIT = {"drag_N": {"rho": 1, "C_D": 1, "d": 1, "L": 1, "U": 2},
              "x_tip_mm": {"L": 1}, "y_tip_mm": {"L": 1}, "z_tip_mm": {"L": 1}}
 
 
+def scene_inputs(scene: Scene) -> tuple[list[str], list[int]]:
+    """The dimensionless inputs of a scene's sensitivities and their places in the NLP
+    parameter vector: :data:`SCENE_INPUTS`, or for a graded rod (S segments cut by all its
+    breaks) cauchy, lam[0]..lam[S-1], eta[0]..eta[S-1], weight, psi0, root_stiffness."""
+    if not scene.breaks:
+        return list(SCENE_INPUTS), list(range(len(SCENE_INPUTS)))
+    S = len(scene.breaks) + 1
+    names = (["cauchy"] + [f"lam[{i}]" for i in range(S)] + [f"eta[{i}]" for i in range(S)]
+             + ["weight", "psi0", "root_stiffness"])
+    cols = [0] + [6 + i for i in range(S)] + [6 + S + i for i in range(S)] + [3, 4, 5]
+    return names, cols
+
+
+def input_values(scene: Scene) -> dict:
+    """The value of every input named by :func:`scene_inputs`."""
+    out = {k: v for k, v in scene.as_dict().items() if not isinstance(v, Segments)}
+    if scene.breaks:
+        for name in ("lam", "eta"):
+            for i, v in enumerate(scene.segment_values(name)):
+                out[f"{name}[{i}]"] = v
+    return out
+
+
 def equivalent(scene: Scene) -> dict:
     """Equivalent quantities of Sec. 3.2 for a scene (no solve needed).
 
     zeta = eta (1 - lam) / lam (Eq. 35); EI_eq / (EI)_y = 1 + (1/lam - 1) sin^2 psi0 /
     (1 + zeta^(1/2)) (Eq. 36, beta = 1/2); C_Y* = C_Y (EI)_y / (EI)_eq (Eq. 41).
     """
+    if scene.breaks:        # no single equivalent rigidity for a graded rod
+        return {"zeta": math.nan, "EI_eq_ratio": math.nan, "cauchy_eq": math.nan}
     lam, eta = scene.lam, scene.eta
     zeta = eta * (1.0 - lam) / lam
     s2 = math.sin(math.radians(scene.psi0)) ** 2
@@ -78,7 +103,8 @@ def torsion_length(scene: Scene, root_torque: float) -> float:
     """Torsion length l = GJ psi0 / (M_z L) (Eq. 42) = psi0 / (eta |root_torque|); inf if no torque."""
     t = abs(root_torque)
     psi = math.radians(scene.psi0)
-    return psi / (scene.eta * t) if t > 0 else math.inf
+    eta = scene.segment_values("eta")[0]          # GJ at the root for a graded rod
+    return psi / (eta * t) if t > 0 else math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,10 +166,10 @@ class Sensitivity:
         rows = []
         skip = {"alpha_s"} if self.eq.scene.rigid_root else set()
         if self.specimen is None:
-            sc = self.eq.scene.as_dict()
+            sc = input_values(self.eq.scene)
             for out in (o for o in OUTPUTS if o not in skip):
                 v = self.values[out]
-                for x in SCENE_INPUTS:
+                for x in self.jacobian.columns:
                     d = float(self.jacobian.at[out, x])
                     xv = sc[x]
                     el = d * xv / v if (v != 0 and xv != 0 and math.isfinite(xv)) else math.nan
@@ -228,18 +254,20 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
-    if eq.scene.breaks:
-        raise InputError("sensitivities of a graded rod (Segments lam / eta) are not available "
-                         "yet: the derivatives with respect to each segment's values are still to "
-                         "be written; use central differences of rodnlp.solve for now.", argument="eq")
+    if eq.scene.breaks and specimen is not None:
+        raise InputError("sensitivities of a graded rod with a specimen (physical inputs) are not "
+                         "available yet; call without `specimen` for the dimensionless ones.",
+                         argument="specimen")
     tr, w = lift(eq)
     p = param_vector(eq.scene)
     Gp, yw, yp = (a.T.copy() for a in param_jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)
     sol = condensed_newton(tr).solve_linear(w, p, -Gp, rcond=True)
-    jac = yp + yw @ sol.x                                       # (7, 6) wrt PARAMS
+    jac = yp + yw @ sol.x                                       # (7, n_p) wrt the NLP parameters
     jac[:, 4] *= math.pi / 180.0                                # per degree of psi0
     c = p[5]
     jac[:, 5] = -c * c * jac[:, 5]                              # d/dk_s = -c^2 d/dc
+    names, cols = scene_inputs(eq.scene)
+    jac = jac[:, cols]
     singular = bool(sol.rcond < SINGULAR_RCOND)
     if singular:
         jac[:, :] = math.nan
@@ -250,7 +278,7 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
         dl, values, phys = _chain_rule(eq, jac, specimen)
     else:
         dl, values, phys = None, dict(eq.values), {}
-    s = Sensitivity(eq, pd.DataFrame(jac, index=list(OUTPUTS), columns=list(SCENE_INPUTS)),
+    s = Sensitivity(eq, pd.DataFrame(jac, index=list(OUTPUTS), columns=names),
                     float(sol.rcond), singular, vogel, values, specimen, dl, phys, unstable)
     return s.table() if table else s
 

@@ -26,8 +26,8 @@ def test_segments_validation():
         rodnlp.solve(rodnlp.Scene(lam=Segments([0.2, 0.4, 0.6], [0.2, 0.4, 0.6, 0.8]), psi0=30.0),
                      disc=rodnlp.Discretisation(3, 3))
     sc = rodnlp.Scene(cauchy=5.0, lam=Segments([0.5], [0.2, 1.0]), psi0=45.0)
-    with pytest.raises(rodnlp.InputError, match="graded rod"):
-        rodnlp.sensitivities(rodnlp.solve(sc))
+    with pytest.raises(rodnlp.InputError, match="graded rod with a specimen"):
+        rodnlp.sensitivities(rodnlp.solve(sc), rodnlp.specimen("R3"))
     with pytest.raises(rodnlp.InputError, match="graded rod"):
         rodnlp.design(sc, {"psi0": (0.0, 90.0)})
     with pytest.raises(rodnlp.InputError, match="graded rod"):
@@ -79,3 +79,30 @@ def test_collocation_order_is_kept_with_breaks_on_nodes():
         errs.append(max(abs(getattr(eq, k) - getattr(ref, k)) for k in ("R", "x_tip", "y_tip", "z_tip")))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 4.5), (errs, orders)
+
+
+def test_sensitivities_to_every_segment_value_match_central_differences():
+    """d(output)/d(lam[i]), d/d(eta[i]) of a two-segment rod by the implicit-function theorem
+    against central differences of re-solves (step 1e-5: truncation ~1e-10, solve noise
+    1e-13 / 1e-5 = 1e-8); measured worst 9.6e-9 relative."""
+    sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.4], [0.21, 0.6]), eta=Segments([0.4], [1.2, 3.0]),
+                      psi0=45.0, weight=3.716)
+    eq = rodnlp.solve(sc)
+    s = rodnlp.sensitivities(eq, table=False)
+    assert list(s.jacobian.columns) == ["cauchy", "lam[0]", "lam[1]", "eta[0]", "eta[1]", "weight",
+                                        "psi0", "root_stiffness"]
+    h = 1e-5
+    for name in ("lam", "eta"):
+        prof = getattr(sc, name)
+        for i in range(2):
+            vals = [list(prof.values), list(prof.values)]
+            vals[0][i] += h
+            vals[1][i] -= h
+            a, b = (rodnlp.solve(sc.replace(**{name: Segments(prof.breaks, v)}), guess=eq,
+                                 error_estimate=False).values for v in vals)
+            for k in KEYS:
+                fd = (a[k] - b[k]) / (2 * h)
+                assert s.jacobian.loc[k, f"{name}[{i}]"] == pytest.approx(fd, rel=5e-7, abs=1e-9), (name, i, k)
+    tab = rodnlp.sensitivities(eq)
+    row = tab[(tab.output == "R") & (tab.input == "lam[1]")].iloc[0]
+    assert row.input_value == 0.6 and row.elasticity == pytest.approx(row.derivative * 0.6 / row.value)
