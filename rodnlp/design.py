@@ -31,7 +31,7 @@ from .errors import InputError, SolveError, SolverStatus, StabilityWarning, Stag
 from .expressions import Constraint, compile_expression, names_used, parse_constraint
 from .limits import MAX_STARTS
 from .newton import FastFunction, condensed_newton
-from .scene import Dynamics, Scene, Specimen
+from .scene import Dynamics, Scene, Segments, Specimen
 from .scene import specimen as get_specimen
 from .solvers import solve
 from .stability import lowest_mode, mass_action, stability_at
@@ -112,7 +112,7 @@ def check_vary(vary) -> dict[str, tuple[float, float]]:
                          f"variables among {', '.join(DESIGN_VARIABLES)}.", argument='vary')
     out = {}
     for k, b in vary.items():
-        if k not in DESIGN_VARIABLES:
+        if _base(k) not in DESIGN_VARIABLES:
             raise InputError(f"`vary`: unknown design variable {k!r}; choose among "
                              f"{', '.join(DESIGN_VARIABLES)}.", argument='vary')
         try:
@@ -126,19 +126,25 @@ def check_vary(vary) -> dict[str, tuple[float, float]]:
             raise InputError(f"`vary[{k!r}]` must have finite lower < upper, got {b!r}.", argument='vary')
         # the bounds must be valid scene values
         try:
-            Scene(**{k: lo}), Scene(**{k: hi})
+            Scene(**{_base(k): lo}), Scene(**{_base(k): hi})
         except InputError as e:
             raise InputError(f"`vary[{k!r}]`: {e}", argument="vary") from None
         out[k] = (lo, hi)
     return out
 
 
+def _base(k: str) -> str:
+    """The scene field of a design variable: ``lam[2]`` (segment 2 of a graded rod) -> lam."""
+    return k.split("[", 1)[0]
+
+
 def _scale(k: str, v):
-    return ca.log(v) if k in _LOG_VARS and not isinstance(v, float) else (math.log(v) if k in _LOG_VARS else v)
+    log = _base(k) in _LOG_VARS
+    return ca.log(v) if log and not isinstance(v, float) else (math.log(v) if log else v)
 
 
 def _unscale(k: str, x):
-    if k in _LOG_VARS:
+    if _base(k) in _LOG_VARS:
         return ca.exp(x) if not isinstance(x, float) else math.exp(x)
     return x
 
@@ -213,8 +219,8 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
                          argument="scene")
-    vary = check_vary(vary)
-    disc = check_disc(disc)
+    vary = check_vary(_segment_vary(vary, scene))
+    disc = check_disc(disc).with_breaks(scene.breaks)
     starts = check_starts(starts)
     tol = check_design_tol(tol)
     if isinstance(specimen, str):
@@ -226,14 +232,16 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
         raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
                          argument="dynamics")
     ops = operating_scenes(scene, operating_points, specimen)
-    if any(sc.breaks for sc in ops):
-        raise InputError("designing a graded rod (Segments lam / eta) is not available yet; "
-                         "design uniform rods, or solve graded candidates with rodnlp.solve.",
-                         argument="scene")
+    if any(sc.breaks != scene.breaks for sc in ops):
+        raise InputError("every operating point of a graded rod must keep the scene's breaks "
+                         f"{list(scene.breaks)}.", argument="operating_points")
+    if scene.breaks and specimen is not None:
+        raise InputError("designing a graded rod with a specimen is not available yet; design the "
+                         "dimensionless scene (objective R).", argument="specimen")
     wts = check_weights(weights, len(ops))
     kind, out_name = parse_objective(objective, specimen)
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"
-            else parse_constraint(c) for c in _constraint_list(constraints)]
+            else parse_constraint(c) for c in _monotone(_constraint_list(constraints), scene)]
     stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
     method = check_design_method(method, stab)
     dyn = (dynamics or (specimen.dynamics() if specimen is not None else Dynamics())) if stab else None
@@ -241,10 +249,12 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     tr = transcription(_design_variant(ops, vary, positions=stab), disc)
     shapes = tuple((c.lhs, c.sense) for c in cons)
     if method == "reduced":
-        red = _reduced_problem(tr, len(ops), names, shapes, kind, out_name, specimen is not None)
+        red = _reduced_problem(tr, len(ops), names, shapes, kind, out_name, specimen is not None,
+                               _lengths(scene))
         nlp = red.layout
     else:
-        nlp = _design_nlp(tr, len(ops), names, shapes, kind, out_name, specimen is not None, tol, dyn)
+        nlp = _design_nlp(tr, len(ops), names, shapes, kind, out_name, specimen is not None, tol, dyn,
+                          _lengths(scene))
     lbg, ubg = nlp.bounds(cons)
     lbx, ubx = np.full(nlp.n_x, -np.inf), np.full(nlp.n_x, np.inf)
     for i, k in enumerate(names):
@@ -377,6 +387,7 @@ def check_weights(weights, K: int) -> list[float]:
 def _design_variant(ops: list[Scene], vary: dict, positions: bool = False) -> M.Variant:
     """One model variant for every point and every design: the largest any of them needs (the
     3-D model with weight and positions when stability is constrained: the dynamics need it)."""
+    vary = {_base(k) for k in vary}
     if positions:
         return M.Variant(spatial=True, weight=True, spring=("root_stiffness" in vary) or
                          any(not s.rigid_root for s in ops), positions=True)
@@ -413,7 +424,7 @@ def _verified_equilibria(tr: Transcription, ops, dsol, x, nd: int, dyn: Dynamics
     """The equilibria at the optimum, re-verified, with error estimates and their stability."""
     eqs = []
     for i, sc in enumerate(ops):
-        sci = sc.replace(**dsol)
+        sci = _with_design(sc, dsol)
         wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
         tri, wv, stats = solve_verified(tr, sci, wi, "auto")
         eq = finish(tri, sci, wv, stats, method="auto", error_estimate=True, tol=None)
@@ -430,7 +441,7 @@ def _verified_stable(tr: Transcription, ops, names, x, dyn, vary) -> bool:
     for i, sc in enumerate(ops):
         wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
         try:
-            if not stability_at(tr, sc.replace(**dv), wi, dyn).stable:
+            if not stability_at(tr, _with_design(sc, dv), wi, dyn).stable:
                 return False
         except SolveError:
             return False
@@ -464,7 +475,7 @@ def _lowest_modes(tr: Transcription, ops, names, x, dyn, vary=None):
     om2s, vecs = [], []
     for i, sc in enumerate(ops):
         wi = x[nd + i * tr.n_w: nd + (i + 1) * tr.n_w]
-        om2, v = lowest_mode(tr, sc.replace(**dv), wi, dyn)
+        om2, v = lowest_mode(tr, _with_design(sc, dv), wi, dyn)
         om2s.append(om2)
         vecs.append(v)
     return om2s, vecs
@@ -506,7 +517,7 @@ def _bound_table(sol, x, names, vary, dsol) -> pd.DataFrame:
         lo, hi = vary[k]
         v = dsol[k]
         # chain rule from the scaled axis: d f*/d bound = -lam_x / (d bound_scaled / d bound)
-        dscale = (1.0 / v) if k in _LOG_VARS else 1.0
+        dscale = (1.0 / v) if _base(k) in _LOG_VARS else 1.0
         for side, b in (("lower", lo), ("upper", hi)):
             active = abs(_scale(k, b) - x[i]) < 1e-7
             mult = -lam_x[i] * dscale if active else 0.0
@@ -568,11 +579,12 @@ class _Problem:
     squared: tuple
 
 
-def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None) -> _Problem:
+def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None,
+                    lengths=(1.0,)) -> _Problem:
     """Objective and constraints of a design.  With ``dyn`` (a stability constraint) each point
     also carries the eigenpair (x_i, omega_i^2) of its tracked mode:
     J(w_i) x_i + omega_i^2 M(w_i) x_i = 0, normalised at the tip node: x_ref,i . x_i,tip = 1."""
-    npar = len(M.PARAMS)
+    npar = tr.n_p
     stab = dyn is not None
     xd = ca.SX.sym("design", len(names))
     n = tr.variant.n_state
@@ -598,7 +610,7 @@ def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None
         jt = ca.Function("jtimes", [tr.w_sym, tr.p_sym, xs], [ca.jtimes(tr.g_sym, tr.w_sym, xs)])
     for i in range(K):
         pi = Pp[i * npar:(i + 1) * npar]
-        p = ca.vertcat(*[_param_entry(j, pi, dvals) for j in range(npar)])
+        p = ca.vertcat(*[_param_entry(j, pi, dvals, tr.segments) for j in range(npar)])
         Gi = tr.G(W[i], p)
         eqs.append(Gi)
         add(Gi, None, None, True, count=tr.n_w)
@@ -615,12 +627,24 @@ def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None
         if stab:
             o["omega_1"] = ca.sqrt(ca.fmax(Om2[i], 1e-12))
         outs.append(o)
-    allowed = set(names) | (set(_OBJECTIVE_OUTPUTS) if has_specimen else set(OUTPUTS)) | \
-        ({"omega_1"} if stab else set())
+    allowed = {_base(k) for k in names} | (set(_OBJECTIVE_OUTPUTS) if has_specimen else set(OUTPUTS)) | \
+        ({"omega_1"} if stab else set()) | {"fibre"}
+    S = tr.segments
+
+    def seg_lam(s_, pi):
+        return dvals.get(f"lam[{s_}]", dvals.get("lam", pi[M.PARAMS.index("lam")] if S == 1
+                                                  else pi[len(M.PARAMS) + s_]))
 
     def env(name, i):
         if name in dvals:
             return dvals[name]
+        if i is not None and f"{name}[{i}]" in dvals:
+            return dvals[f"{name}[{i}]"]
+        if name == "fibre":          # fibre rigidity integral: sum over segments of L_s (1/lam_s - 1)
+            return sum(L * (1.0 / seg_lam(s_, Pp[:npar]) - 1.0) for s_, L in enumerate(lengths))
+        if name in ("lam", "eta") and S > 1:
+            raise InputError(f"{name!r} of a graded rod needs a segment index, e.g. {name}[0].",
+                             argument="constraints")
         if not 0 <= i < K:
             raise InputError(f"operating point index {i} out of range (there are {K}).",
                              argument="constraints")
@@ -634,7 +658,8 @@ def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None
         uses_outputs = bool(used & (set(_OBJECTIVE_OUTPUTS) | {"omega_1"}))
         simple = lhs.strip() == "omega_1" or (lhs.strip().startswith("omega_1[") and used == {"omega_1"})
         f = compile_expression(lhs, allowed, "constraint")
-        for i in (sorted(idx) if idx else (range(K) if uses_outputs else [None])):
+        # an index on an output names the operating point, on lam / eta the segment
+        for i in ((sorted(idx) if idx else range(K)) if uses_outputs else [None]):
             add(Om2[i] if simple else f(env, i), ci, i, False, sq=simple)
     fi = [outs[i][out_name] for i in range(K)]
     wts = Pp[K * npar + K: K * npar + 2 * K]
@@ -653,9 +678,10 @@ def _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn=None
 
 
 @functools.lru_cache(maxsize=16)
-def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=None) -> DesignNLP:
+def _design_nlp(tr, K, names, shapes, kind, out_name, has_specimen, tol, dyn=None,
+                lengths=(1.0,)) -> DesignNLP:
     """Build the simultaneous NLP (cached: see :class:`DesignNLP`)."""
-    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn)
+    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, dyn, lengths)
     stab = dyn is not None
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": tol,
             "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
@@ -682,8 +708,8 @@ class _Reduced:
 
 
 @functools.lru_cache(maxsize=16)
-def _reduced_problem(tr, K, names, shapes, kind, out_name, has_specimen) -> _Reduced:
-    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen)
+def _reduced_problem(tr, K, names, shapes, kind, out_name, has_specimen, lengths=(1.0,)) -> _Reduced:
+    pr = _design_problem(tr, K, names, shapes, kind, out_name, has_specimen, None, lengths)
     ineq = [j for j, e in enumerate(pr.equality) if not e]
     gi = pr.g[ineq] if ineq else ca.SX(0, 1)
     outs = [pr.f, gi, ca.jacobian(pr.f, pr.x), ca.jacobian(gi, pr.x)] + \
@@ -722,7 +748,7 @@ def _solve_reduced(red: _Reduced, tr: Transcription, ops, names, vary, kind, x0,
             try:
                 for s in range(1, n + 1):
                     dv = _design_values(base + (xd - base) * s / n, names, vary)
-                    cur = [solve_from(tr, sc.replace(**dv), w, method)[0] for sc, w in zip(ops, cur)]
+                    cur = [solve_from(tr, _with_design(sc, dv), w, method)[0] for sc, w in zip(ops, cur)]
             except SolveError:
                 continue
             ws[:], last[0] = cur, np.array(xd)
@@ -747,7 +773,7 @@ def _solve_reduced(red: _Reduced, tr: Transcription, ops, names, vary, kind, x0,
             dv = _design_values(xd, names, vary)
             for i, sc in enumerate(ops):
                 Gd = out[4 + i].T.reshape(nw, nd)
-                dW = cn.solve_linear(ws[i], param_vector(sc.replace(**dv)), -Gd).x
+                dW = cn.solve_linear(ws[i], param_vector(_with_design(sc, dv)), -Gd).x
                 sl = slice(nd + i * nw, nd + (i + 1) * nw)
                 jf[:nd] += df[sl] @ dW
                 jg[:, :nd] += dg[:, sl] @ dW
@@ -795,7 +821,14 @@ def _solve_reduced(red: _Reduced, tr: Transcription, ops, names, vary, kind, x0,
     return status, int(res.nit), sol
 
 
-def _param_entry(j: int, p, dvals: dict):
+def _param_entry(j: int, p, dvals: dict, segments: int = 1):
+    n6 = len(M.PARAMS)
+    if j >= n6:                      # a graded rod: lam_0..lam_{S-1}, eta_0..eta_{S-1}
+        s_ = j - n6
+        key = f"lam[{s_}]" if s_ < segments else f"eta[{s_ - segments}]"
+        return dvals.get(key, p[j])
+    if segments > 1 and M.PARAMS[j] in ("lam", "eta"):
+        return dvals.get(f"{M.PARAMS[j]}[0]", p[j])          # the root's value
     name = M.PARAMS[j]
     if name == "psi0_rad" and "psi0" in dvals:
         return dvals["psi0"] * (math.pi / 180.0)
@@ -804,6 +837,68 @@ def _param_entry(j: int, p, dvals: dict):
     if name in dvals:
         return dvals[name]
     return p[j]
+
+
+def _field(scene: Scene, k: str) -> float:
+    """A scene's value of the design variable k (``lam[i]``: segment i of a graded rod)."""
+    if "[" in k:
+        return scene.segment_values(_base(k))[int(k[len(_base(k)) + 1:-1])]
+    return getattr(scene, k)
+
+
+def _with_design(sc: Scene, dv: dict) -> Scene:
+    """The scene with the design values dv (segment values gathered into Segments)."""
+    plain = {k: v for k, v in dv.items() if "[" not in k}
+    for name in ("lam", "eta"):
+        seg = {int(k[len(name) + 1:-1]): v for k, v in dv.items() if k.startswith(name + "[")}
+        if seg:
+            vals = [seg.get(i, v) for i, v in enumerate(sc.segment_values(name))]
+            plain[name] = Segments(sc.breaks, vals)
+    return sc.replace(**plain)
+
+
+def _lengths(scene: Scene) -> tuple:
+    """Segment lengths of a graded rod (1 segment of length 1 if uniform)."""
+    edges = (0.0,) + scene.breaks + (1.0,)
+    return tuple(b - a for a, b in zip(edges, edges[1:]))
+
+
+def _segment_vary(vary, scene: Scene):
+    """`vary` with lam / eta of a graded rod split into one design variable per segment
+    (``lam[0]`` ...): one pair bounds every segment, a list of pairs one each."""
+    if not scene.breaks or not isinstance(vary, dict):
+        return vary
+    S = len(scene.breaks) + 1
+    out = {}
+    for k, b in vary.items():
+        if k in ("lam", "eta"):
+            per = isinstance(b, (list, tuple)) and len(b) == S and \
+                all(isinstance(x, (list, tuple)) for x in b)
+            for i in range(S):
+                out[f"{k}[{i}]"] = b[i] if per else b
+        else:
+            out[k] = b
+    return out
+
+
+_MONOTONE = ("increasing", "decreasing")
+
+
+def _monotone(constraints: list, scene: Scene) -> list:
+    """``"lam increasing"`` (toward the tip) and the like, written out pairwise per segment."""
+    out = []
+    S = len(scene.breaks) + 1
+    for c in constraints:
+        parts = c.split() if isinstance(c, str) else []
+        if len(parts) == 2 and parts[0] in ("lam", "eta") and parts[1] in _MONOTONE:
+            if S == 1:
+                raise InputError(f"constraint {c!r} needs a graded rod (Segments {parts[0]}).",
+                                 argument="constraints")
+            sign = ">=" if parts[1] == "increasing" else "<="
+            out += [f"{parts[0]}[{i + 1}] - {parts[0]}[{i}] {sign} 0" for i in range(S - 1)]
+        else:
+            out.append(c)
+    return out
 
 
 def operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
@@ -846,14 +941,14 @@ def _starts(scene: Scene, vary, names, n, seed):
     base = []
     for k in names:
         lo, hi = vary[k]
-        v = min(max(getattr(scene, k), lo), hi)
+        v = min(max(_field(scene, k), lo), hi)
         base.append(v)
     yield base
     rng = np.random.default_rng(seed)
     for j in range(1, n):
         u = (rng.random(len(names)) + j * 0.618033988749895) % 1.0
         yield [math.exp(math.log(vary[k][0]) + u[i] * (math.log(vary[k][1]) - math.log(vary[k][0])))
-               if k in _LOG_VARS else vary[k][0] + u[i] * (vary[k][1] - vary[k][0])
+               if _base(k) in _LOG_VARS else vary[k][0] + u[i] * (vary[k][1] - vary[k][0])
                for i, k in enumerate(names)]
 
 
@@ -865,7 +960,7 @@ def _initial_point(tr, ops, names, x0d, disc, dyn=None):
     dv = dict(zip(names, x0d))
     ws = []
     for sc in ops:
-        sci = sc.replace(**dv)
+        sci = _with_design(sc, dv)
         eq = solve(sci, disc=disc, error_estimate=False, tol=None, check_stability=False)
         if eq.variant == tr.variant:
             w = np.asarray(eq.w)
@@ -875,7 +970,7 @@ def _initial_point(tr, ops, names, x0d, disc, dyn=None):
         parts.append(np.asarray(w))
     if dyn is None:
         return np.concatenate(parts), None
-    modes = [lowest_mode(tr, sc.replace(**dv), w, dyn) for sc, w in zip(ops, ws)]
+    modes = [lowest_mode(tr, _with_design(sc, dv), w, dyn) for sc, w in zip(ops, ws)]
     vecs = [v for _, v in modes]
     return np.concatenate(parts + vecs + [np.array([om2 for om2, _ in modes])]), vecs
 

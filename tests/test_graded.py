@@ -28,8 +28,10 @@ def test_segments_validation():
     sc = rodnlp.Scene(cauchy=5.0, lam=Segments([0.5], [0.2, 1.0]), psi0=45.0)
     with pytest.raises(rodnlp.InputError, match="graded rod with a specimen"):
         rodnlp.sensitivities(rodnlp.solve(sc), rodnlp.specimen("R3"))
-    with pytest.raises(rodnlp.InputError, match="graded rod"):
-        rodnlp.design(sc, {"psi0": (0.0, 90.0)})
+    with pytest.raises(rodnlp.InputError, match="needs a segment index"):
+        rodnlp.design(sc, {"lam": (0.05, 1.0)}, constraints=["lam >= 0.1"])
+    with pytest.raises(rodnlp.InputError, match="needs a graded rod"):
+        rodnlp.design(sc.replace(lam=0.2), {"lam": (0.05, 1.0)}, constraints=["lam increasing"])
     with pytest.raises(rodnlp.InputError, match="graded rod"):
         rodnlp.continue_in(sc, "lam", [0.2, 0.3])
 
@@ -106,3 +108,29 @@ def test_sensitivities_to_every_segment_value_match_central_differences():
     tab = rodnlp.sensitivities(eq)
     row = tab[(tab.output == "R") & (tab.input == "lam[1]")].iloc[0]
     assert row.input_value == 0.6 and row.elasticity == pytest.approx(row.derivative * 0.6 / row.value)
+
+
+SMALL = rodnlp.Discretisation(4, 12, 3.0)
+
+
+def test_graded_design_both_methods_agree_and_the_budget_binds():
+    """Least deflection x_tip of a 3-segment rod (lam of each segment free) wants all the
+    fibre it may have: the budget fibre = sum L_s (1/lam_s - 1) <= 1.5 binds, the grading
+    constraint 'lam increasing' (stiffer toward the root) holds, and the reduced and the
+    simultaneous methods find the same optimum (objective 1e-9, design 1e-6)."""
+    br = (1 / 3, 2 / 3)
+    sc = rodnlp.Scene(cauchy=30.0, psi0=45.0, weight=3.716, eta=1.2, lam=Segments(br, [0.5, 0.5, 0.5]))
+    kw = dict(objective="x_tip", constraints=["fibre <= 1.5", "lam increasing"], disc=SMALL, starts=1)
+    a = rodnlp.design(sc, {"lam": (0.05, 1.0)}, method="reduced", **kw)
+    b = rodnlp.design(sc, {"lam": (0.05, 1.0)}, method="simultaneous", **kw)
+    assert b.objective == pytest.approx(a.objective, rel=1e-9)
+    lam = [a.design[f"lam[{i}]"] for i in range(3)]
+    for i in range(3):
+        assert b.design[f"lam[{i}]"] == pytest.approx(lam[i], rel=1e-6)
+    assert lam[0] <= lam[1] + 1e-9 <= lam[2] + 2e-9
+    fibre = sum((1 / v - 1) / 3 for v in lam)
+    assert fibre == pytest.approx(1.5, rel=1e-8)
+    row = a.constraints.set_index("constraint").loc["fibre <= 1.5"]
+    assert row.active and row.multiplier < 0                  # more fibre, less deflection
+    eq = a.equilibria[0]
+    assert eq.scene.lam.values == pytest.approx(tuple(lam)) and eq.x_tip == pytest.approx(a.objective)
