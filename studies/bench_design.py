@@ -12,6 +12,9 @@ new design runs the forward solves (warm-started from the last design's solution
 its gradients come from the exact sensitivities (rodnlp.sensitivities), so the nested
 peer gets the best gradients available.  Same start, same discretisation, tolerance 1e-10.
 
+Many design variables: the graded rod's 10-segment problem (20 variables, 3 points) by the
+two methods, same start.
+
     python studies/bench_design.py [--repeats 3]
 """
 
@@ -97,7 +100,30 @@ def run(repeats: int) -> None:
               f"({rr.design['lam']:.7f}, {rr.design['eta']:.5f}) |", flush=True)
 
 
+def many(repeats: int) -> None:
+    """The non-uniform rod's 10-segment problem: 20 design variables (lam, eta per segment),
+    3 operating points (R3 at 10, 20, 30 m/s), mean R at R3's fibre (studies/
+    design_graded_placement.py), same start, one start each."""
+    from design_graded_placement import SPEEDS, one
+    r3 = rodnlp.specimen("R3")
+    cs = [r3.cauchy(U) for U in SPEEDS]
+    one(10, cs, 1, "simultaneous")
+    one(10, cs, 1, "reduced")                       # build both once
+    ts, rs = cpu(lambda: one(10, cs, 1, "simultaneous"), repeats)
+    tr, rr = cpu(lambda: one(10, cs, 1, "reduced"), repeats)
+    dx = max(abs(rs.design[k] - rr.design[k]) / abs(rr.design[k]) for k in rr.design
+             if k.startswith("lam"))
+    print()
+    print("| problem | simultaneous (IPOPT) CPU s | reduced (`auto`) CPU s | reduced vs simultaneous "
+          "| optimum mean R: simultaneous / reduced | largest relative difference in lam_s |")
+    print("|---|---|---|---|---|---|")
+    print(f"| 10 segments, 20 variables, 3 points | {ts:.2f} | {tr:.2f} | {ts / tr:.1f}x | "
+          f"{rs.objective:.10f} / {rr.objective:.10f} | {dx:.1e} |")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
-    run(ap.parse_args().repeats)
+    a = ap.parse_args()
+    run(a.repeats)
+    many(a.repeats)
