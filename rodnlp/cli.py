@@ -15,7 +15,7 @@ from .collocation import Discretisation
 from .core import METHODS
 from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
-from .scene import SPECIMENS, Scene, specimen
+from .scene import SPECIMENS, Scene, Segments, specimen
 from .solvers import solve, sweep
 
 EXAMPLES = """examples:
@@ -42,6 +42,18 @@ def _float(text: str) -> float:
     return v
 
 
+def _floats(text: str) -> float | tuple:
+    """One number, or a comma-separated list (one value per segment of a graded rod)."""
+    parts = text.split(",")
+    vals = tuple(_float(t.strip()) for t in parts)
+    return vals[0] if len(vals) == 1 else vals
+
+
+def _breaks(text: str) -> tuple:
+    vals = _floats(text)
+    return vals if isinstance(vals, tuple) else (vals,)
+
+
 def _posint(text: str) -> int:
     try:
         v = int(text)
@@ -56,8 +68,11 @@ def _scene_args(p: argparse.ArgumentParser, nvals) -> None:
     g = p.add_argument_group("scene (dimensionless) or specimen (SI)")
     g.add_argument("--specimen", metavar="NAME",
                    help=f"built-in specimen ({', '.join(SPECIMENS)}); sets lam, eta, weight")
-    g.add_argument("--lam", type=_float, help="(EI)_y/(EI)_x in (0, 1] (default 1)")
-    g.add_argument("--eta", type=_float, help="(EI)_y/GJ > 0 (default 1)")
+    g.add_argument("--lam", type=_floats, help="(EI)_y/(EI)_x in (0, 1] (default 1); a graded rod: "
+                   "one value per segment, root first, e.g. 0.2,1.0 with --breaks 0.5")
+    g.add_argument("--eta", type=_floats, help="(EI)_y/GJ > 0 (default 1); per segment like --lam")
+    g.add_argument("--breaks", type=_breaks, metavar="S1,S2,..",
+                   help="a graded rod: where the segments of --lam / --eta meet, in (0, 1)")
     g.add_argument("--weight", type=_float, help="W = m g L^2/(EI)_y >= 0 (default 0)")
     g.add_argument("--psi0", type=_float, default=0.0, help="angle of incidence, degrees (default 0)")
     g.add_argument("--root-stiffness", type=_float, default=math.inf,
@@ -168,7 +183,7 @@ def _parser() -> argparse.ArgumentParser:
 def _target(args: argparse.Namespace, ap: argparse.ArgumentParser):
     """(specimen or None, base scene kwargs) from the scene arguments."""
     if args.specimen is not None:
-        clash = [n for n in ("lam", "eta", "weight") if getattr(args, n) is not None]
+        clash = [n for n in ("lam", "eta", "weight", "breaks") if getattr(args, n, None) is not None]
         if clash:
             ap.error(f"--specimen sets {', '.join(clash)}; do not also give --{clash[0]}")
         if args.root_stiffness != math.inf:
@@ -186,9 +201,25 @@ def _target(args: argparse.Namespace, ap: argparse.ArgumentParser):
 
 
 def _scene_kwargs(args: argparse.Namespace) -> dict:
-    return {"lam": 1.0 if args.lam is None else args.lam, "eta": 1.0 if args.eta is None else args.eta,
-            "weight": 0.0 if args.weight is None else args.weight, "psi0": args.psi0,
-            "root_stiffness": args.root_stiffness}
+    out = {"lam": 1.0 if args.lam is None else args.lam, "eta": 1.0 if args.eta is None else args.eta,
+           "weight": 0.0 if args.weight is None else args.weight, "psi0": args.psi0,
+           "root_stiffness": args.root_stiffness}
+    breaks = getattr(args, "breaks", None)
+    listed = [k for k in ("lam", "eta") if isinstance(out[k], tuple)]
+    if listed and breaks is None:
+        raise InputError(f"--{listed[0]} lists {len(out[listed[0]])} values: give --breaks "
+                         f"(the {len(out[listed[0]]) - 1} point(s) where the segments meet).",
+                         argument="breaks")
+    if breaks is not None:
+        if not listed:
+            raise InputError("--breaks needs --lam or --eta with one value per segment "
+                             "(comma-separated).", argument="breaks")
+        for k in listed:
+            if len(out[k]) != len(breaks) + 1:
+                raise InputError(f"--{k} has {len(out[k])} value(s) but --breaks makes "
+                                 f"{len(breaks) + 1} segments.", argument=k)
+            out[k] = Segments(breaks, out[k])
+    return out
 
 
 def _point(args, ap):

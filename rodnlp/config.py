@@ -6,6 +6,8 @@ Example::
     cauchy = 100.0
     weight = 3.716
     psi0 = 45.0
+    # a graded rod: lam = [0.21, 0.6] and breaks = [0.4] (one value per segment, root
+    # first); each segment's value is then a design variable lam[i] with the [vary] bounds
 
     [vary]                  # design variables and their bounds
     lam = [0.05, 1.0]
@@ -39,7 +41,7 @@ from .design import (check_design_method, check_design_tol, check_starts, check_
                      operating_scenes, parse_objective)
 from .errors import InputError
 from .expressions import parse_constraint
-from .scene import Scene, specimen
+from .scene import Scene, Segments, specimen
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -121,6 +123,26 @@ def read_toml(path: str, what: str) -> tuple[str, dict]:
         raise InputError(f"{path}: not valid TOML: {e}") from None
 
 
+def _graded(t: dict) -> dict:
+    """A [scene] table with ``breaks = [...]`` and lam / eta lists: a graded rod (Segments)."""
+    t = dict(t)
+    breaks = t.pop("breaks", None)
+    lists = [k for k in ("lam", "eta") if isinstance(t.get(k), list)]
+    if breaks is None and lists:
+        raise InputError(f"`{lists[0]}` is a list (one value per segment): give `breaks`, the "
+                         "points where the segments meet.", argument=lists[0])
+    if breaks is not None:
+        if not isinstance(breaks, list) or not lists:
+            raise InputError("`breaks` (a list) needs lam or eta as lists, one value per segment.",
+                             argument="breaks")
+        for k in lists:
+            if len(t[k]) != len(breaks) + 1:
+                raise InputError(f"`{k}` has {len(t[k])} value(s) but `breaks` makes "
+                                 f"{len(breaks) + 1} segments.", argument=k)
+            t[k] = Segments(breaks, t[k])
+    return t
+
+
 def load_design_config(path: str) -> dict:
     """Read a design TOML file into the keyword arguments of :func:`rodnlp.design`."""
     text, cfg = read_toml(path, "design")
@@ -151,14 +173,15 @@ def load_design_config(path: str) -> dict:
         t = cfg.get("scene")
         if not isinstance(t, dict):
             raise toml_error(path, text, None, "scene", "a [scene] (or [specimen]) table is required.")
-        bad = set(t) - set(Scene().as_dict())
+        bad = set(t) - set(Scene().as_dict()) - {"breaks"}
         if bad:
             raise toml_error(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
-                       f"{sorted(Scene().as_dict())}.")
+                       f"{sorted(Scene().as_dict())} or breaks.")
         try:
-            scene = Scene(**t)
+            scene = Scene(**_graded(t))
         except InputError as e:
-            raise toml_error(path, text, "scene", e.argument, str(e)) from None
+            key = e.argument if e.argument in t else ("breaks" if "breaks" in t else None)
+            raise toml_error(path, text, "scene", key, str(e)) from None
     out["scene"], out["specimen"] = scene, spec
     vary = cfg.get("vary")
     if not isinstance(vary, dict) or not vary:
@@ -206,7 +229,9 @@ def load_design_config(path: str) -> dict:
     if "objective" in d:
         _at(path, text, "design", "objective", lambda: parse_objective(d["objective"], spec))
     for c in d.get("constraints", []):
-        if c.strip() != "stable":
+        words = c.split()
+        grading = len(words) == 2 and words[0] in ("lam", "eta") and words[1] in ("increasing", "decreasing")
+        if c.strip() != "stable" and not grading:
             _at(path, text, "design", "constraints", lambda c=c: parse_constraint(c))
     if "weights" in d:
         _at(path, text, "design", "weights",

@@ -105,6 +105,9 @@ class Segments:
         edges = (0.0,) + tuple(breaks)
         return tuple(self.at(e) for e in edges)
 
+    def __str__(self) -> str:
+        return format(self, "")
+
     def __format__(self, spec: str) -> str:
         vals = ", ".join(format(v, spec or "g") for v in self.values)
         return f"[{vals}] (breaks {', '.join(f'{b:g}' for b in self.breaks)})"
@@ -189,8 +192,8 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, float]:
-        """The six fields as a plain dict."""
-        return dataclasses.asdict(self)
+        """The six fields as a plain dict (a graded rod's lam / eta stay Segments)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 def _profile(name: str, value, limits: dict):

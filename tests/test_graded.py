@@ -134,3 +134,38 @@ def test_graded_design_both_methods_agree_and_the_budget_binds():
     assert row.active and row.multiplier < 0                  # more fibre, less deflection
     eq = a.equilibria[0]
     assert eq.scene.lam.values == pytest.approx(tuple(lam)) and eq.x_tip == pytest.approx(a.objective)
+
+
+def test_command_line_takes_a_graded_rod(tmp_path, capsys):
+    """--lam / --eta with one value per segment and --breaks: the same answer as the API;
+    counts that do not match the breaks are refused naming the argument."""
+    import pandas as pd
+    from rodnlp.cli import main
+    sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.4], [0.21, 0.6]), eta=Segments([0.4], [1.2, 3.0]),
+                      psi0=45.0, weight=3.716)
+    out = tmp_path / "g.csv"
+    assert main(["sweep", "--lam", "0.21,0.6", "--eta", "1.2,3", "--breaks", "0.4", "--weight", "3.716",
+                 "--psi0", "45", "--cauchy", "5", "20", "--points", "3", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert df["R"].iloc[-1] == pytest.approx(rodnlp.solve(sc).R, rel=1e-12)
+    assert df["lam"].iloc[0] == "[0.21, 0.6] (breaks 0.4)"
+    capsys.readouterr()
+    for argv, msg in ((["--lam", "0.21,0.6"], "give --breaks"),
+                      (["--lam", "0.21,0.6,0.5", "--breaks", "0.4"], "--lam has 3 value"),
+                      (["--breaks", "0.4"], "--breaks needs --lam or --eta")):
+        assert main(["solve", "--cauchy", "5", "--psi0", "45", *argv]) == 2
+        assert msg in capsys.readouterr().err
+
+
+def test_design_file_with_a_graded_scene(tmp_path):
+    from rodnlp.config import load_design_config
+    path = tmp_path / "g.toml"
+    path.write_text('[scene]\ncauchy = 30.0\npsi0 = 45.0\nlam = [0.3, 0.6]\nbreaks = [0.5]\n'
+                    '[vary]\nlam = [0.05, 1.0]\n[design]\nobjective = "x_tip"\n'
+                    'constraints = ["fibre <= 1.0", "lam increasing"]\nstarts = 1\n')
+    cfg = load_design_config(str(path))
+    assert cfg["scene"].lam == Segments([0.5], [0.3, 0.6])
+    bad = tmp_path / "b.toml"
+    bad.write_text('[scene]\ncauchy = 30.0\nlam = [0.3, 0.6]\nbreaks = [0.5, 0.7]\n[vary]\nlam = [0.05, 1.0]\n')
+    with pytest.raises(rodnlp.InputError, match=r"line 3: `scene.lam`: `lam` has 2 value"):
+        load_design_config(str(bad))
