@@ -196,6 +196,13 @@ class Scene:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
+def _ratio_of(unit: float, ratio):
+    """unit / ratio, per segment for a Segments ratio."""
+    if isinstance(ratio, Segments):
+        return Segments(ratio.breaks, [unit / v for v in ratio.values])
+    return unit / ratio
+
+
 def _profile(name: str, value, limits: dict):
     """A uniform value (a float), or a Segments profile with each value checked; a profile
     with no breaks is its one value."""
@@ -268,9 +275,9 @@ class Specimen:
     EI_y: float
     """Soft bending rigidity (EI)_y, N m^2."""
     eta: float
-    """Twist-to-bend ratio (EI)_y / GJ."""
+    """Twist-to-bend ratio (EI)_y / GJ (a :class:`Segments` profile for a graded rod)."""
     lam: float
-    """Bending rigidity ratio (EI)_y / (EI)_x, in (0, 1]."""
+    """Bending rigidity ratio (EI)_y / (EI)_x, in (0, 1] (or a :class:`Segments` profile)."""
     mass: float
     """Total mass of the rod, kg."""
     rho: float = 1.2
@@ -286,10 +293,11 @@ class Specimen:
         if not isinstance(self.name, str) or not self.name:
             raise InputError(f"`name` must be a non-empty string, got {self.name!r}.", argument='name')
         set_ = object.__setattr__
-        for fname in ("L", "d", "EI_y", "eta", "rho", "C_D", "g"):
+        for fname in ("L", "d", "EI_y", "rho", "C_D", "g"):
             set_(self, fname, check_range(fname, getattr(self, fname), lo=0.0, lo_open=True))
-        set_(self, "lam", check_range("lam", self.lam, lo=0.0, hi=1.0, lo_open=True,
-                                 what="(EI)_y/(EI)_x"))
+        set_(self, "eta", _profile("eta", self.eta, dict(lo=0.0, lo_open=True)))
+        set_(self, "lam", _profile("lam", self.lam, dict(lo=0.0, hi=1.0, lo_open=True,
+                                                        what="(EI)_y/(EI)_x")))
         set_(self, "mass", check_range("mass", self.mass, lo=0.0))
         ks = check_real("root_stiffness", self.root_stiffness)
         if not ks > 0.0:
@@ -299,13 +307,28 @@ class Specimen:
     # -- derived rigidities -------------------------------------------------
     @property
     def EI_x(self) -> float:
-        """Stiff bending rigidity (EI)_x = (EI)_y / lam, N m^2."""
-        return self.EI_y / self.lam
+        """Stiff bending rigidity (EI)_x = (EI)_y / lam, N m^2 (per segment if graded)."""
+        return _ratio_of(self.EI_y, self.lam)
 
     @property
     def GJ(self) -> float:
-        """Torsional rigidity GJ = (EI)_y / eta, N m^2."""
-        return self.EI_y / self.eta
+        """Torsional rigidity GJ = (EI)_y / eta, N m^2 (per segment if graded)."""
+        return _ratio_of(self.EI_y, self.eta)
+
+    @classmethod
+    def from_rigidities(cls, name: str, *, L: float, d: float, EI_y: float, EI_x, GJ, mass: float,
+                        breaks=(), **kwargs) -> "Specimen":
+        """A specimen from its rigidities in N m^2; ``EI_x`` and ``GJ`` may list one value per
+        segment (root first) of a graded rod cut at ``breaks`` ((EI)_y, the unit, is uniform)."""
+        def ratio(field, v):
+            if isinstance(v, (list, tuple)):
+                if len(v) != len(breaks) + 1:
+                    raise InputError(f"`{field}` has {len(v)} value(s) but `breaks` makes "
+                                     f"{len(breaks) + 1} segments.", argument=field)
+                return Segments(breaks, [EI_y / check_range(field, x, lo=0.0, lo_open=True) for x in v])
+            return EI_y / check_range(field, v, lo=0.0, lo_open=True)
+        return cls(name, L=L, d=d, EI_y=EI_y, eta=ratio("GJ", GJ), lam=ratio("EI_x", EI_x),
+                   mass=mass, **kwargs)
 
     @property
     def weight(self) -> float:

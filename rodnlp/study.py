@@ -9,6 +9,7 @@ Study file::
     specimens = ["R1", "R3"]
     psi0 = [0, 30, 60, 85]
     # ... or dimensionless lists: lam = [...], eta = [...], weight = [...], root_stiffness = [...]
+    # graded rods: breaks = [0.5] and lam = [[0.2, 1.0], [0.3, 0.6]] (a profile per task)
 
     [sweep]                      # C_Y (or, with specimens, speed U in m/s)
     cauchy = [0.1, 1000]
@@ -61,9 +62,9 @@ from .collocation import Discretisation
 from .config import read_toml, toml_error
 from .errors import InputError, RodnlpError
 from .limits import MAX_POINTS, MAX_TASKS
-from .scene import SPECIMENS, Scene, specimen
+from .scene import SPECIMENS, Scene, Segments, specimen
 
-__all__ = ["Study", "load_study", "run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN",
+__all__ = ["Study", "load_study", "task_scene", "run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN",
            "KNOWN_COLUMNS"]
 
 _TABLES = {"study", "grid", "sweep", "output", "discretisation"}
@@ -116,6 +117,42 @@ def _numbers(path, text, key, v, *, nonempty=True) -> list[float]:
     return [float(x) for x in v]
 
 
+def _profiles(path, text, key, v, breaks) -> list:
+    """A grid list of lam or eta: numbers (uniform rods) and, with grid.breaks, lists of one
+    value per segment (graded rods)."""
+    if not isinstance(v, list) or not v:
+        raise _bad(path, text, key, f"expected a non-empty list, got {v!r}.")
+    out = []
+    for x in v:
+        if isinstance(x, list):
+            if breaks is None:
+                raise _bad(path, text, key, "a profile (a list per segment) needs grid.breaks.")
+            if len(x) != len(breaks) + 1:
+                raise _bad(path, text, key, f"profile {x!r} has {len(x)} value(s); grid.breaks makes "
+                           f"{len(breaks) + 1} segments.")
+            if not all(isinstance(y, (int, float)) and not isinstance(y, bool) and math.isfinite(y)
+                       for y in x):
+                raise _bad(path, text, key, f"profile {x!r}: expected finite numbers.")
+            out.append([float(y) for y in x])
+        else:
+            out.append(_numbers(path, text, key, [x])[0])
+    if len({json.dumps(x) for x in out}) != len(out):
+        raise _bad(path, text, key, "repeated values: each would make identical tasks.")
+    return out
+
+
+def task_scene(fields: dict, cauchy: float | None = None) -> Scene:
+    """The scene of a task's fields (a graded rod's profiles and breaks as Segments)."""
+    f = dict(fields)
+    breaks = f.pop("breaks", None)
+    for k in ("lam", "eta"):
+        if isinstance(f.get(k), list):
+            f[k] = Segments(breaks or (), f[k])
+    if cauchy is not None:
+        f["cauchy"] = cauchy
+    return Scene(**f)
+
+
 def _table(path, text, cfg, name: str, required: bool = False) -> dict:
     t = cfg.get(name, {} if not required else None)
     if not isinstance(t, dict):
@@ -140,7 +177,7 @@ def load_study(path: str) -> Study:
     name = st.get("name", os.path.splitext(os.path.basename(path))[0])
     if not isinstance(name, str) or not re.fullmatch(r"[\w.-]+", name):
         raise _bad(path, text, "study.name", f"expected a simple name (letters, digits, _ . -), got {name!r}.")
-    allowed = {"specimens", "psi0", *_DIMLESS}
+    allowed = {"specimens", "psi0", "breaks", *_DIMLESS}
     bad = set(grid) - allowed
     if bad:
         raise _bad(path, text, f"grid.{sorted(bad)[0]}", f"unknown key; expected {sorted(allowed)}.")
@@ -175,7 +212,7 @@ def load_study(path: str) -> Study:
                            f"{', '.join(sorted(SPECIMENS))}.")
         if len({x.strip().upper() for x in sp}) != len(sp):
             raise _bad(path, text, "grid.specimens", f"repeated specimen in {sp!r}.")
-        if set(grid) & set(_DIMLESS):
+        if set(grid) & {*_DIMLESS, "breaks"}:
             raise _bad(path, text, "grid", "give either specimens or lam/eta/weight lists, not both.")
         for name_, p in itertools.product(sp, psi):
             try:
@@ -190,7 +227,15 @@ def load_study(path: str) -> Study:
     else:
         if kind == "speed":
             raise _bad(path, text, "sweep.speed", "a speed sweep needs grid.specimens.")
-        lists = {k: _numbers(path, text, f"grid.{k}", grid[k]) for k in _DIMLESS if k in grid}
+        breaks = None
+        if "breaks" in grid:
+            breaks = _numbers(path, text, "grid.breaks", grid["breaks"])
+        lists = {k: (_profiles(path, text, f"grid.{k}", grid[k], breaks) if k in ("lam", "eta")
+                     else _numbers(path, text, f"grid.{k}", grid[k])) for k in _DIMLESS if k in grid}
+        if breaks is not None and not any(isinstance(v, list) for k in ("lam", "eta")
+                                          for v in lists.get(k, [])):
+            raise _bad(path, text, "grid.breaks", "breaks need lam or eta profiles: lists of "
+                       f"{len(breaks) + 1} values each (one per segment).")
         keys = list(lists) + ["psi0"]
         try:
             Scene(cauchy=rng[1])
@@ -201,8 +246,10 @@ def load_study(path: str) -> Study:
             raise _bad(path, text, "grid", f"{count} tasks; a study has at most {MAX_TASKS}.")
         for combo in itertools.product(*(lists[k] for k in lists), psi):
             fields = dict(zip(keys, combo))
+            if breaks is not None:
+                fields["breaks"] = breaks
             try:
-                Scene(cauchy=1.0, **fields)
+                task_scene(fields, cauchy=1.0)
             except InputError as e:
                 raise _bad(path, text, f"grid.{e.argument or 'grid'}", str(e)) from None
             tasks.append(fields)
@@ -278,7 +325,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
                 sp = specimen(fields["specimen"])
                 df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False)
             else:
-                df = sweep(Scene(**fields), cauchy=list(points), disc=d, progress=False)
+                df = sweep(task_scene(fields), cauchy=list(points), disc=d, progress=False)
         df.attrs = {}
         df.insert(0, "task", task_id)
         df.insert(1, "point", np.arange(len(df)))

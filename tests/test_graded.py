@@ -169,3 +169,66 @@ def test_design_file_with_a_graded_scene(tmp_path):
     bad.write_text('[scene]\ncauchy = 30.0\nlam = [0.3, 0.6]\nbreaks = [0.5, 0.7]\n[vary]\nlam = [0.05, 1.0]\n')
     with pytest.raises(rodnlp.InputError, match=r"line 3: `scene.lam`: `lam` has 2 value"):
         load_design_config(str(bad))
+
+
+def test_branch_points_of_graded_rods():
+    """The pitchfork of R3 at psi0 = 90 (C_Y = 32.5572) is found again on the uniform rod
+    written as two equal segments (to 1e-8), and moves to 39.754 when the outer half is
+    softer in bending across (lam 0.6) and in torsion (eta 3).  Below it the stable state is
+    symmetric (y_tip = 0); just above it the rod leaves the plane (side +1: y_tip > 0)."""
+    from rodnlp.bifurcation import branch_points
+    cs = np.geomspace(1.0, 100.0, 20)
+    u = rodnlp.Scene(lam=0.21, eta=1.2, weight=3.716, psi0=90.0)
+    g = u.replace(lam=Segments([0.5], [0.21, 0.21]))
+    c_u = branch_points(u, cs, stability=False).special[0].value
+    assert branch_points(g, cs, stability=False).special[0].value == pytest.approx(c_u, rel=1e-8)
+    g2 = u.replace(lam=Segments([0.5], [0.21, 0.6]), eta=Segments([0.5], [1.2, 3.0]))
+    bp = [s for s in branch_points(g2, cs, stability=False).special if s.kind == "branch point"]
+    assert len(bp) == 1 and bp[0].value == pytest.approx(39.7537, rel=1e-4)
+    below = rodnlp.solve(g2.replace(cauchy=0.95 * bp[0].value))
+    above = rodnlp.solve(g2.replace(cauchy=1.05 * bp[0].value), side=1)
+    assert abs(below.y_tip) < 1e-10 and above.y_tip > 1e-3 and above.stats["stable"]
+
+
+def test_specimen_from_per_segment_rigidities():
+    """A graded specimen from its rigidities: R3's (EI)_y, the root half at R3's (EI)_x and
+    GJ, the tip half half as stiff; its scene carries lam = (EI)_y/(EI)_x per segment and a
+    sweep over the flow speed gives the drag in N as R times the drag scale times U^2."""
+    r3 = rodnlp.specimen("R3")
+    sp = rodnlp.Specimen.from_rigidities("R3 graded", L=r3.L, d=r3.d, EI_y=r3.EI_y, mass=r3.mass,
+                                         EI_x=[r3.EI_x, r3.EI_x / 2], GJ=[r3.GJ, r3.GJ / 2], breaks=(0.5,))
+    sc = sp.scene(U=20.0, psi0=45.0)
+    assert sc.lam.values == pytest.approx((r3.lam, 2 * r3.lam)) and sc.eta.values == pytest.approx((r3.eta, 2 * r3.eta))
+    assert sp.EI_x.values == pytest.approx((r3.EI_x, r3.EI_x / 2)) and sc.cauchy == pytest.approx(r3.cauchy(20.0))
+    df = rodnlp.sweep(sp, speed=[10.0, 20.0], psi0=45.0)
+    assert df["drag_N"].iloc[-1] == pytest.approx(df["R"].iloc[-1] * sp.drag_scale * 400.0, rel=1e-12)
+    assert df["R"].iloc[-1] == pytest.approx(rodnlp.solve(sc).R, rel=1e-10)
+    with pytest.raises(rodnlp.InputError, match="`GJ` has 1 value"):
+        rodnlp.Specimen.from_rigidities("x", L=1, d=0.1, EI_y=1, mass=1, EI_x=[2, 2], GJ=[1], breaks=(0.5,))
+
+
+def test_study_grid_of_graded_rods(tmp_path):
+    """A study grid may list lam profiles (one value per segment of grid.breaks) beside plain
+    values; each task's sweep is the graded rod's; a profile of the wrong length is refused
+    naming the key."""
+    import pandas as pd
+    from rodnlp.study import load_study, run_task, task_scene
+    path = tmp_path / "g.toml"
+    path.write_text('[study]\nname = "g"\n[grid]\nbreaks = [0.5]\nlam = [[0.21, 0.6], 0.3]\npsi0 = [45]\n'
+                    '[sweep]\ncauchy = [1, 30]\npoints = 3\n')
+    st = load_study(str(path))
+    assert [t for _, t in st.tasks] == [{"lam": [0.21, 0.6], "psi0": 45.0, "breaks": [0.5]},
+                                        {"lam": 0.3, "psi0": 45.0, "breaks": [0.5]}]
+    out = tmp_path / "out"
+    (out / "parts").mkdir(parents=True)
+    (out / "failed").mkdir()
+    tid, fields = st.tasks[0]
+    assert run_task(tid, fields, st.kind, st.points, st.columns, st.disc, str(out))["ok"]
+    df = pd.read_csv(out / "parts" / f"task_{tid}.csv")
+    sc = task_scene(fields, cauchy=30.0)
+    assert sc.lam == Segments([0.5], [0.21, 0.6])
+    assert df["R"].iloc[-1] == pytest.approx(rodnlp.solve(sc).R, rel=1e-10)
+    path.write_text('[study]\nname = "g"\n[grid]\nbreaks = [0.5]\nlam = [[0.21, 0.6, 0.9]]\n'
+                    '[sweep]\ncauchy = [1, 30]\npoints = 3\n')
+    with pytest.raises(rodnlp.InputError, match="grid.lam.*has 3 value"):
+        load_study(str(path))
