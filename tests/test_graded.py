@@ -232,3 +232,22 @@ def test_study_grid_of_graded_rods(tmp_path):
                     '[sweep]\ncauchy = [1, 30]\npoints = 3\n')
     with pytest.raises(rodnlp.InputError, match="grid.lam.*has 3 value"):
         load_study(str(path))
+
+
+def test_reductions_and_per_segment_bounds():
+    """psi0 = 0: the soft direction faces the flow and a graded rod stays planar, where lam
+    and eta do not enter; the planar model agrees with the 3-D one to 1e-10.  The
+    vibration modes of a graded rod are computed on its own segments.  Per-segment bounds in
+    `vary` (a list of pairs) hold at the optimum."""
+    sc = rodnlp.Scene(cauchy=30.0, weight=3.716, psi0=0.0, lam=Segments([0.5], [0.21, 0.6]),
+                      eta=Segments([0.5], [1.2, 3.0]))
+    a, b = rodnlp.solve(sc), rodnlp.solve(sc, full_model=True)
+    assert not a.variant.spatial and b.variant.spatial
+    for k in ("R", "x_tip", "z_tip", "root_torque"):
+        assert getattr(a, k) == pytest.approx(getattr(b, k), rel=1e-10, abs=1e-12), k
+    m = rodnlp.modes(rodnlp.solve(sc.replace(psi0=45.0)), n=3)
+    assert m.stability.stable and len(m.table) >= 3
+    g = sc.replace(psi0=45.0)
+    res = rodnlp.design(g, {"lam": [(0.05, 0.3), (0.5, 1.0)]}, objective="x_tip", disc=SMALL, starts=1)
+    assert 0.05 <= res.design["lam[0]"] <= 0.3 and 0.5 <= res.design["lam[1]"] <= 1.0
+    assert res.bounds.active.any()
