@@ -95,8 +95,8 @@ class DesignResult:
                          f"{eq.root_twist:.4g}")
         act = self.constraints[self.constraints["active"]]
         for r in act.itertuples():
-            lines.append(f"  active: {r.constraint} at point {r.point}  (d objective / d bound = "
-                         f"{r.multiplier:.4g})")
+            at = f" at point {int(r.point)}" if r.point is not None and r.point == r.point else ""
+            lines.append(f"  active: {r.constraint}{at}  (d objective / d bound = {r.multiplier:.4g})")
         for r in self.bounds[self.bounds["active"]].itertuples():
             lines.append(f"  at its {r.side} bound: {r.variable} = {r.bound:g}  (d objective / d bound"
                          f" = {r.multiplier:.4g})")
