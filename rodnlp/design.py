@@ -235,9 +235,6 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     if any(sc.breaks != scene.breaks for sc in ops):
         raise InputError("every operating point of a graded rod must keep the scene's breaks "
                          f"{list(scene.breaks)}.", argument="operating_points")
-    if scene.breaks and specimen is not None:
-        raise InputError("designing a graded rod with a specimen is not available yet; design the "
-                         "dimensionless scene (objective R).", argument="specimen")
     wts = check_weights(weights, len(ops))
     kind, out_name = parse_objective(objective, specimen)
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"

@@ -153,7 +153,7 @@ class Sensitivity:
             return None
         phys = self.inputs_physical
         return pd.DataFrame({x: self.log_derivatives[x] / phys[x] if phys[x] != 0 else math.nan
-                             for x in SPECIMEN_INPUTS})
+                             for x in self.log_derivatives.columns})
 
     # -- tables -------------------------------------------------------------
     def table(self) -> pd.DataFrame:
@@ -179,7 +179,7 @@ class Sensitivity:
             dl = self.log_derivatives
             for out in (o for o in dl.index if o not in skip):
                 v = self.values[out]
-                for x in SPECIMEN_INPUTS:
+                for x in dl.columns:
                     xv = self.inputs_physical[x]
                     g = float(dl.at[out, x])
                     d = g / xv if xv != 0 else math.nan
@@ -194,17 +194,34 @@ class Sensitivity:
 
 def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.DataFrame, dict, dict]:
     """d(output)/d ln(physical input) for the dimensionless and SI outputs, by the chain rule
-    through the scene parameters: d y / d ln x = sum_q (dy/dq) q (d ln q / d ln x)."""
+    through the scene parameters: d y / d ln x = sum_q (dy/dq) q (d ln q / d ln x).  For a
+    graded specimen the rigidities EI_x and GJ of every segment are inputs of their own
+    (``EI_x[i]``, ``GJ[i]``: d ln lam_i / d ln EI_x[i] = -1, only that segment)."""
     sc = eq.scene
     U = sp.speed(sc.cauchy)
-    phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "EI_x": sp.EI_x, "GJ": sp.GJ,
-            "mass": sp.mass, "rho": sp.rho, "C_D": sp.C_D, "psi0": sc.psi0}
-    qs = [q for q in _DLN if not (q == "root_stiffness" and sc.rigid_root)]
-    D = np.array([[_DLN[q].get(x, 0.0) for x in SPECIMEN_INPUTS] for q in qs])      # (nq, 10)
-    qv = np.array([getattr(sc, q) for q in qs])
-    cols = [SCENE_INPUTS.index(q) for q in qs]
-    dl = (jac[:, cols] * qv[None, :]) @ D                                         # (7, 10)
-    dl[:, SPECIMEN_INPUTS.index("psi0")] = jac[:, SCENE_INPUTS.index("psi0")] * sc.psi0
+    names, _ = scene_inputs(sc)
+    S = len(sc.breaks) + 1
+    seg = (lambda base: [f"{base}[{i}]" for i in range(S)]) if S > 1 else (lambda base: [base])
+    inputs = ["U", "L", "d", "EI_y", *seg("EI_x"), *seg("GJ"), "mass", "rho", "C_D", "psi0"]
+    EI_x, GJ = sp.EI_x, sp.GJ
+    phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "mass": sp.mass, "rho": sp.rho,
+            "C_D": sp.C_D, "psi0": sc.psi0}
+    for base, v in (("EI_x", EI_x), ("GJ", GJ)):
+        vals = sc.segment_values("lam" if base == "EI_x" else "eta")
+        for i, k in enumerate(seg(base)):
+            phys[k] = sp.EI_y / vals[i] if S > 1 else v
+    dln = {"cauchy": _DLN["cauchy"], "weight": _DLN["weight"], "root_stiffness": _DLN["root_stiffness"]}
+    for i in range(S):
+        lam_q, eta_q = (f"lam[{i}]", f"eta[{i}]") if S > 1 else ("lam", "eta")
+        dln[lam_q] = {"EI_y": 1, seg("EI_x")[i]: -1}
+        dln[eta_q] = {"EI_y": 1, seg("GJ")[i]: -1}
+    qs = [q for q in names if q in dln and not (q == "root_stiffness" and sc.rigid_root)]
+    values_in = input_values(sc)
+    D = np.array([[dln[q].get(x, 0.0) for x in inputs] for q in qs])              # (nq, n_in)
+    qv = np.array([values_in[q] for q in qs])
+    cols = [names.index(q) for q in qs]
+    dl = (jac[:, cols] * qv[None, :]) @ D                                         # (7, n_in)
+    dl[:, inputs.index("psi0")] = jac[:, names.index("psi0")] * sc.psi0
     values = dict(eq.values)
     factor = {"drag_N": sp.drag_scale * U ** 2, "torque_Nm": sp.EI_y / sp.L,
               "x_tip_mm": sp.L * 1e3, "y_tip_mm": sp.L * 1e3, "z_tip_mm": sp.L * 1e3}
@@ -212,9 +229,9 @@ def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.Data
     for si, base in SI_OUTPUTS.items():
         val = values[base] * factor[si]
         values[si] = val
-        expl = np.array([_EXPLICIT[si].get(x, 0.0) for x in SPECIMEN_INPUTS])
+        expl = np.array([_EXPLICIT[si].get(x, 0.0) for x in inputs])
         rows[si] = factor[si] * rows[base] + val * expl
-    return pd.DataFrame(rows, index=list(SPECIMEN_INPUTS)).T, values, phys
+    return pd.DataFrame(rows, index=inputs).T, values, phys
 
 
 def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
@@ -253,10 +270,6 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
                          argument="eq")
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
-                         argument="specimen")
-    if eq.scene.breaks and specimen is not None:
-        raise InputError("sensitivities of a graded rod with a specimen (physical inputs) are not "
-                         "available yet; call without `specimen` for the dimensionless ones.",
                          argument="specimen")
     tr, w = lift(eq)
     p = param_vector(eq.scene)

@@ -26,8 +26,6 @@ def test_segments_validation():
         rodnlp.solve(rodnlp.Scene(lam=Segments([0.2, 0.4, 0.6], [0.2, 0.4, 0.6, 0.8]), psi0=30.0),
                      disc=rodnlp.Discretisation(3, 3))
     sc = rodnlp.Scene(cauchy=5.0, lam=Segments([0.5], [0.2, 1.0]), psi0=45.0)
-    with pytest.raises(rodnlp.InputError, match="graded rod with a specimen"):
-        rodnlp.sensitivities(rodnlp.solve(sc), rodnlp.specimen("R3"))
     with pytest.raises(rodnlp.InputError, match="needs a segment index"):
         rodnlp.design(sc, {"lam": (0.05, 1.0)}, constraints=["lam >= 0.1"])
     with pytest.raises(rodnlp.InputError, match="needs a graded rod"):
@@ -251,3 +249,25 @@ def test_reductions_and_per_segment_bounds():
     res = rodnlp.design(g, {"lam": [(0.05, 0.3), (0.5, 1.0)]}, objective="x_tip", disc=SMALL, starts=1)
     assert 0.05 <= res.design["lam[0]"] <= 0.3 and 0.5 <= res.design["lam[1]"] <= 1.0
     assert res.bounds.active.any()
+
+
+def test_dimensional_sensitivities_and_design_of_a_graded_specimen():
+    """R3 cut into two equal halves: the derivative with respect to R3's EI_x is the sum of
+    those with respect to each half's EI_x[i] (and GJ alike), the other inputs' derivatives
+    are R3's (both to 1e-8); a drag design of the graded specimen over two speeds returns the
+    mean drag in N of its equilibria."""
+    r3 = rodnlp.specimen("R3")
+    g = rodnlp.Specimen.from_rigidities("R3 halves", L=r3.L, d=r3.d, EI_y=r3.EI_y, mass=r3.mass,
+                                        EI_x=[r3.EI_x, r3.EI_x], GJ=[r3.GJ, r3.GJ], breaks=(0.5,))
+    a = rodnlp.sensitivities(rodnlp.solve(r3.scene(U=20.0, psi0=45.0)), r3, table=False).physical
+    b = rodnlp.sensitivities(rodnlp.solve(g.scene(U=20.0, psi0=45.0)), g, table=False).physical
+    for out in ("drag_N", "torque_Nm", "y_tip_mm"):
+        for x in ("U", "L", "d", "EI_y", "mass", "psi0"):
+            assert b.loc[out, x] == pytest.approx(a.loc[out, x], rel=1e-8), (out, x)
+        for x in ("EI_x", "GJ"):
+            assert b.loc[out, f"{x}[0]"] + b.loc[out, f"{x}[1]"] == pytest.approx(a.loc[out, x], rel=1e-8)
+    sc = g.scene(U=20.0, psi0=45.0)
+    res = rodnlp.design(sc, {"lam": (0.05, 1.0)}, specimen=g, objective="drag", disc=SMALL, starts=1,
+                        operating_points=[{"U": 20.0}, {"U": 30.0}], constraints=["fibre <= 3.76"])
+    drags = [g.drag(e.R, g.speed(e.scene.cauchy)) for e in res.equilibria]
+    assert res.objective == pytest.approx(np.mean(drags), rel=1e-9)
