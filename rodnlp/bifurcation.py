@@ -187,7 +187,7 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
     if param not in ARCLENGTH_PARAMS:
         raise InputError(f"`param` must be one of {', '.join(ARCLENGTH_PARAMS)}, got {param!r}.",
                          argument="param")
-    sc0 = scene.replace(**{param: start})
+    sc0 = scene.with_value(param, start)
     if start_w is None:
         eq0 = solve(sc0, disc=disc, error_estimate=False, tol=None, full_model=True, positions=False,
                     follow="connected", check_stability=False)

@@ -198,7 +198,7 @@ class Path:
         return parameter(self.param, x) if v is None else v
 
     def scene_at(self, x: float) -> Scene:
-        return self.base.replace(**{self.param: self.value_of(x)})
+        return self.base.with_value(self.param, self.value_of(x))
 
     @property
     def last(self) -> PathPoint:
@@ -355,7 +355,7 @@ class Path:
             f"W = {b.weight:g}, psi0 = {b.psi0:g}). The solution branch may "
             "turn back (fold) or bifurcate here (follow it with pseudo-arclength continuation), "
             "or Newton may need a finer Discretisation or method='ipopt'. Last failure: "
-            f"{self.last_error}", stage=Stage.CONTINUATION, scene=b.replace(**{self.param: v}))
+            f"{self.last_error}", stage=Stage.CONTINUATION, scene=b.with_value(self.param, v))
 
 
 class _TargetControl:

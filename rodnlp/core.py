@@ -31,7 +31,7 @@ from .scene import Scene
 __all__ = ["primary", "corrector_method", "METHODS", "RESIDUAL_TOL", "ORTHO_TOL", "MAX_INTERVALS", "DEFAULT_TOL",
            "check_method", "check_disc", "check_tol", "solve_from", "solve_verified", "finish",
            "finer", "straight_guess", "resample", "to_variant", "lift", "full_variant",
-           "det_sign", "param_jacobians", "g_and_dparam", "CONTINUABLE"]
+           "det_sign", "param_jacobians", "g_and_dparam", "param_index", "CONTINUABLE"]
 
 METHODS = ("auto", "newton", "rootfinder", "ipopt")
 """Solvers of the square collocation system.
@@ -401,28 +401,37 @@ def param_jacobians(tr: Transcription) -> FastFunction:
 _LOG_PARAMS = ("cauchy", "eta", "root_stiffness")
 
 
+def param_index(param: str, segments: int = 1) -> int:
+    """Column of a continuation parameter in the NLP parameter vector (``lam[i]`` / ``eta[i]``
+    of a graded rod after the six scene parameters)."""
+    if "[" in param:
+        base, i = param[:-1].split("[")
+        return len(CONTINUABLE) + int(i) + (segments if base == "eta" else 0)
+    return CONTINUABLE.index(param)
+
+
 def coordinate(param: str, value: float) -> float:
     """Continuation coordinate of a parameter value: ln for cauchy, eta and root_stiffness
     (they span decades; C_Y = 0 maps far below any real point), the value otherwise."""
-    if param in _LOG_PARAMS:
+    if param.split("[")[0] in _LOG_PARAMS:
         return math.log(value) if value > 0 else -50.0
     return float(value)
 
 
 def parameter(param: str, x: float) -> float:
     """Inverse of :func:`coordinate`."""
-    return math.exp(x) if param in _LOG_PARAMS else float(x)
+    return math.exp(x) if param.split("[")[0] in _LOG_PARAMS else float(x)
 
 
 def g_and_dparam(tr: Transcription, scene: Scene, param: str, x: float, w: np.ndarray):
     """G(w) and dG/dx at the continuation coordinate x of ``param``; returns (g, dg, p)."""
-    sc = scene.replace(**{param: parameter(param, x)})
+    sc = scene.with_value(param, parameter(param, x))
     p = param_vector(sc)
     g = tr.G(w, p).full().ravel()
-    Gp = param_jacobians(tr)(w, p)[0].T                 # (n_w, 6)
-    j = CONTINUABLE.index(param)
+    Gp = param_jacobians(tr)(w, p)[0].T                 # (n_w, n_p)
+    j = param_index(param, tr.segments)
     dg = Gp[:, j].copy()
-    if param in _LOG_PARAMS:
+    if param.split("[")[0] in _LOG_PARAMS:
         dg *= parameter(param, x)                       # d/d ln(v) = v d/dv
     if param == "psi0":
         dg *= math.pi / 180.0

@@ -241,7 +241,7 @@ def stability_along(tr: Transcription, base: Scene, param: str, values, states, 
     from .core import coordinate, parameter
     dyn = dynamics or Dynamics()
     method = corrector_method(tr, "auto")
-    sts = [stability_at(tr, base.replace(**{param: float(v)}), np.asarray(w), dyn)
+    sts = [stability_at(tr, base.with_value(param, float(v)), np.asarray(w), dyn)
            for v, w in zip(values, states)]
     found = []
     for i in range(1, len(sts)):
@@ -257,7 +257,7 @@ def stability_along(tr: Transcription, base: Scene, param: str, values, states, 
         def left(x: float) -> bool:
             (xa, wa), (xb, wb) = ends
             t = (x - xa) / (xb - xa)
-            sc = base.replace(**{param: parameter(param, x)})
+            sc = base.with_value(param, parameter(param, x))
             w, _ = solve_from(tr, sc, wa + t * (wb - wa), method)
             st = stability_at(tr, sc, w, dyn)
             on_left = st.stable == a.stable

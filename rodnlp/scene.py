@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 from .errors import InputError
@@ -186,6 +187,19 @@ class Scene:
         """``lam`` or ``eta`` on each segment cut by :attr:`breaks` (root first)."""
         v = getattr(self, name)
         return v.on(self.breaks) if isinstance(v, Segments) else (v,) * (len(self.breaks) + 1)
+
+    def with_value(self, name: str, value: float) -> "Scene":
+        """A copy with one parameter changed: a field, or one segment's value of a graded rod
+        (``lam[1]``: lam on segment 1 of :attr:`breaks`)."""
+        m = re.fullmatch(r"(lam|eta)\[(\d+)\]", name)
+        if m is None:
+            return self.replace(**{name: value})
+        base, i = m.group(1), int(m.group(2))
+        vals = list(self.segment_values(base))
+        if not self.breaks or i >= len(vals):
+            raise InputError(f"`{name}`: the rod has {len(vals)} segment(s).", argument="param")
+        vals[i] = value
+        return self.replace(**{base: Segments(self.breaks, vals)})
 
     def replace(self, **changes: float) -> "Scene":
         """Return a copy with some fields changed (validated again)."""

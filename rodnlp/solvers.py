@@ -441,33 +441,35 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
     psi0, root_stiffness), e.g. psi0 from 0 to 90 at fixed C_Y.  The 3-D model with weight
     terms is used when the path leaves what the first scene's reduced model can represent.
     """
-    if param not in CONTINUABLE:
-        raise InputError(f"`param` must be one of {', '.join(CONTINUABLE)}, got {param!r}.",
-                         argument="param")
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.",
                          argument="scene")
-    vals = _points(param, values)
+    segment = isinstance(param, str) and "[" in param and scene.breaks
+    if param not in CONTINUABLE and not segment:
+        raise InputError(f"`param` must be one of {', '.join(CONTINUABLE)} (or lam[i] / eta[i] of "
+                         f"a graded rod), got {param!r}.", argument="param")
     if scene.breaks and param in ("lam", "eta"):
-        raise InputError(f"continuing a graded rod in `{param}` is not supported yet (its "
-                         "segment values are separate parameters); vary the Segments values in "
-                         "a loop of solves.", argument="param")
+        raise InputError(f"a graded rod has one `{param}` per segment: continue in {param}[i] "
+                         "(segment i of its breaks).", argument="param")
+    if segment:
+        scene.with_value(param, 0.5)          # checks the name and the segment index
+    vals = _points(param.split("[")[0], values)
     if param == "root_stiffness" and scene.rigid_root:
         raise InputError("continuing in `root_stiffness` needs a spring root to start from.",
                          argument="param")
     disc = check_disc(disc)
     method = check_method(method)
     tol = check_tol(tol)
-    base = scene.replace(**{param: float(vals[0])})
+    base = scene.with_value(param, float(vals[0]))
     first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol)
     tr, w = first.transcription, first.w
-    if param in ("lam", "psi0", "weight") and first.variant != full_variant(first.variant):
+    if param.split("[")[0] in ("lam", "psi0", "weight") and first.variant != full_variant(first.variant):
         tr, w = lift(first)
     path = Path(tr, base, param, method=method, refine=tol is not None)
     path.start(float(vals[0]), w)
     rows = []
     for i, v in enumerate(vals):
-        sc = base.replace(**{param: float(v)})
+        sc = base.with_value(param, float(v))
         if i == 0:
             w, stats = path.last.w, first.stats
         else:

@@ -30,8 +30,10 @@ def test_segments_validation():
         rodnlp.design(sc, {"lam": (0.05, 1.0)}, constraints=["lam >= 0.1"])
     with pytest.raises(rodnlp.InputError, match="needs a graded rod"):
         rodnlp.design(sc.replace(lam=0.2), {"lam": (0.05, 1.0)}, constraints=["lam increasing"])
-    with pytest.raises(rodnlp.InputError, match="graded rod"):
+    with pytest.raises(rodnlp.InputError, match="one `lam` per segment"):
         rodnlp.continue_in(sc, "lam", [0.2, 0.3])
+    with pytest.raises(rodnlp.InputError, match="has 2 segment"):
+        rodnlp.continue_in(sc, "lam[2]", [0.2, 0.3])
 
 
 def test_a_uniform_rod_written_as_segments_gives_todays_results():
@@ -271,3 +273,16 @@ def test_dimensional_sensitivities_and_design_of_a_graded_specimen():
                         operating_points=[{"U": 20.0}, {"U": 30.0}], constraints=["fibre <= 3.76"])
     drags = [g.drag(e.R, g.speed(e.scene.cauchy)) for e in res.equilibria]
     assert res.objective == pytest.approx(np.mean(drags), rel=1e-9)
+
+
+def test_continuation_in_one_segments_value():
+    """continue_in along lam[1] (the outer half's) and eta[0]: every point equals a cold solve
+    of that graded rod (1e-10)."""
+    sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.5], [0.21, 0.6]), eta=Segments([0.5], [1.2, 3.0]),
+                      psi0=45.0, weight=3.716)
+    for param, vals in (("lam[1]", [0.6, 0.45, 0.3]), ("eta[0]", [1.2, 2.0, 4.0])):
+        df = rodnlp.continue_in(sc, param, vals)
+        for i, v in enumerate(vals):
+            ref = rodnlp.solve(sc.with_value(param, v))
+            assert df["R"].iloc[i] == pytest.approx(ref.R, rel=1e-10), (param, v)
+            assert df["y_tip"].iloc[i] == pytest.approx(ref.y_tip, rel=1e-9, abs=1e-12), (param, v)
