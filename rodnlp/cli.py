@@ -15,7 +15,7 @@ from .collocation import Discretisation
 from .core import METHODS
 from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
-from .scene import SPECIMENS, Scene, Segments, specimen
+from .scene import SPECIMENS, Scene, graded_fields, specimen
 from .solvers import solve, sweep
 
 EXAMPLES = """examples:
@@ -204,22 +204,7 @@ def _scene_kwargs(args: argparse.Namespace) -> dict:
     out = {"lam": 1.0 if args.lam is None else args.lam, "eta": 1.0 if args.eta is None else args.eta,
            "weight": 0.0 if args.weight is None else args.weight, "psi0": args.psi0,
            "root_stiffness": args.root_stiffness}
-    breaks = getattr(args, "breaks", None)
-    listed = [k for k in ("lam", "eta") if isinstance(out[k], tuple)]
-    if listed and breaks is None:
-        raise InputError(f"--{listed[0]} lists {len(out[listed[0]])} values: give --breaks "
-                         f"(the {len(out[listed[0]]) - 1} point(s) where the segments meet).",
-                         argument="breaks")
-    if breaks is not None:
-        if not listed:
-            raise InputError("--breaks needs --lam or --eta with one value per segment "
-                             "(comma-separated).", argument="breaks")
-        for k in listed:
-            if len(out[k]) != len(breaks) + 1:
-                raise InputError(f"--{k} has {len(out[k])} value(s) but --breaks makes "
-                                 f"{len(breaks) + 1} segments.", argument=k)
-            out[k] = Segments(breaks, out[k])
-    return out
+    return graded_fields(out, getattr(args, "breaks", None), spell=lambda k: f"--{k}")
 
 
 def _point(args, ap):

@@ -41,7 +41,7 @@ from .design import (check_design_method, check_design_tol, check_starts, check_
                      operating_scenes, parse_objective)
 from .errors import InputError
 from .expressions import parse_constraint
-from .scene import Scene, Segments, specimen
+from .scene import Scene, graded_fields, specimen
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -123,26 +123,6 @@ def read_toml(path: str, what: str) -> tuple[str, dict]:
         raise InputError(f"{path}: not valid TOML: {e}") from None
 
 
-def _graded(t: dict) -> dict:
-    """A [scene] table with ``breaks = [...]`` and lam / eta lists: a graded rod (Segments)."""
-    t = dict(t)
-    breaks = t.pop("breaks", None)
-    lists = [k for k in ("lam", "eta") if isinstance(t.get(k), list)]
-    if breaks is None and lists:
-        raise InputError(f"`{lists[0]}` is a list (one value per segment): give `breaks`, the "
-                         "points where the segments meet.", argument=lists[0])
-    if breaks is not None:
-        if not isinstance(breaks, list) or not lists:
-            raise InputError("`breaks` (a list) needs lam or eta as lists, one value per segment.",
-                             argument="breaks")
-        for k in lists:
-            if len(t[k]) != len(breaks) + 1:
-                raise InputError(f"`{k}` has {len(t[k])} value(s) but `breaks` makes "
-                                 f"{len(breaks) + 1} segments.", argument=k)
-            t[k] = Segments(breaks, t[k])
-    return t
-
-
 def load_design_config(path: str) -> dict:
     """Read a design TOML file into the keyword arguments of :func:`rodnlp.design`."""
     text, cfg = read_toml(path, "design")
@@ -178,7 +158,8 @@ def load_design_config(path: str) -> dict:
             raise toml_error(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
                        f"{sorted(Scene().as_dict())} or breaks.")
         try:
-            scene = Scene(**_graded(t))
+            fields = dict(t)
+            scene = Scene(**graded_fields(fields, fields.pop("breaks", None)))
         except InputError as e:
             key = e.argument if e.argument in t else ("breaks" if "breaks" in t else None)
             raise toml_error(path, text, "scene", key, str(e)) from None

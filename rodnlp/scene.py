@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from .errors import InputError
 from .limits import MIN_ROOT_STIFFNESS
 
-__all__ = ["Scene", "Segments", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
+__all__ = ["Scene", "Segments", "graded_fields", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
 
 G_ACCEL = 9.81
 """Gravitational acceleration used for the weight number W = m g L^2 / (EI)_y, in m/s^2."""
@@ -208,6 +208,28 @@ class Scene:
     def as_dict(self) -> dict[str, float]:
         """The six fields as a plain dict (a graded rod's lam / eta stay Segments)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+def graded_fields(fields: dict, breaks, spell=lambda k: f"`{k}`") -> dict:
+    """Scene fields with lam / eta given as lists (one value per segment, root first) made
+    into :class:`Segments` cut at ``breaks``; InputErrors name the argument as ``spell``
+    writes it (``--lam`` on the command line, `lam` in a file)."""
+    out = dict(fields)
+    lists = [k for k in ("lam", "eta") if isinstance(out.get(k), (list, tuple))]
+    if breaks is None and lists:
+        k = lists[0]
+        raise InputError(f"{spell(k)} lists {len(out[k])} values (one per segment): give "
+                         f"{spell('breaks')}, the point(s) where the segments meet.", argument="breaks")
+    if breaks is not None:
+        if not isinstance(breaks, (list, tuple)) or not lists:
+            raise InputError(f"{spell('breaks')} needs {spell('lam')} or {spell('eta')} with one "
+                             "value per segment.", argument="breaks")
+        for k in lists:
+            if len(out[k]) != len(breaks) + 1:
+                raise InputError(f"{spell(k)} has {len(out[k])} value(s) but {spell('breaks')} "
+                                 f"makes {len(breaks) + 1} segments.", argument=k)
+            out[k] = Segments(breaks, out[k])
+    return out
 
 
 def _ratio_of(unit: float, ratio):

@@ -62,7 +62,7 @@ from .collocation import Discretisation
 from .config import read_toml, toml_error
 from .errors import InputError, RodnlpError
 from .limits import MAX_POINTS, MAX_TASKS
-from .scene import SPECIMENS, Scene, Segments, specimen
+from .scene import SPECIMENS, Scene, graded_fields, specimen
 
 __all__ = ["Study", "load_study", "task_scene", "run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN",
            "KNOWN_COLUMNS"]
@@ -145,9 +145,9 @@ def task_scene(fields: dict, cauchy: float | None = None) -> Scene:
     """The scene of a task's fields (a graded rod's profiles and breaks as Segments)."""
     f = dict(fields)
     breaks = f.pop("breaks", None)
-    for k in ("lam", "eta"):
-        if isinstance(f.get(k), list):
-            f[k] = Segments(breaks or (), f[k])
+    if not any(isinstance(f.get(k), list) for k in ("lam", "eta")):
+        breaks = None                        # a uniform task of a graded grid
+    f = graded_fields(f, breaks)
     if cauchy is not None:
         f["cauchy"] = cauchy
     return Scene(**f)
