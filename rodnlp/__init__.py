@@ -33,17 +33,17 @@ if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy"
     _n = _os.environ.get("RODNLP_BLAS_THREADS", "1").strip()
     _os.environ["OPENBLAS_NUM_THREADS"] = _n if _n.isdigit() and int(_n) > 0 else "1"
 
-from .collocation import Discretisation
-from .continuation import Branch, SpecialPoint
-from .design import DesignResult, design
-from .equilibrium import Equilibrium
+from .numerics.collocation import Discretisation
+from .analysis.continuation import Branch, SpecialPoint
+from .analysis.design import DesignResult, design
+from .results import Equilibrium
 from .errors import (AccuracyWarning, InputError, RodnlpError, SolveError, SolverStatus,
                      StabilityWarning, Stage)
-from .model import Variant
-from .scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
-from .sensitivity import sensitivities, sensitivity_sweep
-from .solvers import continue_in, solve, sweep
-from .stability import modes, stability
+from .model.equations import Variant
+from .model.scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
+from .analysis.sensitivity import sensitivities, sensitivity_sweep
+from .analysis.forward import continue_in, solve, sweep
+from .analysis.stability import modes, stability
 
 __version__ = "0.1.0"
 

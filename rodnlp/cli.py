@@ -10,13 +10,15 @@ import warnings
 
 import numpy as np
 
-from . import __version__, report
-from .collocation import Discretisation
-from .core import METHODS
+from . import __version__
+
+from .io import report
+from .numerics.collocation import Discretisation
+from .numerics.point import METHODS
 from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
-from .scene import SPECIMENS, Scene, graded_fields, specimen
-from .solvers import solve, sweep
+from .model.scene import SPECIMENS, Scene, graded_fields, specimen
+from .analysis.forward import solve, sweep
 
 EXAMPLES = """examples:
   rodnlp solve --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 30
@@ -270,7 +272,7 @@ def _cmd_sensitivity(args, ap) -> int:
 
 
 def _cmd_branch(args, ap) -> int:
-    from .bifurcation import bifurcation_diagram
+    from .analysis.bifurcation import bifurcation_diagram
     spec = _target(args, ap)
     if args.speed is not None:
         lo, hi = (spec.cauchy(u) for u in args.speed)
@@ -291,7 +293,7 @@ def _cmd_branch(args, ap) -> int:
 
 
 def _cmd_critical(args, ap) -> int:
-    from .bifurcation import critical_map
+    from .analysis.bifurcation import critical_map
     for name in ("lam", "eta"):
         lo, hi = getattr(args, name)
         if not 0 < lo < hi:
@@ -311,7 +313,7 @@ def _cmd_critical(args, ap) -> int:
 
 
 def _cmd_study(args, ap) -> int:
-    from .study import collect, load_study, run_study
+    from .io.study import collect, load_study, run_study
     if args.study_command == "collect":
         print(report.collect_report(collect(args.folder), args.folder, args.out))
         return 0
@@ -330,15 +332,15 @@ def _cmd_study(args, ap) -> int:
 
 
 def _cmd_reproduce(args, ap) -> int:
-    from .reproduce import reproduce
+    from .paper.reproduce import reproduce
     report.check_folder_target(args.out, "--out")
     reproduce(args.out, data=args.data, quick=args.quick)
     return 0
 
 
 def _cmd_modes(args, ap) -> int:
-    from .scene import Dynamics
-    from .stability import modes
+    from .model.scene import Dynamics
+    from .analysis.stability import modes
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec, sc = _point(args, ap)
     dyn = spec.dynamics() if spec is not None else Dynamics()
@@ -357,8 +359,8 @@ def _cmd_modes(args, ap) -> int:
 
 
 def _cmd_design(args, ap) -> int:
-    from .config import load_design_config
-    from .design import design
+    from .io.design_file import load_design_config
+    from .analysis.design.api import design
     cfg = load_design_config(args.config)
     cfg.pop("_text")
     scene = cfg.pop("scene")

@@ -13,7 +13,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import rodnlp  # noqa: E402
-from rodnlp.bifurcation import bifurcation_diagram  # noqa: E402
+from rodnlp.analysis.bifurcation import bifurcation_diagram  # noqa: E402
 
 from _timing import cpu  # noqa: E402  (studies/ is the script folder)
 

@@ -26,10 +26,10 @@ import pandas as pd
 import rodnlp
 
 from _timing import cpu  # studies/ is the script folder
-from rodnlp.collocation import transcription
-from rodnlp.model import variant_for
-from rodnlp.newton import condensed_newton
-from rodnlp.reference import sweep_bvp
+from rodnlp.numerics.collocation import transcription
+from rodnlp.model.equations import variant_for
+from rodnlp.numerics.newton import condensed_newton
+from rodnlp.testing.reference import sweep_bvp
 
 KEYS = ("R", "x_tip", "y_tip", "z_tip")
 

@@ -1,6 +1,6 @@
 """The forward solver under 2000 random scenes of the documented box, on Dask.
 
-Each scene (rodnlp.campaign.random_scenes) is solved with the defaults and checked against
+Each scene (rodnlp.testing.campaign.random_scenes) is solved with the defaults and checked against
 a finer mesh (degree 7, 64 intervals): returned / refused (a SolveError, with advice?) /
 wrong (relative error above 1e-7).  Scenes are batched into tasks on a Dask LocalCluster;
 each finished batch is written atomically to ``parts/`` so an interrupted campaign resumes
@@ -23,7 +23,7 @@ import pandas as pd  # noqa: E402
 
 def batch(seed: int, n: int, start: int, stop: int, outdir: str) -> str:
     """Check scenes [start, stop) of the campaign; write parts/batch_<start>.csv atomically."""
-    from rodnlp.campaign import check_scene, random_scenes
+    from rodnlp.testing.campaign import check_scene, random_scenes
     scenes = random_scenes(n, seed)[start:stop]
     df = pd.DataFrame([dict(check_scene(s), scene=start + i) for i, s in enumerate(scenes)])
     path = os.path.join(outdir, "parts", f"batch_{start:06d}.csv")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from rodnlp.reproduce import reproduce
+from rodnlp.paper.reproduce import reproduce
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

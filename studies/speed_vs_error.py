@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 import rodnlp
-from rodnlp.reference import sweep_bvp
+from rodnlp.testing.reference import sweep_bvp
 
 from _timing import cpu  # studies/ is the script folder
 
@@ -115,7 +115,7 @@ def table(df: pd.DataFrame) -> str:
 
 
 def _plot(g: pd.DataFrame, case: str, path: str) -> None:
-    from rodnlp.plots import plt
+    from rodnlp.io.plots import plt
     fig, a = plt.subplots(figsize=(6.5, 4.5))
     for solver, h in g.groupby("solver"):
         h = h.dropna(subset=["error"])

@@ -51,7 +51,7 @@ def run(outdir: str, points: int) -> pd.DataFrame:
 
 
 def _plot(df: pd.DataFrame, sp: pd.DataFrame, path: str) -> None:
-    from rodnlp.plots import plt
+    from rodnlp.io.plots import plt
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
     for a, (label, g) in zip(ax, df.groupby("dynamics", sort=False)):
         for k, (psi, h) in enumerate(g.groupby("psi0")):

@@ -1,5 +1,7 @@
-"""The package's shape: layers without import cycles, no private names across modules, and a
-public face that exports what its docstring lists."""
+"""The package's shape: a few package-level layers that data flows through (scene -> model ->
+discretisation -> solution -> analysis -> files), imports only downward, no private names
+across modules, modules and functions a reader can hold, and a public face that exports
+what its docstring lists."""
 
 import ast
 import pathlib
@@ -11,88 +13,154 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "numerics", "limits", "lazy"},
-    {"scene"},
+    {"errors", "limits", "lazy", "options"},
     {"model"},
-    {"collocation"},
-    {"newton"},
-    {"equilibrium"},
-    {"core"},
-    {"stability"},
-    {"continuation"},
-    {"follow"},
-    {"solvers"},
-    {"sensitivity", "bifurcation", "expressions", "design", "reference", "campaign"},
-    {"config", "plots"},
-    {"report", "reproduce", "study"},
+    {"numerics"},
+    {"results"},
+    {"analysis"},
+    {"io", "testing"},
+    {"paper"},
     {"cli"},
     {"__init__"},
 ]
-"""From the bottom up: a module may import only from its own layer or the ones below
-(reference, the independent solver, uses no model code: scene, errors and newton's
-FastFunction evaluator only)."""
+"""From the bottom up: the top-level unit (a package or a module of ``rodnlp/``) a module
+belongs to may import only from its own unit or units of lower layers.
+
+* leaves: errors and statuses, documented limits, options, lazy imports;
+* model: scenes, specimens, the equations and their variants, the layout of states and
+  parameters (no mesh, no solver);
+* numerics: collocation, the condensed Newton, one verified point, scalar searches;
+* results: the types every analysis returns (Equilibrium, Branch, SpecialPoint, ...);
+* analysis: forward solves, continuation, stability, sensitivities, bifurcations, design;
+* io (TOML files, studies, reports, plots) and testing (the independent reference solver,
+  the fuzz campaign; not the public API);
+* paper: the reproduction of the paper; cli: the command line; ``__init__``: the public face.
+"""
+
+REFERENCE_MAY_IMPORT = {"errors", "model.scene", "numerics.newton"}
+"""The independent solver uses no model equations: only scenes, errors and the fast
+evaluator of CasADi functions."""
+
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+
+
+def _modules():
+    return sorted(p for p in PKG.rglob("*.py"))
+
+
+def _name(path: pathlib.Path) -> str:
+    """Dotted name inside the package, e.g. ``numerics.newton`` (``__init__`` for the top)."""
+    parts = path.relative_to(PKG).with_suffix("").parts
+    if parts[-1] == "__init__" and len(parts) > 1:
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _package_of(path: pathlib.Path) -> list[str]:
+    parts = list(path.relative_to(PKG).parts[:-1])
+    return parts
 
 
 def _imports(path: pathlib.Path):
-    """(module imported, names imported, line) for every intra-package import, lazy ones too."""
+    """(dotted module imported, names imported, line) for every intra-package import."""
     tree = ast.parse(path.read_text())
+    pkg = _package_of(path)
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
-            if node.module is None:       # from . import x
-                for a in node.names:
-                    yield a.name, [], node.lineno
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg[: len(pkg) - (node.level - 1)]
+                mod = base + (node.module.split(".") if node.module else [])
+            elif (node.module or "").startswith("rodnlp"):
+                mod = node.module.split(".")[1:]
             else:
-                yield node.module.split(".")[0], [a.name for a in node.names], node.lineno
-        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("rodnlp"):
-            yield (node.module.split(".") + ["__init__"])[1], [a.name for a in node.names], node.lineno
+                continue
+            if node.module is None:                  # from . import x: x is a module
+                for a in node.names:
+                    yield ".".join(mod + [a.name]), [], node.lineno
+            else:
+                yield ".".join(mod) or "__init__", [a.name for a in node.names], node.lineno
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("rodnlp."):
+                    yield a.name.split(".", 1)[1], [], node.lineno
 
 
-def _graph():
-    return {p.stem: list(_imports(p)) for p in PKG.glob("*.py")}
-
-
-def test_no_import_cycles():
-    g = {m: {i for i, _, _ in imps if i != m} for m, imps in _graph().items()}
-    seen, stack = set(), []
-
-    def visit(m):
-        if m in stack:
-            cycle = stack[stack.index(m):] + [m]
-            pytest.fail("import cycle: " + " -> ".join(cycle))
-        if m in seen:
-            return
-        stack.append(m)
-        for n in g.get(m, ()):
-            if n != "__init__":
-                visit(n)
-        stack.pop()
-        seen.add(m)
-
-    for m in g:
-        visit(m)
+def _unit(dotted: str) -> str:
+    return dotted.split(".")[0] if dotted else "__init__"
 
 
 def test_layers_point_down():
     level = {m: k for k, layer in enumerate(LAYERS) for m in layer}
-    assert set(level) >= {p.stem for p in PKG.glob("*.py")}, "every module has a layer"
-    bad = [f"{m} (layer {level[m]}) imports {i} (layer {level[i]}) at line {line}"
-           for m, imps in _graph().items() for i, _, line in imps
-           if i in level and level[i] > level[m]]
+    units = {_unit(_name(p)) for p in _modules()}
+    assert units <= set(level), f"units without a layer: {units - set(level)}"
+    bad = []
+    for p in _modules():
+        me = _unit(_name(p))
+        for mod, _, line in _imports(p):
+            other = _unit(mod)
+            if other in level and level[other] > level[me]:
+                bad.append(f"{_name(p)} ({me}, layer {level[me]}) imports {mod} (layer {level[other]}) "
+                           f"at line {line}")
     assert not bad, "\n".join(bad)
+
+
+def test_no_import_cycles_between_modules():
+    graph = {_name(p): {m for m, _, _ in _imports(p)} for p in _modules()}
+    seen, stack = set(), []
+
+    def visit(m):
+        if m in stack:
+            pytest.fail("import cycle: " + " -> ".join(stack[stack.index(m):] + [m]))
+        if m in seen or m not in graph:
+            return
+        stack.append(m)
+        for n in graph[m]:
+            if n != "__init__" and not (m.startswith(n + ".") or n == m):
+                visit(n)
+        stack.pop()
+        seen.add(m)
+
+    for m in graph:
+        visit(m)
+
+
+def test_reference_solver_is_independent():
+    ref = PKG / "testing" / "reference.py"
+    used = {m for m, _, _ in _imports(ref)}
+    assert used <= REFERENCE_MAY_IMPORT, used - REFERENCE_MAY_IMPORT
 
 
 def test_no_private_names_cross_modules():
-    bad = [f"{m}:{line} imports {n} from {i}" for m, imps in _graph().items()
-           for i, names, line in imps for n in names if n.startswith("_")]
+    bad = [f"{_name(p)}:{line} imports {n} from {m}" for p in _modules()
+           for m, names, line in _imports(p) for n in names if n.startswith("_")]
     assert not bad, "\n".join(bad)
     # nor private attributes of another module or of objects it does not own, e.g. tr._x
-    for p in PKG.glob("*.py"):
-        tree = ast.parse(p.read_text())
-        for node in ast.walk(tree):
+    for p in _modules():
+        for node in ast.walk(ast.parse(p.read_text())):
             if isinstance(node, ast.Attribute) and node.attr.startswith("_") and \
                     not node.attr.startswith("__") and isinstance(node.value, ast.Name) and \
                     node.value.id not in ("self", "cls"):
-                pytest.fail(f"{p.name}:{node.lineno} uses the private {node.value.id}.{node.attr}")
+                pytest.fail(f"{_name(p)}:{node.lineno} uses the private {node.value.id}.{node.attr}")
+
+
+@pytest.mark.xfail(strict=True, reason="the long modules are split in the next commits")
+def test_sizes_a_reader_can_hold():
+    long_modules = [f"{_name(p)}: {n} lines" for p in _modules()
+                    if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES]
+    long_functions = [f"{_name(p)}:{node.lineno} {node.name}: {node.end_lineno - node.lineno + 1} lines"
+                      for p in _modules() for node in ast.walk(ast.parse(p.read_text()))
+                      if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+                      and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES]
+    assert not long_modules and not long_functions, "\n".join(long_modules + long_functions)
+
+
+def test_no_function_shadows_a_module():
+    """``rodnlp.stability`` is the function, not a module; no public name of the package is
+    also one of its modules."""
+    units = {_unit(_name(p)) for p in _modules()}
+    clash = [n for n in rodnlp.__all__ if n in units]
+    assert not clash, clash
 
 
 def test_public_face():

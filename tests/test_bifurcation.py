@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.bifurcation import bifurcation_diagram, branch_points
+from rodnlp.analysis.bifurcation import bifurcation_diagram, branch_points
 
 from conftest import R3
 
@@ -80,7 +80,7 @@ def test_arclength_passes_folds_and_finds_them_again():
     (tests of the forward solver's corners); pseudo-arclength passes the fold, turns back at
     a second one (an S) and goes on; run backwards from the end it finds the first fold
     again (golden-section location of the parameter's extremum, to 1e-8)."""
-    from rodnlp.bifurcation import arclength
+    from rodnlp.analysis.bifurcation import arclength
     sc = rodnlp.Scene(lam=0.01, eta=0.1, weight=0.0, psi0=85.0)
     branch = arclength(sc, "cauchy", 10.0, 130.0)
     br, sp = branch.table, branch.special_table()
@@ -94,7 +94,7 @@ def test_arclength_passes_folds_and_finds_them_again():
 
 
 def test_arclength_locates_the_r3_pitchfork(r3_90):
-    from rodnlp.bifurcation import arclength
+    from rodnlp.analysis.bifurcation import arclength
     _, sp = r3_90
     sp = sp[sp.kind == "branch point"].reset_index(drop=True)
     arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0).special_table()
@@ -105,7 +105,7 @@ def test_arclength_locates_the_r3_pitchfork(r3_90):
 def test_critical_map_tracks_the_first_branch_point():
     """Tracked values equal independent sweeps to 1e-8; lam -> 0 gives the buckling limit;
     NaN where no branch point exists below the search limit."""
-    from rodnlp.bifurcation import critical_map
+    from rodnlp.analysis.bifurcation import critical_map
     etas = [0.5, 1.0, 2.0]
     m = critical_map([0.001, 0.2], etas, cauchy_max=100.0)
     assert (m[m.lam == 0.001].how.tolist()) == ["swept", "tracked", "tracked"]
@@ -123,7 +123,7 @@ def test_branch_point_in_another_parameter():
     pitchfork (C_Y = 20 is below the critical value at eta = 0.3 and above it at eta = 3); the
     crossing is located to 1e-8 by bisection in ln eta and, at that eta, the C_Y location
     gives back C_Y = 20 to 1e-7."""
-    from rodnlp.bifurcation import arclength
+    from rodnlp.analysis.bifurcation import arclength
     sp = arclength(rodnlp.Scene(cauchy=20.0, psi0=90.0, lam=0.21, weight=0.0), "eta", 0.3, 3.0,
                    ds=0.1).special_table()
     assert list(sp.kind) == ["branch point"]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.collocation import gauss_coefficients
+from rodnlp.numerics.collocation import gauss_coefficients
 
 
 @pytest.mark.parametrize("d", range(1, 10))
@@ -55,8 +55,8 @@ def test_bad_discretisation(kw, name):
 
 def test_solver_reuse_across_parameters():
     """One transcription (and its built solvers) serves every scene of the same variant."""
-    from rodnlp.collocation import transcription
-    from rodnlp.model import Variant
+    from rodnlp.numerics.collocation import transcription
+    from rodnlp.model.equations import Variant
     a = rodnlp.solve(rodnlp.Scene(cauchy=1.0, lam=0.3, eta=2.0, weight=1.0, psi0=30.0))
     b = rodnlp.solve(rodnlp.Scene(cauchy=5.0, lam=0.6, eta=0.5, weight=2.0, psi0=60.0))
     assert a.variant == b.variant == Variant(spatial=True, weight=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.design import design
+from rodnlp.analysis.design import design
 
 from conftest import R3
 

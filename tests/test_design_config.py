@@ -7,7 +7,7 @@ import pytest
 
 import rodnlp
 from rodnlp.cli import main
-from rodnlp.config import load_design_config
+from rodnlp.io.design_file import load_design_config
 
 GOOD = """
 [scene]

@@ -4,7 +4,7 @@
 import pytest
 
 import rodnlp
-from rodnlp.expressions import compile_expression, names_used, parse_constraint
+from rodnlp.analysis.design.expressions import compile_expression, names_used, parse_constraint
 
 VALUES = {"z_tip": [0.5, 0.7], "root_twist": [-1.5, 2.0], "lam": [0.25, 0.25]}
 

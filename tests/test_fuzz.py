@@ -1,6 +1,6 @@
 """The forward solver under random scenes over the documented box (a seeded campaign).
 
-80 scenes (rodnlp.campaign.random_scenes, seed 2026; about 12 s of CPU, mostly cold solves):
+80 scenes (rodnlp.testing.campaign.random_scenes, seed 2026; about 12 s of CPU, mostly cold solves):
 every returned equilibrium agrees with a finer mesh (degree 7, 64 intervals) to the
 documented 1e-8 and has a small residual and an orthonormal frame; every refusal is a
 SolveError with advice.  Measured on this seed: 80 returned, worst relative error 4.9e-10,
@@ -14,7 +14,7 @@ import math
 import pandas as pd
 import pytest
 
-from rodnlp.campaign import check_scene, random_scenes
+from rodnlp.testing.campaign import check_scene, random_scenes
 
 
 @pytest.fixture(scope="module")

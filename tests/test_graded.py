@@ -10,7 +10,7 @@ import pytest
 
 import rodnlp
 from rodnlp import Segments
-from rodnlp.reference import sweep_bvp_graded
+from rodnlp.testing.reference import sweep_bvp_graded
 
 KEYS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist")
 
@@ -158,7 +158,7 @@ def test_command_line_takes_a_graded_rod(tmp_path, capsys):
 
 
 def test_design_file_with_a_graded_scene(tmp_path):
-    from rodnlp.config import load_design_config
+    from rodnlp.io.design_file import load_design_config
     path = tmp_path / "g.toml"
     path.write_text('[scene]\ncauchy = 30.0\npsi0 = 45.0\nlam = [0.3, 0.6]\nbreaks = [0.5]\n'
                     '[vary]\nlam = [0.05, 1.0]\n[design]\nobjective = "x_tip"\n'
@@ -176,7 +176,7 @@ def test_branch_points_of_graded_rods():
     written as two equal segments (to 1e-8), and moves to 39.754 when the outer half is
     softer in bending across (lam 0.6) and in torsion (eta 3).  Below it the stable state is
     symmetric (y_tip = 0); just above it the rod leaves the plane (side +1: y_tip > 0)."""
-    from rodnlp.bifurcation import branch_points
+    from rodnlp.analysis.bifurcation import branch_points
     cs = np.geomspace(1.0, 100.0, 20)
     u = rodnlp.Scene(lam=0.21, eta=1.2, weight=3.716, psi0=90.0)
     g = u.replace(lam=Segments([0.5], [0.21, 0.21]))
@@ -212,7 +212,7 @@ def test_study_grid_of_graded_rods(tmp_path):
     values; each task's sweep is the graded rod's; a profile of the wrong length is refused
     naming the key."""
     import pandas as pd
-    from rodnlp.study import load_study, run_task, task_scene
+    from rodnlp.io.study import load_study, run_task, task_scene
     path = tmp_path / "g.toml"
     path.write_text('[study]\nname = "g"\n[grid]\nbreaks = [0.5]\nlam = [[0.21, 0.6], 0.3]\npsi0 = [45]\n'
                     '[sweep]\ncauchy = [1, 30]\npoints = 3\n')

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.model import Variant
-from rodnlp.reference import sweep_bvp
+from rodnlp.model.equations import Variant
+from rodnlp.testing.reference import sweep_bvp
 
 from conftest import R3
 
@@ -72,8 +72,8 @@ def test_newton_rootfinder_and_ipopt_identical(scene):
 def test_condensed_newton_step_equals_full_newton_step():
     """One condensed step is the full-system Newton step: J dw = -G(w), J from CasADi."""
     import casadi as ca
-    from rodnlp.collocation import param_vector
-    from rodnlp.newton import condensed_newton
+    from rodnlp.numerics.collocation import param_vector
+    from rodnlp.numerics.newton import condensed_newton
     for scene in (dict(cauchy=60.0, psi0=40.0, **R3), dict(cauchy=20.0, psi0=30.0, lam=0.4, root_stiffness=1.5)):
         sc = rodnlp.Scene(**scene)
         eq = rodnlp.solve(sc, error_estimate=False)
@@ -91,8 +91,8 @@ def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
     (each refactorised) to rounding, with one factorisation; from a poor guess (1e-1 off)
     it refactorises and still gets there.  With ``reuse`` it starts from the factors of its
     previous call (the error estimate's d + 1 solve along a sweep)."""
-    from rodnlp.collocation import param_vector
-    from rodnlp.newton import condensed_newton
+    from rodnlp.numerics.collocation import param_vector
+    from rodnlp.numerics.newton import condensed_newton
     sc = rodnlp.Scene(cauchy=60.0, psi0=40.0, **R3)
     eq = rodnlp.solve(sc, error_estimate=False)
     tr, p = eq.transcription, param_vector(sc)
@@ -174,7 +174,7 @@ def test_reference_exact_jacobian():
     """The benchmark peer's exact Jacobian (CasADi AD of the reference equations) matches
     central differences of the reference right-hand side (step 1e-6: error ~1e-10 of its
     size), and solve_bvp with it finds the same solution as with its own differences."""
-    from rodnlp import reference as ref
+    from rodnlp.testing import reference as ref
     sc = rodnlp.Scene(cauchy=10.0, psi0=45.0, root_stiffness=2.0, **R3)
     a = ref.solve_bvp_scene(sc, tol=1e-8)
     b = ref.solve_bvp_scene(sc, tol=1e-8, exact_jacobian=True)

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import rodnlp
+import rodnlp.io.study
 from rodnlp.cli import main
-from rodnlp.config import load_design_config
-from rodnlp.expressions import compile_expression, parse_constraint
+from rodnlp.io.design_file import load_design_config
+from rodnlp.analysis.design.expressions import compile_expression, parse_constraint
 from rodnlp.limits import MAX_GRID, MAX_POINTS, MAX_STARTS
 
 SOLVE = ["solve", "--lam", "0.5", "--cauchy", "1"]
@@ -260,5 +261,5 @@ def test_ctrl_c_of_a_study_run(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and "CancelledError" not in err
     assert "rodnlp: interrupted" in err
     assert main(["study", "run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
-    assert len(rodnlp.study.collect(str(out))) == 7 * 12
-    assert math.isfinite(float(rodnlp.study.collect(str(out)).R.sum()))
+    assert len(rodnlp.io.study.collect(str(out))) == 7 * 12
+    assert math.isfinite(float(rodnlp.io.study.collect(str(out)).R.sum()))

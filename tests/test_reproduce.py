@@ -13,7 +13,7 @@ import pytest
 
 from rodnlp import InputError, solve, specimen
 from rodnlp.cli import main
-from rodnlp.reproduce import read_data
+from rodnlp.paper.reproduce import read_data
 
 FIGURES = ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig10a", "fig10b",
            "fig11_twist", "fig12_torsion_length")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.sensitivity import SINGULAR_RCOND, equivalent, loglog_vogel, sensitivity_sweep
+from rodnlp.analysis.sensitivity import SINGULAR_RCOND, equivalent, loglog_vogel, sensitivity_sweep
 
 from conftest import R3
 

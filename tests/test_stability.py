@@ -8,8 +8,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import rodnlp
-from rodnlp.bifurcation import branch_points
-from rodnlp.stability import modes, stability
+from rodnlp.analysis.bifurcation import branch_points
+from rodnlp.analysis.stability import modes, stability
 
 from conftest import R3
 
@@ -196,13 +196,13 @@ def test_unstable_answers_warn():
     (lambda x: math.sqrt(0.3137 - x) * (1 + 2 * (0.3137 - x)) if x < 0.3137 else 1.2e-6, 20),
 ])
 def test_bracket_change_keeps_the_change_inside(h, most):
-    """Changes of stability are located by rodnlp.numerics.bracket_change: whatever the margin
+    """Changes of stability are located by rodnlp.numerics.search.bracket_change: whatever the margin
     looks like, the final bracket holds the change and is at most tol wide; with a smooth
     margin it takes far fewer probes than bisection's 30 (measured 9, 9, 5 and 16 here; 30
     with a margin of no use or an infinite one).  The sqrt cases are flutter of an undamped
     rod: growth rises like sqrt(C - C*) past the collision and the stable side is flat
     (brentq took 35 probes on the R3 psi0 = 45 sweep's flutter point; this takes 10)."""
-    from rodnlp.numerics import bracket_change
+    from rodnlp.numerics.search import bracket_change
     calls = []
 
     def probe(x):

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import rodnlp
-from rodnlp.study import collect, load_study, run_study
+from rodnlp.io.study import collect, load_study, run_study
 
 SMALL = """
 [study]
@@ -223,7 +223,7 @@ def test_manifest_damage_lock_and_stale_temporaries(tmp_path, cluster_client):
     assert not [f for f in os.listdir(out / "parts") if ".tmp" in f]
     assert len(collect(str(out))) == 6
     # one run per folder at a time
-    from rodnlp.study import _Folder
+    from rodnlp.io.study import _Folder
     holder = _Folder(str(out))
     holder.lock()
     try:
@@ -236,7 +236,7 @@ def test_manifest_damage_lock_and_stale_temporaries(tmp_path, cluster_client):
 def test_five_digit_task_ids(tmp_path):
     """10,001 tasks: ids have five digits, and a part of task 10000 is checked and collected
     (the old pattern task_NNNN.csv missed it)."""
-    from rodnlp.study import _Folder, run_task
+    from rodnlp.io.study import _Folder, run_task
     lams = ", ".join(f"{0.01 + 0.9 * i / 10000:.6f}" for i in range(10001))
     study = load_study(_write(tmp_path, TINY.replace("lam = [0.3, 0.6]", f"lam = [{lams}]")))
     assert len(study.tasks) == 10001 and study.tasks[-1][0] == "10000" and study.tasks[0][0] == "00000"
@@ -257,7 +257,7 @@ def test_write_failure_is_a_failed_task_not_a_traceback(tmp_path, monkeypatch):
     temporary file is left behind."""
     import errno
 
-    import rodnlp.study as S
+    import rodnlp.io.study as S
     study = load_study(_write(tmp_path, TINY))
     out = tmp_path / "o"
     S._Folder(str(out)).prepare(study)

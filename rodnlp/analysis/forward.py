@@ -16,26 +16,35 @@ import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from . import model as M
-from .collocation import Discretisation, Transcription, param_vector, transcription
+from ..model import equations as M
+from ..numerics.collocation import Discretisation, Transcription, param_vector, transcription
 from .continuation import Path
-from .core import (CONTINUABLE, DEFAULT_TOL, METHODS, check_disc, check_method, check_tol, finish,
+from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, METHODS, check_disc, check_method, check_tol, refine,
                    full_variant, lift, solve_from, solve_verified, straight_guess, to_variant)
-from .equilibrium import Equilibrium
-from .errors import InputError, SolveError, StabilityWarning
+from ..results import Equilibrium
+from ..errors import InputError, SolveError, StabilityWarning
 from .follow import Follower
-from .limits import MAX_POINTS
-from .scene import Dynamics, Scene, Specimen
+from ..limits import MAX_POINTS
+from ..model.scene import Dynamics, Scene, Specimen
 from .stability import check_dynamics, stability_at
 
-__all__ = ["solve", "sweep", "continue_in", "ramp", "METHODS", "RAMP_FROM", "RAMP_FACTOR"]
+__all__ = ["solve", "sweep", "continue_in", "ramp", "finish", "METHODS", "RAMP_FROM", "RAMP_FACTOR"]
 
 RAMP_FROM = 1.0
 """A cold solve above this C_Y ramps the load up from it (see :func:`solve`)."""
 RAMP_FACTOR = 1.5
 """Ratio of successive C_Y in the ramp of a cold solve."""
+
+
+def finish(tr: Transcription, scene: Scene, w: np.ndarray, stats: dict, *, method: str,
+           error_estimate: bool, tol: float | None, branch: dict | None = None) -> Equilibrium:
+    """The verified w as an :class:`Equilibrium`, with its error estimate and the mesh refined
+    to meet ``tol`` (:func:`rodnlp.numerics.point.refine`)."""
+    tr, w, stats, values, err = refine(tr, scene, w, stats, method=method,
+                                       error_estimate=error_estimate, tol=tol)
+    return Equilibrium(scene, tr.variant, tr.disc, w, values, stats, err, branch or {})
 
 
 def ramp(tr: Transcription, scene: Scene, method: str, refine: bool = True, *, side: int = 1,

@@ -8,12 +8,12 @@ import os
 import time
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from .errors import InputError
-from .scene import Scene, Specimen
-from .sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
-from .equilibrium import Equilibrium
+from ..errors import InputError
+from ..model.scene import Scene, Specimen
+from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
+from ..results import Equilibrium
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SolveError, Stage
-from .scene import Scene
+from ..errors import SolveError, Stage
+from ..model.scene import Scene
 
 __all__ = ["BVPResult", "solve_bvp_scene", "sweep_bvp", "sweep_bvp_graded"]
 
@@ -114,7 +114,7 @@ def _jacobian_function(spatial_dim: int = 14):
 
 @functools.lru_cache(maxsize=256)
 def _mapped_jacobian(m: int):
-    from .newton import FastFunction             # numpy buffers: DM .full() cost more
+    from ..numerics.newton import FastFunction             # numpy buffers: DM .full() cost more
     return FastFunction(_jacobian_function().map(m))
 
 

@@ -10,27 +10,13 @@ from types import MappingProxyType
 import numpy as np
 from .lazy import pandas as pd
 
-from . import model as M
-from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
+from .model import equations as M
+from .numerics.collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
 from .errors import InputError
-from .scene import Scene
+from .numerics.point import relative_error
+from .model.scene import Scene
 
-__all__ = ["Equilibrium", "relative_error", "ERROR_KEYS"]
-
-ERROR_KEYS = ("R", "x_tip", "y_tip", "z_tip")
-"""The outputs whose relative error the accuracy target (``tol``) is about."""
-
-
-def relative_error(values: Mapping, error: Mapping) -> float:
-    """Largest error of R and the tip coordinates relative to max(|value|, 1e-3).
-
-    The one error norm of rodnlp: ``tol``, ``Equilibrium.max_error`` and the mesh
-    refinement all use it.  NaN when there is no estimate.
-    """
-    if not error:
-        return math.nan
-    return max(error[k] / max(abs(values[k]), 1e-3) for k in ERROR_KEYS)
-
+__all__ = ["Equilibrium"]
 
 def _frozen(d: Mapping | None) -> Mapping:
     return MappingProxyType(dict(d or {}))

@@ -36,12 +36,12 @@ from __future__ import annotations
 import re
 import sys
 
-from .collocation import Discretisation
-from .design import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
+from ..numerics.collocation import Discretisation
+from ..analysis.design.api import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
                      operating_scenes, parse_objective)
-from .errors import InputError
-from .expressions import parse_constraint
-from .scene import Scene, graded_fields, specimen
+from ..errors import InputError
+from ..analysis.design.expressions import parse_constraint
+from ..model.scene import Scene, graded_fields, specimen
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -28,12 +28,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .collocation import Transcription, param_vector
+from ..numerics.collocation import Transcription, param_vector
 from .continuation import Path, SpecialPoint, null_vector, switch_branch
-from .core import corrector_method, resample, solve_from
-from .errors import SolveError
-from .numerics import bracket_change
-from .scene import Dynamics, Scene
+from ..numerics.point import corrector_method, resample, solve_from
+from ..errors import SolveError
+from ..numerics.search import bracket_change
+from ..model.scene import Dynamics, Scene
 from .stability import Stability, stability_at
 
 __all__ = ["CHECK_SPAN", "Checked", "Follower", "STABILITY_RTOL", "side_direction", "stability_along"]
@@ -238,7 +238,7 @@ def stability_along(tr: Transcription, base: Scene, param: str, values, states, 
     changes of stability between neighbours that no known special point explains (flutter,
     say), located in the continuation coordinate to :data:`STABILITY_RTOL`
     (:func:`rodnlp.numerics.bracket_change`)."""
-    from .core import coordinate, parameter
+    from ..numerics.point import coordinate, parameter
     dyn = dynamics or Dynamics()
     method = corrector_method(tr, "auto")
     sts = [stability_at(tr, base.with_value(param, float(v)), np.asarray(w), dyn)

@@ -21,15 +21,15 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import model as M
+from ..model import equations as M
 from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
-from .equilibrium import Equilibrium, relative_error
-from .errors import AccuracyWarning, InputError, SolveError, SolverStatus, Stage
+from ..errors import AccuracyWarning, InputError, SolveError, SolverStatus, Stage
 from .newton import FastFunction, condensed_newton
-from .scene import Scene
+from ..model.scene import Scene
 
 __all__ = ["primary", "corrector_method", "METHODS", "RESIDUAL_TOL", "ORTHO_TOL", "MAX_INTERVALS", "DEFAULT_TOL",
-           "check_method", "check_disc", "check_tol", "solve_from", "solve_verified", "finish",
+           "check_method", "check_disc", "check_tol", "solve_from", "solve_verified", "refine",
+           "relative_error", "ERROR_KEYS",
            "finer", "straight_guess", "resample", "to_variant", "lift", "full_variant",
            "det_sign", "param_jacobians", "g_and_dparam", "param_index", "CONTINUABLE"]
 
@@ -58,6 +58,21 @@ DEFAULT_TOL = 1e-8
 """Default target of the estimated relative error of R and the tip coordinates."""
 CONTINUABLE = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
 """Scene parameters a continuation can vary, in the order of :data:`rodnlp.model.PARAMS`."""
+
+
+ERROR_KEYS = ("R", "x_tip", "y_tip", "z_tip")
+"""The outputs whose relative error the accuracy target (``tol``) is about."""
+
+
+def relative_error(values, error) -> float:
+    """Largest error of R and the tip coordinates relative to max(|value|, 1e-3).
+
+    The one error norm of rodnlp: ``tol``, ``Equilibrium.max_error`` and the mesh
+    refinement all use it.  NaN when there is no estimate.
+    """
+    if not error:
+        return math.nan
+    return max(error[k] / max(abs(values[k]), 1e-3) for k in ERROR_KEYS)
 
 
 def check_method(method: str) -> str:
@@ -262,18 +277,19 @@ def _estimate_error(tr: Transcription, w: np.ndarray, scene: Scene, values: dict
     return {k: abs(values[k] - vr[k]) for k in OUTPUTS}
 
 
-def finish(tr: Transcription, scene: Scene, w: np.ndarray, stats: dict, *, method: str,
-           error_estimate: bool, tol: float | None, branch: dict | None = None) -> Equilibrium:
-    """Estimate the error of a verified w, refine the mesh until it meets ``tol``, wrap it.
+def refine(tr: Transcription, scene: Scene, w: np.ndarray, stats: dict, *, method: str,
+           error_estimate: bool, tol: float | None):
+    """Estimate the error of a verified w and refine the mesh until it meets ``tol``.
 
-    With ``tol`` set (and the estimate on), the intervals are doubled while the
-    estimated relative error exceeds ``tol``, up to MAX_INTERVALS; if that is not
-    enough, the answer is returned with its estimate and an AccuracyWarning.
+    Returns (tr, w, stats, values, error) on the mesh it ended on (error {} without the
+    estimate).  With ``tol`` set (and the estimate on), the intervals are doubled while the
+    estimated relative error exceeds ``tol``, up to MAX_INTERVALS; if that is not enough,
+    the answer is returned with its estimate and an AccuracyWarning.
     """
     p = param_vector(scene)
     values = tr.values(w, p)
     if not error_estimate:
-        return Equilibrium(scene, tr.variant, tr.disc, w, values, stats, {}, branch or {})
+        return tr, w, stats, values, {}
     t0 = time.process_time()
     iters = stats["iterations"]
     while True:
@@ -285,7 +301,7 @@ def finish(tr: Transcription, scene: Scene, w: np.ndarray, stats: dict, *, metho
             warnings.warn(f"at C_Y = {scene.cauchy:g} the estimated relative error "
                           f"{relative_error(values, err):.1e} exceeds tol = {tol:g} even with "
                           f"{tr.disc.intervals} intervals; raise the degree or loosen tol.",
-                          AccuracyWarning, stacklevel=3)
+                          AccuracyWarning, stacklevel=4)
             break
         sign = stats.get("det_sign")
         tr, w, stats = solve_verified(nxt, scene, resample(tr, w, nxt), method)
@@ -293,7 +309,7 @@ def finish(tr: Transcription, scene: Scene, w: np.ndarray, stats: dict, *, metho
         iters += stats["iterations"]
         values = tr.values(w, p)
     stats = dict(stats, iterations=iters, cpu_s=stats["cpu_s"] + time.process_time() - t0)
-    return Equilibrium(scene, tr.variant, tr.disc, w, values, stats, err, branch or {})
+    return tr, w, stats, values, err
 
 
 # ---------------------------------------------------------------------------

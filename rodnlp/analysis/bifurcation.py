@@ -20,17 +20,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from . import model as M
-from .collocation import Discretisation, param_vector, transcription
+from ..model import equations as M
+from ..numerics.collocation import Discretisation, param_vector, transcription
 from .continuation import (Branch, Path, PathPoint, SpecialPoint, locate_branch_point, point_row,
                            switch_branch)
-from .core import det_sign, full_variant, lift, solve_from
-from .errors import InputError, SolveError
+from ..numerics.point import det_sign, full_variant, lift, solve_from
+from ..errors import InputError, SolveError
 from .follow import side_direction, stability_along
-from .scene import Dynamics, Scene
-from .solvers import solve
+from ..model.scene import Dynamics, Scene
+from .forward import solve
 
 __all__ = ["branch_points", "bifurcation_diagram", "BifurcationDiagram", "arclength", "critical_map",
            "with_stability", "det_sign"]

@@ -15,11 +15,11 @@ import warnings
 
 import numpy as np
 
-from .collocation import Discretisation
-from .equilibrium import relative_error
-from .errors import SolveError, StabilityWarning
-from .scene import Scene
-from .solvers import solve
+from ..numerics.collocation import Discretisation
+from ..numerics.point import relative_error
+from ..errors import SolveError, StabilityWarning
+from ..model.scene import Scene
+from ..analysis.forward import solve
 
 __all__ = ["random_scenes", "check_scene", "REFERENCE", "WRONG"]
 

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import model as M
-from .errors import InputError
+from ..model import equations as M
+from ..errors import InputError
 
 __all__ = ["Discretisation", "Transcription", "transcription"]
 

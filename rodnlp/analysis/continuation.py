@@ -33,15 +33,15 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from .collocation import OUTPUTS, Transcription, param_vector
-from .core import (coordinate, corrector_method, det_sign, finer, g_and_dparam, parameter, resample,
+from ..numerics.collocation import OUTPUTS, Transcription, param_vector
+from ..numerics.point import (coordinate, corrector_method, det_sign, finer, g_and_dparam, parameter, resample,
                    solve_from)
-from .errors import SolveError, Stage
-from .newton import condensed_newton
-from .numerics import bisect, golden_section
-from .scene import Scene
+from ..errors import SolveError, Stage
+from ..numerics.newton import condensed_newton
+from ..numerics.search import bisect, golden_section
+from ..model.scene import Scene
 
 __all__ = ["Path", "PathPoint", "Natural", "Arclength", "Branch", "SpecialPoint", "MAX_HALVINGS",
            "MAX_STEP_ITERATIONS", "locate_branch_point", "locate_fold", "switch_branch",

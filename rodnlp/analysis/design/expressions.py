@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .errors import InputError
-from .limits import MAX_EXPONENT, MAX_EXPRESSION_DEPTH, MAX_EXPRESSION_LENGTH, MAX_LITERAL
+from ...errors import InputError
+from ...limits import MAX_EXPONENT, MAX_EXPRESSION_DEPTH, MAX_EXPRESSION_LENGTH, MAX_LITERAL
 
 __all__ = ["Constraint", "parse_constraint", "compile_expression", "names_used"]
 

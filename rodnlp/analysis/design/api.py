@@ -22,19 +22,19 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-from .lazy import pandas as pd
+from ...lazy import pandas as pd
 
-from . import model as M
-from .collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
-from .core import check_disc, corrector_method, finish, solve_from, solve_verified, to_variant
-from .errors import InputError, SolveError, SolverStatus, StabilityWarning, Stage
+from ...model import equations as M
+from ...numerics.collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
+from ...numerics.point import check_disc, corrector_method, solve_from, solve_verified, to_variant
+from ...errors import InputError, SolveError, SolverStatus, StabilityWarning, Stage
 from .expressions import Constraint, compile_expression, names_used, parse_constraint
-from .limits import MAX_STARTS
-from .newton import FastFunction, condensed_newton
-from .scene import Dynamics, Scene, Segments, Specimen
-from .scene import specimen as get_specimen
-from .solvers import solve
-from .stability import lowest_mode, mass_action, stability_at
+from ...limits import MAX_STARTS
+from ...numerics.newton import FastFunction, condensed_newton
+from ...model.scene import Dynamics, Scene, Segments, Specimen
+from ...model.scene import specimen as get_specimen
+from ..forward import finish, solve
+from ..stability import lowest_mode, mass_action, stability_at
 
 __all__ = ["design", "DesignResult", "DESIGN_VARIABLES", "DESIGN_METHODS", "check_vary", "check_weights", "check_starts",
            "check_design_tol", "check_design_method", "operating_scenes", "parse_objective", "STABLE_OMEGA"]

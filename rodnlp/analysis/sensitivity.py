@@ -21,15 +21,15 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from .collocation import OUTPUTS, param_vector
-from .core import lift, param_jacobians
-from .equilibrium import Equilibrium
-from .errors import InputError
-from .newton import condensed_newton
-from .scene import Scene, Segments, Specimen
-from .solvers import sweep
+from ..numerics.collocation import OUTPUTS, param_vector
+from ..numerics.point import lift, param_jacobians
+from ..results import Equilibrium
+from ..errors import InputError
+from ..numerics.newton import condensed_newton
+from ..model.scene import Scene, Segments, Specimen
+from .forward import sweep
 
 __all__ = ["sensitivities", "sensitivity_sweep", "Sensitivity", "equivalent", "torsion_length",
            "loglog_vogel", "scene_inputs", "input_values", "SCENE_INPUTS", "SPECIMEN_INPUTS", "SINGULAR_RCOND"]

@@ -56,13 +56,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from .collocation import Discretisation
-from .config import read_toml, toml_error
-from .errors import InputError, RodnlpError
-from .limits import MAX_POINTS, MAX_TASKS
-from .scene import SPECIMENS, Scene, graded_fields, specimen
+from ..numerics.collocation import Discretisation
+from .design_file import read_toml, toml_error
+from ..errors import InputError, RodnlpError
+from ..limits import MAX_POINTS, MAX_TASKS
+from ..model.scene import SPECIMENS, Scene, graded_fields, specimen
 
 __all__ = ["Study", "load_study", "task_scene", "run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN",
            "KNOWN_COLUMNS"]
@@ -312,8 +312,8 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
     """
     import warnings
 
-    from .errors import StabilityWarning
-    from .solvers import sweep
+    from ..errors import StabilityWarning
+    from ..analysis.forward import sweep
     t0 = time.process_time()
     part = os.path.join(outdir, "parts", f"task_{task_id}.csv")
     failed = os.path.join(outdir, "failed", f"task_{task_id}.json")

@@ -33,8 +33,8 @@ import casadi as ca
 import numpy as np
 from scipy.linalg import lapack
 
-from . import model as M
-from .errors import SolverStatus
+from ..model import equations as M
+from ..errors import SolverStatus
 
 __all__ = ["CondensedNewton", "CondensedLU", "LinearSolution", "NewtonResult", "FastFunction",
            "condensed_newton"]

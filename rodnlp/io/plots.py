@@ -8,7 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
-from .lazy import pandas as pd  # noqa: E402
+from ..lazy import pandas as pd  # noqa: E402
 
 __all__ = ["plot_sweep", "plot_bifurcation", "plot_critical", "plot_modes"]
 

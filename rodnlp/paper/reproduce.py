@@ -28,14 +28,14 @@ import time
 import warnings
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 
-from .bifurcation import bifurcation_diagram
-from .errors import InputError, StabilityWarning
-from .plots import plt, segments
-from .scene import Scene, specimen
-from .sensitivity import equivalent, loglog_vogel, torsion_length
-from .solvers import sweep
+from ..analysis.bifurcation import bifurcation_diagram
+from ..errors import InputError, StabilityWarning
+from ..io.plots import plt, segments
+from ..model.scene import Scene, specimen
+from ..analysis.sensitivity import equivalent, loglog_vogel, torsion_length
+from ..analysis.forward import sweep
 
 __all__ = ["DATA_COLUMNS", "FIGURE_QUANTITIES", "read_data", "reproduce"]
 

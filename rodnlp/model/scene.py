@@ -14,8 +14,8 @@ import math
 import re
 from dataclasses import dataclass
 
-from .errors import InputError
-from .limits import MIN_ROOT_STIFFNESS
+from ..errors import InputError
+from ..limits import MIN_ROOT_STIFFNESS
 
 __all__ = ["Scene", "Segments", "graded_fields", "Specimen", "Dynamics", "SPECIMENS", "specimen", "check_real", "check_range"]
 

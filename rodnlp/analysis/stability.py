@@ -44,16 +44,16 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from .lazy import pandas as pd
+from ..lazy import pandas as pd
 import scipy.sparse.linalg as spla
 
-from . import model as M
-from .collocation import Transcription, param_vector, transcription
-from .core import full_variant, solve_from, straight_guess, to_variant
-from .equilibrium import Equilibrium
-from .errors import InputError, SolveError, Stage
-from .newton import condensed_newton
-from .scene import Dynamics, Scene, Segments, Specimen
+from ..model import equations as M
+from ..numerics.collocation import Transcription, param_vector, transcription
+from ..numerics.point import full_variant, solve_from, straight_guess, to_variant
+from ..results import Equilibrium
+from ..errors import InputError, SolveError, Stage
+from ..numerics.newton import condensed_newton
+from ..model.scene import Dynamics, Scene, Segments, Specimen
 
 __all__ = ["Dynamics", "Modes", "Stability", "check_dynamics", "modes", "stability", "stability_at", "mass_action",
            "lowest_mode", "MODE_KINDS", "GROWTH_TOL"]

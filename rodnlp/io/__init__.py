@@ -1,0 +1,1 @@
+"""Files and people: TOML problem files, studies on Dask, reports, tables and figures."""

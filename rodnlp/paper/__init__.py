@@ -1,0 +1,1 @@
+"""The reproduction of the paper's model figures and Table 3 (``rodnlp reproduce``)."""
