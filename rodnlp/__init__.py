@@ -5,20 +5,29 @@ Public names::
     Scene, Specimen, specimen, SPECIMENS      loading cases and real rods
     Segments                                  lam / eta graded along the rod (piecewise constant)
     Dynamics                                  rotary inertia and mass number of the dynamics
-    Discretisation                            collocation settings
-    solve, Equilibrium                        one verified equilibrium
+    Discretisation, Variant                   collocation settings; model variants
+    solve, Equilibrium, SolveStats            one verified equilibrium and how it was solved
     sweep, continue_in                        continuation in C_Y / flow speed, or any parameter
+    branch_points, bifurcation_diagram        branch points, switching at a pitchfork,
+    arclength, critical_map                   pseudo-arclength through folds, critical maps
+    Branch, BifurcationDiagram                continuation results (tables and special points)
+    SpecialPoint, SpecialKind, PointStatus    special points, their kind and how well located
+    BranchInfo                                how an equilibrium past a pitchfork was reached
     sensitivities, sensitivity_sweep          exact derivatives (implicit-function theorem)
-    modes, stability                          vibration modes and stability of an equilibrium
+    Sensitivity                               their result
+    modes, stability, Modes, Stability        vibration modes and stability of an equilibrium
     design, DesignResult                      inverse design: where the fibres go
-    Branch, SpecialPoint                      continuation results (rodnlp.bifurcation)
+    Options, NewtonOptions, ContinuationOptions, StabilityOptions, IpoptOptions
+                                              solver tuning, passed per call (``options=``)
+    clear_caches                              forget every built solver
     RodnlpError, InputError, SolveError       errors; Stage, SolverStatus their statuses
     AccuracyWarning, StabilityWarning         warnings
-    Variant                                   model variants (the smallest exact model)
 
-Modules for the rest: ``rodnlp.bifurcation`` (branch points, switching, pseudo-arclength,
-critical maps), ``rodnlp.study`` (parameter studies on Dask), ``rodnlp.reproduce`` (the
-paper's figures), ``rodnlp.reference`` (an independent scipy solver for cross-checks).
+The package is laid out as its data flows: ``rodnlp.model`` (scenes, equations, layout) ->
+``rodnlp.numerics`` (collocation, Newton, one verified point) -> ``rodnlp.results`` ->
+``rodnlp.analysis`` (forward, continuation, stability, sensitivity, bifurcation, design) ->
+``rodnlp.io`` (files, studies on Dask, reports, plots), ``rodnlp.paper`` (the paper's
+figures), ``rodnlp.cli``; ``rodnlp.testing`` holds the independent reference solver.
 """
 
 import os as _os
@@ -28,28 +37,33 @@ if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy"
         and not any(_os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"))):
     # The `rodnlp` command: one BLAS thread unless the user chose (RODNLP_BLAS_THREADS, or
     # OPENBLAS_NUM_THREADS / OMP_NUM_THREADS).  The matrices here are small; a second OpenBLAS
-    # thread only spins (README "Command line": the main sweep 2.6 s of CPU with it, 1.55 s
-    # without, the same wall time).  Set before numpy loads OpenBLAS, so inherited by workers.
+    # thread only spins.  Set before numpy loads OpenBLAS, so inherited by workers.
     _n = _os.environ.get("RODNLP_BLAS_THREADS", "1").strip()
     _os.environ["OPENBLAS_NUM_THREADS"] = _n if _n.isdigit() and int(_n) > 0 else "1"
 
-from .numerics.collocation import Discretisation
-from .analysis.continuation import Branch, SpecialPoint
+from .analysis.bifurcation import arclength, bifurcation_diagram, branch_points, critical_map
 from .analysis.design import DesignResult, design
-from .results import Equilibrium
+from .analysis.forward import continue_in, solve, sweep
+from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
+from .analysis.stability import Modes, modes, stability
 from .errors import (AccuracyWarning, InputError, RodnlpError, SolveError, SolverStatus,
                      StabilityWarning, Stage)
 from .model.equations import Variant
 from .model.scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
-from .analysis.sensitivity import sensitivities, sensitivity_sweep
-from .analysis.forward import continue_in, solve, sweep
-from .analysis.stability import modes, stability
+from .numerics.cache import clear_caches
+from .numerics.collocation import Discretisation
+from .options import ContinuationOptions, IpoptOptions, NewtonOptions, Options, StabilityOptions
+from .results import (BifurcationDiagram, Branch, BranchInfo, Equilibrium, PointStatus, SolveStats,
+                      SpecialKind, SpecialPoint, Stability)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
-    "AccuracyWarning", "Branch", "Dynamics", "DesignResult", "Discretisation", "Equilibrium", "InputError",
-    "RodnlpError", "SPECIMENS", "Scene", "Segments", "SolveError", "SolverStatus", "SpecialPoint", "Specimen",
-    "StabilityWarning", "Stage", "Variant", "__version__", "continue_in", "design", "modes", "sensitivities",
-    "sensitivity_sweep", "solve", "specimen", "stability", "sweep",
+    "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "ContinuationOptions", "DesignResult",
+    "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
+    "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "SolveError",
+    "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
+    "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
+    "clear_caches", "continue_in", "critical_map", "design", "modes", "sensitivities", "sensitivity_sweep",
+    "solve", "specimen", "stability", "sweep",
 ]

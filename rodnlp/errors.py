@@ -115,14 +115,19 @@ class SolveError(RodnlpError, RuntimeError):
         The scene that was being solved (may be ``None``).
     details : dict
         Solver statistics and residual figures, for diagnosis.
+    iterate : ndarray or None
+        The last iterate of the solver that failed (the NLP unknowns w, in the layout of the
+        problem it was solving), or the last accepted state of a continuation that stalled;
+        None where nothing was iterated.
     """
 
     def __init__(self, message: str, *, stage: Stage | str, scene: object = None,
-                 details: dict | None = None) -> None:
+                 details: dict | None = None, iterate=None) -> None:
         super().__init__(message)
         self.stage = Stage(stage)
         self.scene = scene
         self.details = dict(details or {})
+        self.iterate = iterate
 
 
 class AccuracyWarning(UserWarning):

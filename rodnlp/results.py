@@ -1,22 +1,193 @@
-"""The solution type: an immutable, verified equilibrium with dense output along s."""
+"""The types every analysis returns.
+
+* :class:`Equilibrium` -- one verified equilibrium: outputs, error estimate, how it was solved
+  (:class:`~rodnlp.numerics.point.SolveStats`), how it was reached (:class:`BranchInfo`),
+  whether it is stable (:class:`Stability`), and its states along s (``profile``);
+* :class:`Stability` -- the verdict of the linearised dynamics at one equilibrium;
+* :class:`SpecialPoint` -- a branch point, fold or change of stability on a path, with its
+  kind (:class:`SpecialKind`), its bracket and whether it was located or only bracketed
+  (:class:`PointStatus`);
+* :class:`Branch` -- one continuation path as a table with its special points (the result of
+  ``continue_in``, ``branch_points``, ``arclength``), and :class:`BifurcationDiagram`, a few
+  branches together.  Every result exposes its rows as ``.table`` (a DataFrame).
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from enum import Enum
 from types import MappingProxyType
 
 import numpy as np
-from .lazy import pandas as pd
 
-from .model import equations as M
-from .numerics.collocation import OUTPUTS, Discretisation, Transcription, param_vector, transcription
 from .errors import InputError
-from .numerics.point import relative_error
-from .model.scene import Scene
+from .lazy import pandas as pd
+from .model import equations as M
+from .model.scene import Dynamics, Scene
+from .numerics.collocation import OUTPUTS, Discretisation
+from .numerics.point import SolveStats, relative_error
+from .numerics.problem import Problem, get_problem
 
-__all__ = ["Equilibrium"]
+__all__ = ["Equilibrium", "BranchInfo", "Stability", "SpecialKind", "PointStatus", "SpecialPoint", "Branch",
+           "BifurcationDiagram", "SolveStats"]
+
+
+class _StrEnum(str, Enum):
+    __str__ = str.__str__
+    __format__ = str.__format__
+
+
+class SpecialKind(_StrEnum):
+    """What happens at a special point of a path (compares equal to its value)."""
+
+    BRANCH_POINT = "branch point"
+    """det J changes sign and the branch goes on (a pitchfork, say)."""
+    FOLD = "fold"
+    """The continuation parameter turns back."""
+    FLUTTER = "flutter"
+    """Stability lost by a complex pair of the linearised dynamics crossing the imaginary axis."""
+    DIVERGENCE = "divergence"
+    """Stability lost by a real eigenvalue crossing zero."""
+    QUASI_STATIC_TORSION = "quasi-static torsion"
+    """Stability lost by the twist of the section with no polar inertia (infinite growth)."""
+    RESTABILISED = "restabilised"
+    """Stability regained."""
+
+
+class PointStatus(_StrEnum):
+    """How well a special point is known."""
+
+    LOCATED = "located"
+    """Its bracket was shrunk to the requested precision."""
+    BRACKETED = "bracketed"
+    """It lies in its bracket, but the location stopped early (a solve failed on the way):
+    ``precision`` is the width reached and ``note`` says why."""
+
+
+@dataclass(frozen=True)
+class SpecialPoint:
+    """A special point of a path.
+
+    Attributes
+    ----------
+    kind : SpecialKind
+    param : str
+        The continuation parameter.
+    value : float
+        Its value at the point (the middle of the final bracket).
+    lo, hi : float
+        The final bracket (equal for a fold located by golden section).
+    w : ndarray or None
+        The state at the point (on the path's problem), for switching.
+    branch : int
+        The id of the branch it lies on (0 unless a diagram has several).
+    status : PointStatus
+    precision : float
+        Width of the final bracket in the continuation coordinate (ln C_Y for C_Y).
+    note : str
+        Why the location stopped early (status ``bracketed``), else empty.
+    """
+
+    kind: SpecialKind
+    param: str
+    value: float
+    lo: float
+    hi: float
+    w: np.ndarray | None = field(default=None, repr=False, compare=False)
+    branch: int = 0
+    status: PointStatus = PointStatus.LOCATED
+    precision: float = math.nan
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", SpecialKind(self.kind))
+        object.__setattr__(self, "status", PointStatus(self.status))
+
+    def replace(self, **changes) -> "SpecialPoint":
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        kw.update(changes)
+        return SpecialPoint(**kw)
+
+    def as_row(self) -> dict:
+        """The point as a table row: kind, <param>, lo, hi, branch, status, precision."""
+        return {"kind": str(self.kind), self.param: self.value, "lo": self.lo, "hi": self.hi,
+                "branch": self.branch, "status": str(self.status), "precision": self.precision}
+
+
+def special_table(points, param: str = "cauchy") -> pd.DataFrame:
+    """Special points as a table (one row each; columns kind, <param>, lo, hi, branch, status,
+    precision)."""
+    return pd.DataFrame([s.as_row() for s in points],
+                        columns=["kind", param, "lo", "hi", "branch", "status", "precision"])
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Whether an equilibrium would be kept: the verdict of the linearised dynamics.
+
+    Attributes
+    ----------
+    stable : bool
+        No eigenvalue with positive growth among the computed ones, and no hidden one (parity
+        of det J).
+    n_unstable : int
+        Unstable modes found (a real eigenvalue, a complex pair, or a quasi-static torsional
+        mode each count one).
+    kind : str
+        ``"stable"``, or how it is lost (:class:`SpecialKind`): ``"divergence"`` (a real
+        eigenvalue > 0), ``"flutter"`` (a complex pair with positive real part),
+        ``"quasi-static torsion"`` (infinite growth with j_z = 0); the worst one if several.
+    growth : float
+        Largest growth rate Re(sigma) (inf for quasi-static torsion), time unit T.
+    least_stable : dict
+        The row of the modes table with the largest growth.
+    omega_1 : float
+        Lowest circular frequency |Im sigma| of an oscillating mode (units 1/T).
+    dynamics : Dynamics or None
+        The dynamics that gave the verdict.
+    growth_tol : float
+        The threshold the verdict used (:class:`rodnlp.StabilityOptions`).
+    """
+
+    stable: bool
+    n_unstable: int
+    kind: str
+    growth: float
+    least_stable: dict
+    omega_1: float
+    dynamics: Dynamics | None = None
+    growth_tol: float = 1e-7
+
+    @property
+    def margin(self) -> float:
+        """How far the least stable mode is past the instability threshold: Re(sigma) minus
+        growth_tol max(1, |sigma|) (positive exactly where that mode counts as unstable; inf
+        for quasi-static torsion, nan where the missing mode is unknown).  Continuous along a
+        branch, so it guides the location of a change of stability."""
+        r = self.least_stable
+        g = float(r.get("growth", self.growth)) if r else self.growth
+        if not math.isfinite(g):
+            return g
+        return g - self.growth_tol * max(1.0, abs(complex(g, float(r.get("omega", 0.0)) if r else 0.0)))
+
+
+@dataclass(frozen=True)
+class BranchInfo:
+    """How an equilibrium off the branch connected to the unloaded rod was reached."""
+
+    side: int
+    """+1 or -1: the branch taken past a pitchfork (+1: the tip goes to y > 0)."""
+    branch_point: float
+    """C_Y of the pitchfork where the path switched."""
+    mirror: bool = True
+    """The mirror image (side -side) is an equilibrium too."""
+
+    @property
+    def label(self) -> str:
+        return f"side {self.side:+d}"
+
 
 def _frozen(d: Mapping | None) -> Mapping:
     return MappingProxyType(dict(d or {}))
@@ -30,53 +201,80 @@ class Equilibrium:
     ----------
     scene : Scene
         The loading case.
-    variant : rodnlp.model.Variant
-        The model that was solved (the smallest exact one for the scene by default).
-    disc : Discretisation
-        The collocation settings.
+    problem : rodnlp.numerics.problem.Problem
+        The discrete problem it was solved on (model variant and discretisation).
     w : ndarray, shape (n_w,)
-        The NLP unknowns, interval by interval (see :mod:`rodnlp.collocation`); read-only.
+        The NLP unknowns, interval by interval (see :mod:`rodnlp.numerics.collocation`); read-only.
     values : mapping
-        Outputs R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s (NOTES.md units).
-    stats : mapping
-        method, iterations, solver status, residual, orthonormality, cpu time, and
-        ``det_sign`` (sign of det J, the branch-point test function) where known.
+        Outputs R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s (dimensionless).
+    stats : SolveStats
+        How it was solved and verified.
     error : mapping
         Estimated absolute error of each output: the difference from a solve of degree
         d + 1 on the same mesh (empty if the estimate was switched off).
-    branch : mapping
-        How the equilibrium was reached, when it is not simply the branch connected to the
-        unloaded rod: ``side`` (+1 / -1) and ``branch_point`` (C_Y) after switching at a
-        pitchfork, ``mirror`` (True when the mirror image is an equilibrium too).
+    branch : BranchInfo or None
+        None on the branch connected to the unloaded rod; after switching at a pitchfork, the
+        side taken and where.
+    stability : Stability or None
+        The verdict of the linearised dynamics (None where it was not asked for).
     """
 
     scene: Scene
-    variant: M.Variant
-    disc: Discretisation
-    w: np.ndarray
-    values: Mapping
-    stats: Mapping
+    problem: Problem = field(repr=False)
+    w: np.ndarray = field(repr=False)
+    values: Mapping = field(default_factory=dict)
+    stats: SolveStats | None = None
     error: Mapping = field(default_factory=dict)
-    branch: Mapping = field(default_factory=dict)
+    branch: BranchInfo | None = None
+    stability: Stability | None = None
 
     def __post_init__(self) -> None:
         w = np.array(self.w, dtype=float)
         w.flags.writeable = False
         object.__setattr__(self, "w", w)
-        for name in ("values", "stats", "error", "branch"):
+        for name in ("values", "error"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
+    def __getstate__(self) -> dict:
+        """Pickled without its built problem (CasADi functions); rebuilt when unpickled."""
+        state = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "problem"}
+        state["values"], state["error"] = dict(self.values), dict(self.error)
+        state["key"] = (self.problem.variant, self.problem.disc)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        variant, disc = state.pop("key")
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "problem", get_problem(variant, disc))
+        self.__post_init__()
+
     def replace(self, **changes) -> "Equilibrium":
-        """A copy with some fields changed (e.g. ``branch`` or ``stats``)."""
-        kw = {f: getattr(self, f) for f in ("scene", "variant", "disc", "w", "values", "stats",
-                                            "error", "branch")}
+        """A copy with some fields changed (e.g. ``branch`` or ``stability``)."""
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
         kw.update(changes)
         return Equilibrium(**kw)
+
+    # the problem ----------------------------------------------------------------
+    @property
+    def variant(self) -> M.Variant:
+        """The model that was solved (the smallest exact one for the scene by default)."""
+        return self.problem.variant
+
+    @property
+    def disc(self) -> Discretisation:
+        """The collocation settings it ended on (after any refinement)."""
+        return self.problem.disc
+
+    @property
+    def transcription(self):
+        """The collocation system of :attr:`problem`."""
+        return self.problem.tr
 
     # named outputs ---------------------------------------------------------
     @property
     def R(self) -> float:
-        """Reconfiguration number, integral of sin(theta)^3 over s (Eq. 20)."""
+        """Reconfiguration number, integral of sin(theta)^3 over s."""
         return self.values["R"]
 
     @property
@@ -112,13 +310,13 @@ class Equilibrium:
     @property
     def max_error(self) -> float:
         """Largest estimated relative error over R and the tip coordinates (nan if none);
-        see :func:`relative_error`."""
+        see :func:`rodnlp.numerics.point.relative_error`."""
         return relative_error(self.values, self.error)
 
     @property
-    def transcription(self) -> Transcription:
-        """The built transcription this equilibrium was solved on."""
-        return transcription(self.variant, self.disc)
+    def stable(self) -> bool | None:
+        """The stability verdict (None where it was not computed)."""
+        return None if self.stability is None else self.stability.stable
 
     # dense output ----------------------------------------------------------
     def profile(self, s: np.ndarray | int | None = None) -> pd.DataFrame:
@@ -133,8 +331,9 @@ class Equilibrium:
         Returns
         -------
         DataFrame with columns s, x, y, z, N_x, N_y, T, kappa_x, kappa_y, tau,
-        c11 ... c33 (rows of the frame e_x, e_y, e_z), sin_theta and M_Z.
-        States are the collocation polynomials; x, y, z are their exact integrals of e_z.
+        c11 ... c33 (rows of the frame e_x, e_y, e_z), sin_theta and M_Z (the internal moment
+        about the fixed Z axis, units (EI)_y / L, from each point's own segment for a graded
+        rod).  States are the collocation polynomials; x, y, z are their exact integrals of e_z.
         """
         tr = self.transcription
         if s is None:
@@ -153,9 +352,10 @@ class Equilibrium:
             v = np.asarray(q[name], dtype=float)
             cols[name] = np.broadcast_to(v, s.shape).copy()
         cols["sin_theta"] = np.sqrt(cols["c32"] ** 2 + cols["c33"] ** 2)
-        p = param_vector(self.scene)
-        cols["M_Z"] = (cols["kappa_x"] / p[1] * cols["c13"] + cols["kappa_y"] * cols["c23"]
-                       + cols["tau"] / p[2] * cols["c33"])
+        local = tr.point_params(self.problem.params(self.scene), s)        # (len(s), 6)
+        lam, eta = local[:, 1], local[:, 2]
+        cols["M_Z"] = (cols["kappa_x"] / lam * cols["c13"] + cols["kappa_y"] * cols["c23"]
+                       + cols["tau"] / eta * cols["c33"])
         return pd.DataFrame(cols)
 
     def row(self) -> dict:
@@ -164,10 +364,10 @@ class Equilibrium:
         r.update(self.values)
         for k, v in self.error.items():
             r[f"err_{k}"] = v
+        st = self.stats
         r.update(model=self.variant.name, degree=self.disc.degree, intervals=self.disc.intervals,
-                 method=str(self.stats["method"]),
-                 iterations=self.stats["iterations"], residual=self.stats["residual"],
-                 orthonormality=self.stats["orthonormality"], cpu_s=self.stats["cpu_s"])
+                 method=str(st.method), iterations=st.iterations, residual=st.residual,
+                 orthonormality=st.orthonormality, cpu_s=st.cpu_s)
         return r
 
     def summary(self) -> str:
@@ -183,12 +383,79 @@ class Equilibrium:
             err = f"   (est. error {self.error[k]:.1e})" if k in self.error else ""
             lines.append(f"  {k:<12s} = {self.values[k]: .12g}{err}")
         st = self.stats
-        lines.append(f"  solved by {st['method']} in {st['iterations']} iterations, "
-                     f"residual {st['residual']:.1e}, frame orthonormal to "
-                     f"{st['orthonormality']:.1e}, {1e3 * st['cpu_s']:.1f} ms CPU")
+        lines.append(f"  solved by {st.method} in {st.iterations} iterations, "
+                     f"residual {st.residual:.1e}, frame orthonormal to "
+                     f"{st.orthonormality:.1e}, {1e3 * st.cpu_s:.1f} ms CPU")
         return "\n".join(lines)
 
     def __repr__(self) -> str:
         v = self.values
         return (f"Equilibrium(R={v['R']:.6g}, x_tip={v['x_tip']:.6g}, y_tip={v['y_tip']:.6g}, "
                 f"z_tip={v['z_tip']:.6g}, model={self.variant.name!r})")
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One continuation path: one table row per point, and its special points.
+
+    Attributes
+    ----------
+    param : str
+        The continuation parameter.
+    table : DataFrame
+        One row per point: the parameter, the outputs (R, tips, root torque and twist,
+        alpha_s), ``iterations``, ``step`` (the step that reached the point, in the
+        continuation coordinate or in arclength), ``test_function`` (sign of det J),
+        ``branch`` (an id) and, where stability was computed, ``stable``, ``n_unstable``,
+        ``growth``.
+    special : tuple of SpecialPoint
+    states : tuple of ndarray
+        The state w of each row (same order), on ``problem``.
+    problem : Problem
+    """
+
+    param: str
+    table: pd.DataFrame
+    special: tuple = ()
+    states: tuple = field(default=(), repr=False)
+    problem: Problem | None = field(default=None, repr=False)
+
+    @property
+    def special_table(self) -> pd.DataFrame:
+        """The special points as a table: kind, <param>, lo, hi, branch, status, precision."""
+        return special_table(self.special, self.param)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The rows as a DataFrame (:attr:`table`)."""
+        return self.table
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+
+@dataclass(frozen=True)
+class BifurcationDiagram:
+    """The primary branch (id 0) and the branches switched onto at its first branch point."""
+
+    branches: tuple
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """All branches' rows in one table (column ``branch``)."""
+        return pd.concat([b.table for b in self.branches], ignore_index=True)
+
+    @property
+    def special_table(self) -> pd.DataFrame:
+        """The special points of every branch (column ``branch``)."""
+        return pd.concat([b.special_table for b in self.branches], ignore_index=True)
+
+    @property
+    def special(self) -> tuple:
+        return tuple(s for b in self.branches for s in b.special)
+
+    @property
+    def primary(self) -> Branch:
+        return self.branches[0]
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.table

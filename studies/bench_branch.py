@@ -24,9 +24,9 @@ def run(repeats: int) -> None:
     t0, _ = cpu(lambda: bifurcation_diagram(sc, 0.1, 1000.0, 80, stability=False), repeats)
     print(f"without the stability columns: {t0:.2f} s CPU")
     t, diagram = cpu(lambda: bifurcation_diagram(sc, 0.1, 1000.0, 80), repeats)
-    br, sp = diagram.table(), diagram.special_table()
+    br, sp = diagram.table, diagram.special_table
     fine = rodnlp.Discretisation(7, 64, 3.0)
-    sp_fine = bifurcation_diagram(sc, 0.1, 1000.0, 80, disc=fine).special_table()
+    sp_fine = bifurcation_diagram(sc, 0.1, 1000.0, 80, disc=fine).special_table
     r3 = rodnlp.specimen("R3")
     print(f"R3 psi0 = 90, C_Y 0.1-1000: {len(br)} points on {br.branch.nunique()} branches, "
           f"{len(sp)} special points, {t:.2f} s CPU with the stability columns (median of {repeats})")

@@ -59,7 +59,7 @@ def nested(points):
             sc = BASE.replace(cauchy=c, lam=lam, eta=eta)
             eq = rodnlp.solve(sc, guess=guesses.get(c), error_estimate=False, tol=None)
             guesses[c] = eq
-            J = rodnlp.sensitivities(eq, table=False).jacobian
+            J = rodnlp.sensitivities(eq).jacobian
             # gradients in (lam, ln eta)
             gR = np.array([J.loc["R", "lam"], J.loc["R", "eta"] * eta])
             gz = np.array([J.loc["z_tip", "lam"], J.loc["z_tip", "eta"] * eta])
@@ -94,7 +94,7 @@ def run(repeats: int) -> None:
         ts, rs = cpu(lambda: packaged(pts, "simultaneous"), repeats)
         tr, rr = cpu(lambda: packaged(pts, "auto"), repeats)
         tn, (rn, nev) = cpu(lambda: nested(pts), repeats)
-        assert rr.stats["method"] == "reduced"
+        assert rr.stats.method == "reduced"
         print(f"| {name} | {ts:.2f} | {tr:.2f} | {tn:.2f} | {tn / tr:.1f}x | {ts / tr:.1f}x | "
               f"{rs.objective:.10f} / {rr.objective:.10f} / {rn.fun:.10f} | "
               f"({rr.design['lam']:.7f}, {rr.design['eta']:.5f}) |", flush=True)

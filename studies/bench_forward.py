@@ -26,9 +26,8 @@ import pandas as pd
 import rodnlp
 
 from _timing import cpu  # studies/ is the script folder
-from rodnlp.numerics.collocation import transcription
 from rodnlp.model.equations import variant_for
-from rodnlp.numerics.newton import condensed_newton
+from rodnlp.numerics.problem import get_problem
 from rodnlp.testing.reference import sweep_bvp
 
 KEYS = ("R", "x_tip", "y_tip", "z_tip")
@@ -52,12 +51,10 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
     ref = rodnlp.sweep(sc, cauchy=cs, disc=ref_disc, error_estimate=False, tol=None)
 
     # build time of the default solvers (not part of the per-point time)
-    transcription.cache_clear()
-    condensed_newton.cache_clear()
+    rodnlp.clear_caches()
     t0 = time.process_time()
     for disc in (rodnlp.Discretisation(), rodnlp.Discretisation().refined()):
-        tr = transcription(variant_for(sc), disc)
-        condensed_newton(tr)
+        get_problem(variant_for(sc), disc).newton
     build = time.process_time() - t0
 
     rows = []

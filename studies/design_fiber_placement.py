@@ -56,12 +56,12 @@ def front(sp, U: float, psi0: float, zs, vary: dict, stable: bool = False) -> li
                          root_twist=eq.root_twist, lam=res.design["lam"], eta=res.design["eta"],
                          psi0=res.design.get("psi0", psi0), active=bool(c.active),
                          multiplier_N=c.multiplier, zeta=res.design["eta"] * (1 - res.design["lam"])
-                         / res.design["lam"], stable_required=stable, stable=bool(eq.stats["stable"]),
-                         stability=eq.stats["stability"], growth=eq.stats["growth"],
-                         cpu_s=res.stats["cpu_s"]))
+                         / res.design["lam"], stable_required=stable, stable=bool(eq.stable),
+                         stability=eq.stability.kind, growth=eq.stability.growth,
+                         cpu_s=res.stats.cpu_s))
         print(f"U = {U:g} m/s  z_min = {z:.3f}{' (stable)' if stable else ''}: drag {res.objective:.5f} N, "
               f"lam {res.design['lam']:.4f}, eta {res.design['eta']:.4g}, psi0 {rows[-1]['psi0']:.2f}, "
-              f"twist {eq.root_twist:.3f}, {eq.stats['stability']}", flush=True)
+              f"twist {eq.root_twist:.3f}, {eq.stability.kind}", flush=True)
     return rows
 
 

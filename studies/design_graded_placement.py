@@ -74,8 +74,8 @@ def run(outdir: str = "studies/results/graded", starts: int = 3) -> pd.DataFrame
                                  lam=res.design[k("lam")], eta=res.design[k("eta")],
                                  fibre_density=1.0 / res.design[k("lam")] - 1.0,
                                  objective_R=res.objective, R_points=";".join(f"{e.R:.10g}" for e in res.equilibria),
-                                 stable=all(bool(e.stats["stable"]) for e in res.equilibria),
-                                 cpu_s=cpu, iterations=res.stats["iterations"], method=res.stats["method"]))
+                                 stable=all(bool(e.stable) for e in res.equilibria),
+                                 cpu_s=cpu, iterations=res.stats.iterations, method=res.stats.method))
             pd.DataFrame(rows).to_csv(os.path.join(outdir, "graded.csv"), index=False)
             print(f"{S:2d} segment(s), {name:22s}: mean R {res.objective:.6f}, lam "
                   f"{[round(rows[-S + i]['lam'], 3) for i in range(S)]}, {cpu:.1f} s CPU", flush=True)

@@ -40,8 +40,8 @@ def run(outdir: str, points: int) -> pd.DataFrame:
             df["dynamics"] = label
             rows.append(df)
             for sp in df.attrs["special"]:
-                special.append(dict(sp, psi0=psi, dynamics=label, U=r3.speed(sp["cauchy"])))
-            msg = ", ".join(f"{s['kind']} at C_Y = {s['cauchy']:.6g}" for s in df.attrs["special"]) or "stable throughout"
+                special.append(dict(sp.as_row(), psi0=psi, dynamics=label, U=r3.speed(sp.value)))
+            msg = ", ".join(f"{s.kind} at C_Y = {s.value:.6g}" for s in df.attrs["special"]) or "stable throughout"
             print(f"{label:36s} psi0 = {psi:2d}: {msg}", flush=True)
             pd.DataFrame(special).to_csv(os.path.join(outdir, "onsets.csv"), index=False)
     out = pd.concat(rows, ignore_index=True)

@@ -34,7 +34,7 @@ def test_orthonormality_defect_is_verified():
         rodnlp.solve(sc, disc=coarse, tol=None, error_estimate=False)
     assert info.value.stage == "verification"
     eq = rodnlp.solve(sc, disc=coarse)
-    assert eq.disc.intervals > 2 and eq.stats["orthonormality"] <= 1e-8 and eq.max_error <= 1e-8
+    assert eq.disc.intervals > 2 and eq.stats.orthonormality <= 1e-8 and eq.max_error <= 1e-8
 
 
 # Corners and hard interior points of the documented range (C_Y 0.01-1e4, lam 0.01-1,

@@ -13,7 +13,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "limits", "lazy", "options"},
+    {"errors", "limits", "lazy", "options", "output"},
     {"model"},
     {"numerics"},
     {"results"},
@@ -26,7 +26,8 @@ LAYERS = [
 """From the bottom up: the top-level unit (a package or a module of ``rodnlp/``) a module
 belongs to may import only from its own unit or units of lower layers.
 
-* leaves: errors and statuses, documented limits, options, lazy imports;
+* leaves: errors and statuses, documented limits, options, lazy imports, output targets and
+  row writers;
 * model: scenes, specimens, the equations and their variants, the layout of states and
   parameters (no mesh, no solver);
 * numerics: collocation, the condensed Newton, one verified point, scalar searches;
@@ -37,7 +38,7 @@ belongs to may import only from its own unit or units of lower layers.
 * paper: the reproduction of the paper; cli: the command line; ``__init__``: the public face.
 """
 
-REFERENCE_MAY_IMPORT = {"errors", "model.scene", "numerics.newton"}
+REFERENCE_MAY_IMPORT = {"errors", "model.scene", "numerics.newton", "numerics.cache"}
 """The independent solver uses no model equations: only scenes, errors and the fast
 evaluator of CasADi functions."""
 

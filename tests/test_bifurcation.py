@@ -14,7 +14,7 @@ from conftest import R3
 @pytest.fixture(scope="module")
 def r3_90():
     d = bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80)
-    return d.table(), d.special_table()
+    return d.table, d.special_table
 
 
 def test_r3_pitchfork_and_higher_branch_points(r3_90):
@@ -83,13 +83,13 @@ def test_arclength_passes_folds_and_finds_them_again():
     from rodnlp.analysis.bifurcation import arclength
     sc = rodnlp.Scene(lam=0.01, eta=0.1, weight=0.0, psi0=85.0)
     branch = arclength(sc, "cauchy", 10.0, 130.0)
-    br, sp = branch.table, branch.special_table()
+    br, sp = branch.table, branch.special_table
     folds = sp[sp.kind == "fold"].cauchy.to_numpy()
     assert len(folds) == 2 and folds[0] == pytest.approx(120.88296, rel=1e-6) and folds[1] < folds[0]
     assert br.cauchy.iloc[-1] >= 130.0
     last = br.iloc[-1]
     back = arclength(sc, "cauchy", float(last.cauchy), 100.0, start_w=branch.states[-1],
-                     ds_first=1e-3).special_table()
+                     ds_first=1e-3).special_table
     assert np.min(np.abs(back[back.kind == "fold"].cauchy.to_numpy() - folds[0])) < 1e-8 * folds[0]
 
 
@@ -97,7 +97,7 @@ def test_arclength_locates_the_r3_pitchfork(r3_90):
     from rodnlp.analysis.bifurcation import arclength
     _, sp = r3_90
     sp = sp[sp.kind == "branch point"].reset_index(drop=True)
-    arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0).special_table()
+    arc = arclength(rodnlp.Scene(psi0=90.0, **R3), "cauchy", 10.0, 60.0).special_table
     assert list(arc.kind) == ["branch point"]
     assert arc.cauchy[0] == pytest.approx(sp.cauchy[0], rel=1e-8)
 
@@ -125,7 +125,7 @@ def test_branch_point_in_another_parameter():
     gives back C_Y = 20 to 1e-7."""
     from rodnlp.analysis.bifurcation import arclength
     sp = arclength(rodnlp.Scene(cauchy=20.0, psi0=90.0, lam=0.21, weight=0.0), "eta", 0.3, 3.0,
-                   ds=0.1).special_table()
+                   ds=0.1).special_table
     assert list(sp.kind) == ["branch point"]
     r = sp.iloc[0]
     assert r.lo <= r.eta <= r.hi and (r.hi - r.lo) / r.eta < 1e-8

@@ -157,7 +157,7 @@ def test_a_one_point_solve_imports_no_pandas():
     import subprocess
     import sys
     code = ("import sys, rodnlp; eq = rodnlp.solve(rodnlp.specimen('R3').scene(U=20.0, psi0=45.0)); "
-            "print('pandas' in sys.modules, eq.stats['stable']); rodnlp.sweep(rodnlp.Scene(), "
+            "print('pandas' in sys.modules, eq.stable); rodnlp.sweep(rodnlp.Scene(), "
             "cauchy=[1.0, 2.0]); print('pandas' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()

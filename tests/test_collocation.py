@@ -54,10 +54,11 @@ def test_bad_discretisation(kw, name):
 
 
 def test_solver_reuse_across_parameters():
-    """One transcription (and its built solvers) serves every scene of the same variant."""
-    from rodnlp.numerics.collocation import transcription
+    """One problem (its transcription and built solvers) serves every scene of the same variant."""
+    from rodnlp.numerics.problem import get_problem
     from rodnlp.model.equations import Variant
     a = rodnlp.solve(rodnlp.Scene(cauchy=1.0, lam=0.3, eta=2.0, weight=1.0, psi0=30.0))
     b = rodnlp.solve(rodnlp.Scene(cauchy=5.0, lam=0.6, eta=0.5, weight=2.0, psi0=60.0))
     assert a.variant == b.variant == Variant(spatial=True, weight=True)
-    assert a.transcription is b.transcription is transcription(a.variant, a.disc)
+    assert a.problem is b.problem is get_problem(a.variant, a.disc)
+    assert a.transcription is a.problem.tr

@@ -39,13 +39,13 @@ def test_optimum_beats_brute_force_grid(upright):
     assert best - upright.objective < 5e-3
     eq = upright.equilibria[0]
     assert eq.z_tip >= 0.7 - 1e-8 and abs(eq.R - upright.objective) < 1e-8
-    assert upright.stats["status"].ok
+    assert upright.stats.status.ok
 
 
 def test_kkt_conditions_with_exact_gradients(upright):
     """grad R = mu grad z_tip in the free variable (lam); in eta, which sits at its lower
     bound, the remainder is the bound's multiplier.  Gradients from rodnlp.sensitivities."""
-    J = rodnlp.sensitivities(upright.equilibria[0], table=False).jacobian
+    J = rodnlp.sensitivities(upright.equilibria[0]).jacobian
     c = upright.constraints.iloc[0]
     assert c.active and c.multiplier > 0
     mu = c.multiplier
@@ -102,7 +102,7 @@ def test_two_speeds_worst_case_for_a_specimen():
     sim = design(sc, BOX, specimen=r3, operating_points=[{"U": 15.0}, {"U": 25.0}],
                  objective="max drag", constraints=["z_tip[1] >= 0.6", "abs(root_twist) <= 3"],
                  disc=SMALL, starts=2, method="simultaneous")
-    assert res.stats["method"] == "reduced" and sim.objective == pytest.approx(res.objective, rel=1e-9)
+    assert res.stats.method == "reduced" and sim.objective == pytest.approx(res.objective, rel=1e-9)
     assert res.equilibria[1].z_tip >= 0.6 - 1e-8
     assert all(abs(e.root_twist) <= 3 + 1e-8 for e in res.equilibria)
 
@@ -154,11 +154,11 @@ def test_stability_constraint_on_the_psi0_free_design():
         free = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85"],
                       disc=SMALL, starts=2)
     assert free.design["psi0"] == pytest.approx(90.0, abs=1e-3)
-    assert not free.equilibria[0].stats["stable"] and free.equilibria[0].stats["stability"] == "divergence"
+    assert not free.equilibria[0].stable and free.equilibria[0].stability.kind == "divergence"
     safe = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "stable"],
                   disc=SMALL, starts=2)
     eq = safe.equilibria[0]
-    assert eq.stats["stable"] and rodnlp.stability(eq, specimen=r3).stable
+    assert eq.stable and rodnlp.stability(eq, specimen=r3).stable
     assert safe.design["psi0"] < 89.0 and safe.objective > free.objective * 1.01
     assert eq.z_tip >= 0.85 - 1e-8
     row = safe.constraints.set_index("constraint").loc["stable"]
@@ -170,7 +170,7 @@ def test_stability_constraint_on_the_psi0_free_design():
                     constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
     row = margin.constraints.set_index("constraint").loc["omega_1 >= 2"]
     assert row.active and row.value == pytest.approx(2.0, rel=1e-6)
-    assert margin.objective > safe.objective and margin.equilibria[0].stats["stable"]
+    assert margin.objective > safe.objective and margin.equilibria[0].stable
     d = r3.dynamics()
     undamped = rodnlp.modes(margin.equilibria[0], dynamics=rodnlp.Dynamics(d.j_x, d.j_y, d.j_z))
     assert undamped.table["omega"].min() == pytest.approx(2.0, rel=1e-6)
@@ -188,7 +188,7 @@ def test_reduced_and_simultaneous_designs_agree(case):
     conditions on the active set; 1e-5 relative)."""
     a = design(BASE, disc=SMALL, starts=1, method="simultaneous", **case)
     b = design(BASE, disc=SMALL, starts=1, method="reduced", **case)
-    assert a.stats["method"] == "simultaneous" and b.stats["method"] == "reduced"
+    assert a.stats.method == "simultaneous" and b.stats.method == "reduced"
     assert b.objective == pytest.approx(a.objective, rel=1e-9)
     for k, v in a.design.items():
         assert b.design[k] == pytest.approx(v, rel=1e-6), k

@@ -90,7 +90,7 @@ def test_sensitivities_to_every_segment_value_match_central_differences():
     sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.4], [0.21, 0.6]), eta=Segments([0.4], [1.2, 3.0]),
                       psi0=45.0, weight=3.716)
     eq = rodnlp.solve(sc)
-    s = rodnlp.sensitivities(eq, table=False)
+    s = rodnlp.sensitivities(eq)
     assert list(s.jacobian.columns) == ["cauchy", "lam[0]", "lam[1]", "eta[0]", "eta[1]", "weight",
                                         "psi0", "root_stiffness"]
     h = 1e-5
@@ -105,7 +105,7 @@ def test_sensitivities_to_every_segment_value_match_central_differences():
             for k in KEYS:
                 fd = (a[k] - b[k]) / (2 * h)
                 assert s.jacobian.loc[k, f"{name}[{i}]"] == pytest.approx(fd, rel=5e-7, abs=1e-9), (name, i, k)
-    tab = rodnlp.sensitivities(eq)
+    tab = rodnlp.sensitivities(eq).table
     row = tab[(tab.output == "R") & (tab.input == "lam[1]")].iloc[0]
     assert row.input_value == 0.6 and row.elasticity == pytest.approx(row.derivative * 0.6 / row.value)
 
@@ -187,7 +187,7 @@ def test_branch_points_of_graded_rods():
     assert len(bp) == 1 and bp[0].value == pytest.approx(39.7537, rel=1e-4)
     below = rodnlp.solve(g2.replace(cauchy=0.95 * bp[0].value))
     above = rodnlp.solve(g2.replace(cauchy=1.05 * bp[0].value), side=1)
-    assert abs(below.y_tip) < 1e-10 and above.y_tip > 1e-3 and above.stats["stable"]
+    assert abs(below.y_tip) < 1e-10 and above.y_tip > 1e-3 and above.stable
 
 
 def test_specimen_from_per_segment_rigidities():
@@ -261,8 +261,8 @@ def test_dimensional_sensitivities_and_design_of_a_graded_specimen():
     r3 = rodnlp.specimen("R3")
     g = rodnlp.Specimen.from_rigidities("R3 halves", L=r3.L, d=r3.d, EI_y=r3.EI_y, mass=r3.mass,
                                         EI_x=[r3.EI_x, r3.EI_x], GJ=[r3.GJ, r3.GJ], breaks=(0.5,))
-    a = rodnlp.sensitivities(rodnlp.solve(r3.scene(U=20.0, psi0=45.0)), r3, table=False).physical
-    b = rodnlp.sensitivities(rodnlp.solve(g.scene(U=20.0, psi0=45.0)), g, table=False).physical
+    a = rodnlp.sensitivities(rodnlp.solve(r3.scene(U=20.0, psi0=45.0)), r3).physical
+    b = rodnlp.sensitivities(rodnlp.solve(g.scene(U=20.0, psi0=45.0)), g).physical
     for out in ("drag_N", "torque_Nm", "y_tip_mm"):
         for x in ("U", "L", "d", "EI_y", "mass", "psi0"):
             assert b.loc[out, x] == pytest.approx(a.loc[out, x], rel=1e-8), (out, x)
@@ -281,8 +281,53 @@ def test_continuation_in_one_segments_value():
     sc = rodnlp.Scene(cauchy=20.0, lam=Segments([0.5], [0.21, 0.6]), eta=Segments([0.5], [1.2, 3.0]),
                       psi0=45.0, weight=3.716)
     for param, vals in (("lam[1]", [0.6, 0.45, 0.3]), ("eta[0]", [1.2, 2.0, 4.0])):
-        df = rodnlp.continue_in(sc, param, vals)
+        df = rodnlp.continue_in(sc, param, vals).table
         for i, v in enumerate(vals):
             ref = rodnlp.solve(sc.with_value(param, v))
             assert df["R"].iloc[i] == pytest.approx(ref.R, rel=1e-10), (param, v)
             assert df["y_tip"].iloc[i] == pytest.approx(ref.y_tip, rel=1e-9, abs=1e-12), (param, v)
+
+
+def test_profile_moment_uses_each_segments_own_stiffness():
+    """M_Z along a graded rod is the moment of its own curvatures and frame with each segment's
+    lam and eta, (kappa_x / lam) c13 + kappa_y c23 + (tau / eta) c33, and is continuous across
+    the break (the curvatures jump, the moment does not).  At s = 0.754 on the outer segment it
+    is -0.1128 (the root segment's values give -0.366 there)."""
+    sc = rodnlp.Scene(cauchy=30.0, weight=3.716, psi0=45.0, lam=Segments([0.4], [0.21, 0.6]),
+                      eta=Segments([0.4], [1.2, 3.0]))
+    eq = rodnlp.solve(sc)
+    pr = eq.profile(np.array([0.2, 0.4 - 1e-9, 0.4, 0.754]))
+    lam, eta = np.array([0.21, 0.21, 0.6, 0.6]), np.array([1.2, 1.2, 3.0, 3.0])
+    own = pr.kappa_x / lam * pr.c13 + pr.kappa_y * pr.c23 + pr.tau / eta * pr.c33
+    assert np.allclose(pr.M_Z, own, rtol=1e-13, atol=1e-15)
+    assert pr.M_Z.iloc[3] == pytest.approx(-0.11284, abs=1e-5)
+    assert pr.M_Z.iloc[1] == pytest.approx(pr.M_Z.iloc[2], abs=1e-7)     # continuous at the break
+    assert abs(pr.kappa_x.iloc[1] - pr.kappa_x.iloc[2]) > 1e-2              # the curvature jumps
+    # at the root M_Z is the root torque
+    assert eq.profile(np.array([0.0])).M_Z.iloc[0] == pytest.approx(eq.root_torque, rel=1e-12, abs=1e-14)
+
+
+def test_stability_constrained_design_of_a_graded_rod():
+    """The inertia operator of the design's tracked mode uses each interval's own lam and eta:
+    for a graded rod with rotary inertia the lowest undamped mode of rodnlp.modes (computed
+    from the linearisation) satisfies J x + omega^2 M(x) = 0 with the design's operator to
+    rounding; and a stability-constrained design of the graded rod runs, its optimum verified
+    stable and feasible."""
+    from rodnlp.analysis.stability import lowest_mode
+    from rodnlp.numerics.point import full_variant, to_variant
+    import casadi as ca
+    sc = rodnlp.Scene(cauchy=20.0, weight=3.716, psi0=45.0, lam=Segments([0.5], [0.21, 0.6]),
+                      eta=Segments([0.5], [1.2, 3.0]))
+    eq = rodnlp.solve(sc, disc=SMALL, check_stability=False)
+    dyn = rodnlp.Dynamics.circle(0.063)
+    pb = eq.problem.other(variant=full_variant(eq.variant, positions=True))
+    w = to_variant(eq.problem, eq.w, pb, sc.psi0)
+    om2, x = lowest_mode(pb, sc, w, dyn)
+    p = pb.params(sc)
+    Jx = np.array(ca.Function("jx", [pb.tr.w_sym, pb.tr.p_sym], [ca.jacobian(pb.tr.g_sym, pb.tr.w_sym)])(w, p)) @ x
+    Mx = np.array(pb.mass_action(dyn)(w, x, p)).ravel()
+    assert np.abs(Jx + om2 * Mx).max() < 1e-8 * np.abs(Jx).max()
+    res = rodnlp.design(sc, {"lam": (0.05, 1.0)}, constraints=["stable", "z_tip >= 0.5"], disc=SMALL, starts=1)
+    assert res.stats.method == "simultaneous" and res.stats.verified_stable == (True,)
+    assert all(e.stable for e in res.equilibria) and res.equilibria[0].z_tip >= 0.5 - 1e-8
+    assert set(res.design) == {"lam[0]", "lam[1]"}

@@ -22,7 +22,7 @@ def test_imperfect_bifurcation_sweeps(psi0, flutter):
     assert np.all(df.y_tip > 0)
     assert df.y_tip.iloc[-1] == pytest.approx(0.0886, abs=0.025)
     assert df.filter(like="err_").to_numpy().max() < 1e-8
-    sp = pd.DataFrame(df.attrs["special"])
+    sp = pd.DataFrame([s.as_row() for s in df.attrs["special"]])
     assert list(sp.kind) == ["flutter"] and sp.cauchy[0] == pytest.approx(flutter, rel=1e-5)
     assert sp.lo[0] <= sp.cauchy[0] <= sp.hi[0] and sp.hi[0] / sp.lo[0] - 1 < 2e-6
     assert (df.stable == (df.cauchy < sp.cauchy[0])).all()
@@ -51,7 +51,7 @@ def test_psi0_continued_at_fixed_cauchy():
     """psi0 from 0 to 90 at C_Y = 100 (above R3's pitchfork at 32.56): the path stays on the
     branch that grows out of psi0 < 90, which at psi0 = 90 is the asymmetric branch (R and
     y_tip as found by branch switching, tests/test_bifurcation.py)."""
-    df = rodnlp.continue_in(rodnlp.Scene(cauchy=100.0, **R3), "psi0", np.linspace(0.0, 90.0, 31))
+    df = rodnlp.continue_in(rodnlp.Scene(cauchy=100.0, **R3), "psi0", np.linspace(0.0, 90.0, 31)).table
     assert len(df) == 31 and (df.model == "spatial+weight+clamp").all()
     assert df.y_tip.iloc[0] == 0.0 and np.all(df.y_tip.iloc[1:] > 0)
     assert df.R.iloc[-1] == pytest.approx(0.3614, abs=5e-4)

@@ -61,8 +61,8 @@ def test_newton_rootfinder_and_ipopt_identical(scene):
     b = rodnlp.solve(sc, method="ipopt", guess=a, error_estimate=False)
     c = rodnlp.solve(sc, method="ipopt", error_estimate=False)
     d = rodnlp.solve(sc, method="rootfinder", error_estimate=False)
-    assert a.stats["method"] == "newton" and b.stats["method"] == c.stats["method"] == "ipopt"
-    assert d.stats["method"] == "rootfinder"
+    assert a.stats.method == "newton" and b.stats.method == c.stats.method == "ipopt"
+    assert d.stats.method == "rootfinder"
     assert _max_diff(a, b) < 1e-11
     assert _max_diff(a, c) < 1e-11
     assert _max_diff(a, d) < 1e-11
@@ -72,16 +72,14 @@ def test_newton_rootfinder_and_ipopt_identical(scene):
 def test_condensed_newton_step_equals_full_newton_step():
     """One condensed step is the full-system Newton step: J dw = -G(w), J from CasADi."""
     import casadi as ca
-    from rodnlp.numerics.collocation import param_vector
-    from rodnlp.numerics.newton import condensed_newton
     for scene in (dict(cauchy=60.0, psi0=40.0, **R3), dict(cauchy=20.0, psi0=30.0, lam=0.4, root_stiffness=1.5)):
         sc = rodnlp.Scene(**scene)
         eq = rodnlp.solve(sc, error_estimate=False)
-        tr, p = eq.transcription, param_vector(sc)
+        tr, p = eq.transcription, eq.problem.params(sc)
         w = eq.w * (1 + 1e-3 * np.sin(np.arange(eq.w.size)))
         J = ca.Function("J", [tr.w_sym, tr.p_sym], [ca.jacobian(tr.g_sym, tr.w_sym)])(w, p).full()
         full = np.linalg.solve(J, -tr.G(w, p).full().ravel())
-        cond = condensed_newton(tr).step(w, p)
+        cond = eq.problem.newton.step(w, p)
         assert np.abs(cond - full).max() < 1e-10 * np.abs(full).max()
 
 
@@ -91,12 +89,10 @@ def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
     (each refactorised) to rounding, with one factorisation; from a poor guess (1e-1 off)
     it refactorises and still gets there.  With ``reuse`` it starts from the factors of its
     previous call (the error estimate's d + 1 solve along a sweep)."""
-    from rodnlp.numerics.collocation import param_vector
-    from rodnlp.numerics.newton import condensed_newton
     sc = rodnlp.Scene(cauchy=60.0, psi0=40.0, **R3)
     eq = rodnlp.solve(sc, error_estimate=False)
-    tr, p = eq.transcription, param_vector(sc)
-    cn = condensed_newton(tr)
+    p = eq.problem.params(sc)
+    cn = eq.problem.newton
     w = eq.w.copy()
     for _ in range(4):                                  # plain Newton to rounding
         w = w + cn.step(w, p)
@@ -104,19 +100,18 @@ def test_chord_steps_reach_the_newton_solution_with_one_factorisation():
         r = cn(eq.w * (1 + off * np.sin(np.arange(eq.w.size))), p)
         assert r.success and r.factorisations <= most and r.iterations > r.factorisations
         assert np.abs(r.w - w).max() < 1e-12 * (1 + np.abs(w).max())
-    # reuse: the factors kept from that solve serve a close guess at a nearby load without a
-    # factorisation;
-    # from a far one (C_Y 60 -> 600) the first chord step fails its test and Newton refactorises
-    p2 = param_vector(sc.replace(cauchy=61.0))
+    # start: the factors kept from a solve (NewtonResult.factors) serve a close guess at a
+    # nearby load without a factorisation; from a far one (C_Y 60 -> 600) the first chord step
+    # fails its test and Newton refactorises
+    p2 = eq.problem.params(sc.replace(cauchy=61.0))
     exact = cn(eq.w, p2)
     near = eq.w * (1 + 1e-4 * np.sin(np.arange(eq.w.size)))
-    cn(near, p)                                          # keeps factors at C_Y = 60
-    r = cn(exact.w * (1 + 1e-6 * np.sin(np.arange(eq.w.size))), p2, reuse=True)
+    kept = cn(near, p).factors                           # factors at C_Y = 60
+    r = cn(exact.w * (1 + 1e-6 * np.sin(np.arange(eq.w.size))), p2, start=kept)
     assert r.success and r.factorisations == 0
     assert np.abs(r.w - exact.w).max() < 1e-12 * (1 + np.abs(exact.w).max())
     far = rodnlp.solve(sc.replace(cauchy=600.0), guess=eq, error_estimate=False, check_stability=False)
-    cn(near, p)
-    r = cn(far.w, param_vector(far.scene), reuse=True)
+    r = cn(far.w, eq.problem.params(far.scene), start=cn(near, p).factors)
     assert r.success and r.factorisations >= 1
 
 

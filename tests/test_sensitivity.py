@@ -48,7 +48,7 @@ SCENES = [
 def test_derivatives_match_central_differences(scene):
     sc = rodnlp.Scene(**scene)
     eq = rodnlp.solve(sc)
-    s = rodnlp.sensitivities(eq, table=False)
+    s = rodnlp.sensitivities(eq)
     assert not s.singular
     names = ["cauchy", "lam", "eta", "weight", "psi0"] + ([] if sc.rigid_root else ["root_stiffness"])
     for name in names:
@@ -66,7 +66,7 @@ def test_symmetry_at_psi0_zero():
     sc = rodnlp.Scene(cauchy=20.0, psi0=0.0, **R3)
     eq = rodnlp.solve(sc)
     assert not eq.variant.spatial
-    J = rodnlp.sensitivities(eq, table=False).jacobian
+    J = rodnlp.sensitivities(eq).jacobian
     for k in ("R", "x_tip", "z_tip"):
         assert abs(J.loc[k, "psi0"]) < 1e-13
     h = 1e-3
@@ -81,14 +81,14 @@ def test_symmetry_at_psi0_zero():
 def test_small_load_limit():
     """d x_tip / d C_Y = 1/8 at small load (W = 0, rigid clamp), dR/dC_Y = -(3/56) C_Y."""
     c = 1e-3
-    J = rodnlp.sensitivities(rodnlp.solve(rodnlp.Scene(cauchy=c)), table=False).jacobian
+    J = rodnlp.sensitivities(rodnlp.solve(rodnlp.Scene(cauchy=c))).jacobian
     assert J.loc["x_tip", "cauchy"] == pytest.approx(1 / 8, rel=1e-5)
     assert J.loc["R", "cauchy"] == pytest.approx(-3 / 56 * c, rel=1e-5)
 
 
 def test_vogel_exponent_tends_to_minus_two_thirds():
     """Planar, W = 0: the exact local exponent 2 d ln R / d ln C_Y -> -2/3 (NOTES.md)."""
-    th = [rodnlp.sensitivities(rodnlp.solve(rodnlp.Scene(cauchy=c)), table=False).vogel
+    th = [rodnlp.sensitivities(rodnlp.solve(rodnlp.Scene(cauchy=c))).vogel
           for c in (1e3, 1e4, 1e5)]
     assert th[0] == pytest.approx(-0.6635, abs=1e-3)
     assert th[2] == pytest.approx(-2 / 3, abs=1e-5)
@@ -132,7 +132,7 @@ def test_specimen_chain_rule_against_finite_differences():
     r3 = rodnlp.specimen("R3")
     U, psi0 = 20.0, 45.0
     eq = rodnlp.solve(r3.scene(U=U, psi0=psi0))
-    tab = rodnlp.sensitivities(eq, r3)
+    tab = rodnlp.sensitivities(eq, r3).table
 
     def outs(sp, u):
         e = rodnlp.solve(sp.scene(U=u, psi0=psi0), guess=eq, error_estimate=False)
@@ -172,19 +172,19 @@ def test_singular_point_is_reported():
     condensed Jacobian singular; there the table says so instead of giving numbers."""
     sc = rodnlp.Scene(psi0=90.0, **R3)
     eq = rodnlp.solve(sc.replace(cauchy=32.0))
-    far = rodnlp.sensitivities(eq, table=False)
+    far = rodnlp.sensitivities(eq)
     assert far.unstable is False
     assert not far.singular and far.rcond > 1e-6
     cs = np.linspace(32.50, 32.60, 21)
     best = None
     for c in cs:   # along the symmetric branch (warm starts), unstable past C* = 32.557
         eq = rodnlp.solve(sc.replace(cauchy=float(c)), guess=eq, error_estimate=False, check_stability=False)
-        s = rodnlp.sensitivities(eq, table=False)
+        s = rodnlp.sensitivities(eq)
         if best is None or s.rcond < best.rcond:
             best = s
     assert best.singular and best.rcond < SINGULAR_RCOND
     assert best.jacobian.isna().all().all() and math.isnan(best.vogel)
-    tab = best.table()
+    tab = best.table
     assert tab.attrs["singular"] and tab["derivative"].isna().all()
 
 

@@ -158,14 +158,14 @@ def test_solve_returns_the_stable_equilibrium_of_a_slowly_increasing_load():
     R = 0.22872, y_tip = 0.06652."""
     for c in (40.0, 60.0, 100.0):
         eq = rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3))
-        assert eq.stats["stable"] and eq.y_tip > 0.08
-        assert eq.branch["side"] == 1 and eq.branch["mirror"]
-        assert eq.branch["branch_point"] == pytest.approx(32.5572, rel=1e-5)
+        assert eq.stable and eq.y_tip > 0.08
+        assert eq.branch.side == 1 and eq.branch.mirror
+        assert eq.branch.branch_point == pytest.approx(32.5572, rel=1e-5)
         mirror = rodnlp.solve(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), side=-1)
         assert mirror.y_tip == pytest.approx(-eq.y_tip, rel=1e-8) and mirror.R == pytest.approx(eq.R, rel=1e-10)
     eq = rodnlp.solve(rodnlp.Scene(cauchy=60.0, psi0=89.99, **R3))
     assert eq.y_tip == pytest.approx(0.1154, abs=1e-3) and eq.R == pytest.approx(0.4606, abs=1e-3)
-    assert eq.stats["stable"] and not eq.branch
+    assert eq.stable and not eq.branch
     sc = rodnlp.Scene(cauchy=103.10993053517309, lam=0.06919397295277702, eta=35.12929982348864,
                       weight=2.806148171228186, psi0=89.0)
     eq = rodnlp.solve(sc)
@@ -182,9 +182,9 @@ def test_unstable_answers_warn():
     sym = _connected(sc.replace(cauchy=40.0))
     with pytest.warns(rodnlp.StabilityWarning, match="divergence.*from the given guess"):
         eq = rodnlp.solve(sc.replace(cauchy=41.0), guess=sym)
-    assert abs(eq.y_tip) < 1e-12 and not eq.stats["stable"] and eq.stats["stability"] == "divergence"
-    s = rodnlp.sensitivities(eq, table=False)
-    assert s.unstable is True and s.table().attrs["unstable"] is True
+    assert abs(eq.y_tip) < 1e-12 and not eq.stable and eq.stability.kind == "divergence"
+    s = rodnlp.sensitivities(eq)
+    assert s.unstable is True and s.table.attrs["unstable"] is True
 
 
 @pytest.mark.parametrize("h, most", [
@@ -216,15 +216,16 @@ def test_bracket_change_keeps_the_change_inside(h, most):
 
 def test_sparse_sweep_does_not_step_over_a_flutter_window():
     """R3 at psi0 = 90 on the side +1 branch flutters from C_Y = 126.8 to 526.2 (R3's own
-    dynamics).  Four points far apart (fewer than check_every): the checks made because C_Y
-    moved by more than a factor e (CHECK_SPAN) find the window; before, only the first and
+    dynamics).  Four points far apart (fewer than StabilityOptions.check_every): the checks made
+    because C_Y moved by more than a factor e (check_span) find the window; before, only the first and
     last point were checked, both stable, and the row at C_Y = 200 was reported stable."""
     r3 = rodnlp.specimen("R3")
     with pytest.warns(rodnlp.StabilityWarning):
         df = rodnlp.sweep(r3, cauchy=[1.0, 60.0, 200.0, 600.0], psi0=90.0, error_estimate=False, tol=None)
     assert df.stable.tolist() == [True, True, False, True]
-    kinds = [s["kind"] for s in df.attrs["special"]]
+    kinds = [s.kind for s in df.attrs["special"]]
     assert kinds == ["branch point", "flutter", "restabilised"]
     flutter = df.attrs["special"][1]
-    assert flutter["cauchy"] == pytest.approx(126.829, rel=1e-5)     # as in the bifurcation diagram
-    assert df.attrs["special"][2]["cauchy"] == pytest.approx(526.192, rel=1e-5)
+    assert flutter.value == pytest.approx(126.829, rel=1e-5)     # as in the bifurcation diagram
+    assert df.attrs["special"][2].value == pytest.approx(526.192, rel=1e-5)
+    assert all(s.status == "located" for s in df.attrs["special"])

@@ -23,12 +23,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from ..lazy import pandas as pd
 
-from ..numerics.collocation import OUTPUTS, param_vector
-from ..numerics.point import lift, param_jacobians
-from ..results import Equilibrium
 from ..errors import InputError
-from ..numerics.newton import condensed_newton
+from ..model.layout import ParamLayout
 from ..model.scene import Scene, Segments, Specimen
+from ..numerics.collocation import OUTPUTS
+from ..numerics.point import lift
+from ..options import Options, check_options
+from ..results import Equilibrium
 from .forward import sweep
 
 __all__ = ["sensitivities", "sensitivity_sweep", "Sensitivity", "equivalent", "torsion_length",
@@ -63,15 +64,11 @@ _EXPLICIT = {"drag_N": {"rho": 1, "C_D": 1, "d": 1, "L": 1, "U": 2},
 
 def scene_inputs(scene: Scene) -> tuple[list[str], list[int]]:
     """The dimensionless inputs of a scene's sensitivities and their places in the NLP
-    parameter vector: :data:`SCENE_INPUTS`, or for a graded rod (S segments cut by all its
-    breaks) cauchy, lam[0]..lam[S-1], eta[0]..eta[S-1], weight, psi0, root_stiffness."""
-    if not scene.breaks:
-        return list(SCENE_INPUTS), list(range(len(SCENE_INPUTS)))
-    S = len(scene.breaks) + 1
-    names = (["cauchy"] + [f"lam[{i}]" for i in range(S)] + [f"eta[{i}]" for i in range(S)]
-             + ["weight", "psi0", "root_stiffness"])
-    cols = [0] + [6 + i for i in range(S)] + [6 + S + i for i in range(S)] + [3, 4, 5]
-    return names, cols
+    parameter vector (:attr:`rodnlp.model.layout.ParamLayout.inputs`): :data:`SCENE_INPUTS`,
+    or for a graded rod (S segments cut by all its breaks) cauchy, lam[0]..lam[S-1],
+    eta[0]..eta[S-1], weight, psi0, root_stiffness."""
+    pl = ParamLayout(len(scene.breaks) + 1)
+    return list(pl.inputs), list(pl.input_columns)
 
 
 def input_values(scene: Scene) -> dict:
@@ -156,6 +153,7 @@ class Sensitivity:
                              for x in self.log_derivatives.columns})
 
     # -- tables -------------------------------------------------------------
+    @property
     def table(self) -> pd.DataFrame:
         """Tidy table: one row per (output, input) with value, derivative and elasticity.
 
@@ -235,7 +233,7 @@ def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.Data
 
 
 def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
-                  table: bool = True) -> pd.DataFrame | Sensitivity:
+                  options: Options | None = None) -> Sensitivity:
     """Exact derivatives of every output of ``eq`` with respect to every input.
 
     Parameters
@@ -245,23 +243,27 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     specimen : Specimen, optional
         Chain-rule the derivatives to the specimen's physical inputs (U, L, d, EI_y, EI_x,
         GJ, mass, rho, C_D, psi0) and add the SI outputs (drag_N, torque_Nm, *_tip_mm).
-    table : bool
-        Return the tidy DataFrame (columns output, input, value, input_value, derivative,
-        elasticity; ``attrs`` carry rcond, singular, vogel, unstable); False returns the
-        :class:`Sensitivity` object.
+    options : Options, optional
+        Of the Newton step that lifts a reduced model's solution to the 3-D one.
+
+    Returns
+    -------
+    Sensitivity
+        ``.jacobian`` (outputs x inputs), ``.table`` (tidy: output, input, value, input_value,
+        derivative, elasticity; ``attrs`` rcond, singular, vogel, unstable), ``.vogel``, ...
 
     Notes
     -----
     psi0 derivatives are per degree; root_stiffness is k_s L/(EI)_y (its derivative is 0
     for a rigid clamp, the limit k_s -> inf).  A point whose condensed Jacobian has a
     reciprocal condition estimate below ``SINGULAR_RCOND`` is marked singular (a fold or
-    branch point), and its table is filled with NaN instead of large meaningless numbers.
+    branch point), and its derivatives are NaN instead of large meaningless numbers.
 
     Examples
     --------
     >>> import rodnlp
     >>> eq = rodnlp.solve(rodnlp.Scene(cauchy=0.001))
-    >>> s = rodnlp.sensitivities(eq, table=False)
+    >>> s = rodnlp.sensitivities(eq)
     >>> round(s.jacobian.loc["x_tip", "cauchy"], 6)   # 1/8 at small load
     0.125
     """
@@ -271,29 +273,25 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
-    tr, w = lift(eq)
-    p = param_vector(eq.scene)
-    Gp, yw, yp = (a.T.copy() for a in param_jacobians(tr)(w, p))   # (n_w, 6), (7, n_w), (7, 6)
-    sol = condensed_newton(tr).solve_linear(w, p, -Gp, rcond=True)
+    pb, w = lift(eq, options=check_options(options))
+    p = pb.params(eq.scene)
+    Gp, yw, yp = (a.T.copy() for a in pb.derivatives(w, p))      # (n_w, n_p), (7, n_w), (7, n_p)
+    sol = pb.newton.solve_linear(w, p, -Gp, rcond=True)
     jac = yp + yw @ sol.x                                       # (7, n_p) wrt the NLP parameters
-    jac[:, 4] *= math.pi / 180.0                                # per degree of psi0
-    c = p[5]
-    jac[:, 5] = -c * c * jac[:, 5]                              # d/dk_s = -c^2 d/dc
-    names, cols = scene_inputs(eq.scene)
-    jac = jac[:, cols]
+    pl = pb.layout.params
+    names, cols = list(pl.inputs), list(pl.input_columns)
+    jac = jac[:, cols] * np.array([pl.factor(k, p) for k in names])   # per degree, per k_s
     singular = bool(sol.rcond < SINGULAR_RCOND)
     if singular:
         jac[:, :] = math.nan
     vogel = 2.0 * eq.scene.cauchy / eq.R * jac[0, 0] if eq.R > 0 else math.nan
-    unstable = eq.stats.get("stable")
-    unstable = None if unstable is None else not unstable
+    unstable = None if eq.stable is None else not eq.stable
     if specimen is not None:
         dl, values, phys = _chain_rule(eq, jac, specimen)
     else:
         dl, values, phys = None, dict(eq.values), {}
-    s = Sensitivity(eq, pd.DataFrame(jac, index=list(OUTPUTS), columns=names),
-                    float(sol.rcond), singular, vogel, values, specimen, dl, phys, unstable)
-    return s.table() if table else s
+    return Sensitivity(eq, pd.DataFrame(jac, index=list(OUTPUTS), columns=names),
+                       float(sol.rcond), singular, vogel, values, specimen, dl, phys, unstable)
 
 
 def _sweep_row(s: Sensitivity) -> dict:
@@ -301,7 +299,7 @@ def _sweep_row(s: Sensitivity) -> dict:
     equivalent quantities, condition estimate."""
     eq = s.eq
     row = {}
-    tab = s.table()
+    tab = s.table
     for r in tab.itertuples():
         row[f"d_{r.output}_d_{r.input}"] = r.derivative
         row[f"e_{r.output}_{r.input}"] = r.elasticity
@@ -324,7 +322,7 @@ def sensitivity_sweep(target, cauchy=None, *, speed=None, psi0=None, **kwargs) -
     user_cb = kwargs.pop("callback", None)
 
     def cb(eq: Equilibrium) -> None:
-        extra.append(_sweep_row(sensitivities(eq, spec, table=False)))
+        extra.append(_sweep_row(sensitivities(eq, spec)))
         if user_cb is not None:
             user_cb(eq)
 

@@ -1,6 +1,6 @@
 """Vibration and stability of an equilibrium: the dynamic Kirchhoff rod linearised about it.
 
-Model (derivation in ``docs/stability.md``).  In the units of the static problem (lengths
+Model (derivation in ``docs/model.md``, "Dynamics about an equilibrium").  In the units of the static problem (lengths
 L, forces (EI)_y/L^2, moments (EI)_y/L) and the time unit ``T = sqrt(mu L^4 / (EI)_y)``
 (mu the mass per unit length), the balance laws with inertia are
 
@@ -39,35 +39,27 @@ unstable); the parity check catches it and reports it as ``quasi-static torsion`
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from ..lazy import pandas as pd
 import scipy.sparse.linalg as spla
 
-from ..model import equations as M
-from ..numerics.collocation import Transcription, param_vector, transcription
-from ..numerics.point import full_variant, solve_from, straight_guess, to_variant
-from ..results import Equilibrium
 from ..errors import InputError, SolveError, Stage
-from ..numerics.newton import condensed_newton
+from ..lazy import pandas as pd
+from ..model import equations as M
 from ..model.scene import Dynamics, Scene, Segments, Specimen
+from ..numerics.point import full_variant, solve_from, straight_guess, to_variant
+from ..numerics.problem import Problem
+from ..options import StabilityOptions
+from ..results import Equilibrium, Stability
 
-__all__ = ["Dynamics", "Modes", "Stability", "check_dynamics", "modes", "stability", "stability_at", "mass_action",
-           "lowest_mode", "MODE_KINDS", "GROWTH_TOL"]
+__all__ = ["Modes", "check_dynamics", "modes", "stability", "stability_at", "lowest_mode", "MODE_KINDS"]
 
 MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
 """Kinds of mode, by the share of elastic energy: (1/lam) dkappa_x^2 (bending about e_x),
 dkappa_y^2 (about e_y), (1/eta) dtau^2 (torsion); ``coupled`` when no share reaches 3/4."""
-GROWTH_TOL = 1e-7
-"""An eigenvalue is unstable when Re(sigma) > GROWTH_TOL max(1, |sigma|) (the undamped
-stable eigenvalues have |Re sigma| ~ 1e-12 |sigma|)."""
-
-_POS = (12, 13, 14)      # x y z in the state of the 3-D model with positions
-_EX = (6, 7, 8)          # c11 c12 c13
-_EZ = (9, 10, 11)        # c31 c32 c33
+_DEFAULTS = StabilityOptions()
 
 
 # ---------------------------------------------------------------------------
@@ -77,7 +69,7 @@ _EZ = (9, 10, 11)        # c31 c32 c33
 class _Linear:
     """J_s factorised, and the stage-local inertia and damping maps."""
 
-    tr: Transcription
+    pb: Problem
     w: np.ndarray
     fac: object
     rows: np.ndarray            # stage-block rows M and C write (indices in [0, d n))
@@ -87,29 +79,34 @@ class _Linear:
     det_sign: float
 
 
-def _frames(Z: np.ndarray):
-    """Rows e_x, e_y, e_z of the stage frames; Z (..., 15) 3-D model states."""
-    ex, ez = Z[..., 6:9], Z[..., 9:12]
+def _frames(Z: np.ndarray, L):
+    """Rows e_x, e_y, e_z of the stage frames; Z (..., n) states of layout L (the 3-D model)."""
+    ex, ez = Z[..., L.e_x], Z[..., L.e_z]
     return ex, np.cross(ez, ex), ez
 
 
-def _linearise(src: Transcription, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> _Linear:
-    v = full_variant(src.variant, positions=True)
-    tr = transcription(v, src.disc)
-    p = param_vector(scene)
-    w = to_variant(src, np.asarray(w_src), tr, scene.psi0)
-    cn = condensed_newton(tr)
+def _linearise(src: Problem, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> _Linear:
+    pb = src.other(variant=full_variant(src.variant, positions=True))
+    tr, L = pb.tr, pb.layout.state
+    p = pb.params(scene)
+    w = to_variant(src, np.asarray(w_src), pb, scene.psi0)
+    cn = pb.newton
     g = cn.G(w, p)[0]
     if not np.max(np.abs(g)) <= 1e-11 * (1.0 + np.max(np.abs(w))):   # the mapping is exact; else polish
-        w, _ = solve_from(tr, scene, w, "newton")
+        w, _ = solve_from(pb, scene, w, "newton")
     fac = cn.factorise(w, p)
     N, d, n = cn.N, cn.d, cn.n
     Xn, Z, _ = cn.split(w)                                 # Z: (N, d, n)
-    ex, ey, ez = _frames(Z)
+    ex, ey, ez = _frames(Z, L)
     E = np.stack([ex, ey, ez], axis=-2)                    # (N, d, 3, 3): rows e_x, e_y, e_z
     rot = dyn.rotary
-    r_loc = np.array(list(range(3)) + ([3, 4, 5] if rot else []))
-    c_loc = np.array(list(_POS) + (list(_EX) + list(_EZ) if rot else []))
+
+    def idx(sl):
+        return list(range(sl.start, sl.stop))
+    # rows: the force equations (and the curvature equations with rotary inertia); columns:
+    # the positions (and e_x, e_z), so local columns 0:3 are x, y, z, 3:6 e_x, 6:9 e_z
+    r_loc = np.array(idx(L.forces) + (idx(L.curvatures) if rot else []))
+    c_loc = np.array(idx(L.positions) + (idx(L.e_x) + idx(L.e_z) if rot else []))
     nr, nc = r_loc.size, c_loc.size
     Mb = np.zeros((N, d, nr, nc))
     Cb = np.zeros((N, d, nr, nc))
@@ -141,68 +138,25 @@ def _linearise(src: Transcription, scene: Scene, w_src: np.ndarray, dyn: Dynamic
 
     rows = (np.arange(d)[:, None] * n + r_loc[None, :]).ravel()
     cols = (np.arange(d)[:, None] * n + c_loc[None, :]).ravel()
-    return _Linear(tr, w, fac, rows, cols, blockdiag(Mb), blockdiag(Cb), fac.det_sign)
+    return _Linear(pb, w, fac, rows, cols, blockdiag(Mb), blockdiag(Cb), fac.det_sign)
 
 
-@functools.lru_cache(maxsize=32)
-def _reference_sign(tr: Transcription) -> float:
-    """Sign of det J_s of the unloaded straight rod (stable) on this transcription: the
-    reference of the parity check (the layout factor of the sign)."""
-    br = tr.disc.breaks
-    sc = Scene(cauchy=0.0, lam=Segments(br, [0.5] * (len(br) + 1)) if br else 0.5, eta=1.0,
-               weight=1.0, psi0=30.0, root_stiffness=1.0 if tr.variant.spring else math.inf)
-    p = param_vector(sc)
-    w, _ = solve_from(tr, sc, straight_guess(tr, p), "newton")
-    return condensed_newton(tr).factorise(w, p).det_sign
+def _reference_sign(pb: Problem) -> float:
+    """Sign of det J_s of the unloaded straight rod (stable) on this problem: the reference of
+    the parity check (the layout factor of the sign; computed once per problem)."""
+    if "reference_sign" not in pb.memo:
+        br = pb.disc.breaks
+        sc = Scene(cauchy=0.0, lam=Segments(br, [0.5] * (len(br) + 1)) if br else 0.5, eta=1.0,
+                   weight=1.0, psi0=30.0, root_stiffness=1.0 if pb.variant.spring else math.inf)
+        p = pb.params(sc)
+        w, _ = solve_from(pb, sc, straight_guess(pb, p), "newton")
+        pb.memo["reference_sign"] = pb.newton.factorise(w, p).det_sign
+    return pb.memo["reference_sign"]
 
 
 # ---------------------------------------------------------------------------
 # Results
 # ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Stability:
-    """Whether an equilibrium would be kept.
-
-    Attributes
-    ----------
-    stable : bool
-        No eigenvalue of the linearised dynamics with positive growth among the computed
-        ones, and no hidden one (parity of det J).
-    n_unstable : int
-        Unstable modes found (a real eigenvalue, a complex pair, or a quasi-static
-        torsional mode each count one).
-    kind : str
-        ``"stable"``, ``"divergence"`` (a real eigenvalue > 0), ``"flutter"`` (a complex
-        pair with positive real part), ``"quasi-static torsion"`` (infinite growth with
-        j_z = 0, see the module docstring); the worst one if several.
-    growth : float
-        Largest growth rate Re(sigma) (inf for quasi-static torsion), time unit T.
-    least_stable : dict
-        The row of the modes table with the largest growth.
-    omega_1 : float
-        Lowest circular frequency |Im sigma| of an oscillating mode (units 1/T).
-    """
-
-    stable: bool
-    n_unstable: int
-    kind: str
-    growth: float
-    least_stable: dict
-    omega_1: float
-
-    @property
-    def margin(self) -> float:
-        """How far the least stable mode is past the instability threshold: Re(sigma) minus
-        GROWTH_TOL max(1, |sigma|) (positive exactly where that mode counts as unstable; inf
-        for quasi-static torsion, nan where the missing mode is unknown).  Continuous along a
-        branch, so it guides the location of a change of stability."""
-        r = self.least_stable
-        g = float(r.get("growth", self.growth)) if r else self.growth
-        if not math.isfinite(g):
-            return g
-        return g - GROWTH_TOL * max(1.0, abs(complex(g, float(r.get("omega", 0.0)) if r else 0.0)))
-
-
 @dataclass(frozen=True, eq=False)
 class Modes:
     """The eigenvalues of the linearised dynamics nearest 0, and their mode shapes.
@@ -226,7 +180,7 @@ class Modes:
     eigenvalues: np.ndarray
     stability: Stability
     vectors: np.ndarray = field(repr=False)
-    transcription: Transcription = field(repr=False)
+    problem: Problem = field(repr=False)
 
     def shape(self, mode: int = 0, s: np.ndarray | int = 101) -> pd.DataFrame:
         """Mode shape of row ``mode``: centreline displacement (ux, uy, uz) and section rotation
@@ -235,24 +189,24 @@ class Modes:
         if not 0 <= mode < len(self.table):
             raise InputError(f"`mode` must be in [0, {len(self.table) - 1}], got {mode!r}.", argument="mode")
         s = np.linspace(0.0, 1.0, int(s)) if np.isscalar(s) else np.asarray(s, float)
-        tr = self.transcription
+        tr, L = self.problem.tr, self.problem.layout.state
         x = self.vectors[:, mode]
         # rotate the phase so that the largest displacement is real: the real part is then the
         # shape at the instant of largest excursion
-        pos = tr.states(x)[:, 12:15].ravel()
+        pos = tr.states(x)[:, L.positions].ravel()
         k = int(np.argmax(np.abs(pos))) if np.any(pos) else 0
         if abs(pos[k]) > 0:
             x = x * (np.conj(pos[k]) / abs(pos[k]))
-        w0 = self._w0
+        w0 = to_variant(self.eq.problem, np.asarray(self.eq.w), self.problem, self.eq.scene.psi0)
         out = {"s": s}
         for part, name in ((np.real, "re"), (np.imag, "im")):
             X = tr.dense(part(x), s)
             W = tr.dense(w0, s)
-            ex, ey, ez = _frames(W)
-            dex, dez = X[:, 6:9], X[:, 9:12]
+            ex, ey, ez = _frames(W, L)
+            dex, dez = X[:, L.e_x], X[:, L.e_z]
             th = ((-np.sum(ey * dez, 1))[:, None] * ex + np.sum(ex * dez, 1)[:, None] * ey
                   + np.sum(ey * dex, 1)[:, None] * ez)
-            out[name] = (X[:, 12:15], th)
+            out[name] = (X[:, L.positions], th)
         u, th = out["re"]
         if np.max(np.abs(u)) < 1e-9 * max(np.max(np.abs(th)), 1e-300):
             u, th = out["re"] if np.max(np.abs(out["re"][1])) >= np.max(np.abs(out["im"][1])) else out["im"]
@@ -268,11 +222,6 @@ class Modes:
         for i, k in enumerate("xyz"):
             cols[f"theta_{k}"] = th[:, i] / scale
         return pd.DataFrame(cols)
-
-    @property
-    def _w0(self) -> np.ndarray:
-        return to_variant(self.eq.transcription, np.asarray(self.eq.w), self.transcription,
-                          self.eq.scene.psi0)
 
 
 # ---------------------------------------------------------------------------
@@ -349,13 +298,13 @@ def _eigs(lin: _Linear, n_modes: int, seed: int = 7):
 def _full_vectors(lin: _Linear, sig: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The full perturbations dw of the modes: dw = J_s^{-1} F (sigma C + sigma^2 M) q (one
     solve with the real and imaginary parts of every mode as right-hand sides)."""
-    cn = condensed_newton(lin.tr)
+    cn = lin.pb.newton
     N, dr, dc = lin.Mloc.shape
     qq = q.reshape(N, dc, -1)
     f = sig[None, None, :] * np.einsum("krc,kcm->krm", lin.Cloc, qq) + \
         (sig ** 2)[None, None, :] * np.einsum("krc,kcm->krm", lin.Mloc, qq)       # (N, dr, m)
     m = sig.size
-    rhs = np.zeros((lin.tr.n_w, 2 * m))
+    rhs = np.zeros((lin.pb.n_w, 2 * m))
     rhs[cn.rows_colloc[:, lin.rows]] = np.concatenate([f.real, f.imag], axis=2)
     x = lin.fac.solve(rhs)
     return x[:, :m] + 1j * x[:, m:]
@@ -363,24 +312,23 @@ def _full_vectors(lin: _Linear, sig: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 def _shares(lin: _Linear, x: np.ndarray, scene: Scene) -> np.ndarray:
     """Elastic energy shares (bending about e_x, about e_y, torsion) of mode vectors x."""
-    cn = condensed_newton(lin.tr)
+    cn, tr, L = lin.pb.newton, lin.pb.tr, lin.pb.layout.state
     N, d, n = cn.N, cn.d, cn.n
-    B = lin.tr.B
-    h = lin.tr.h
-    P = lin.tr.interval_params(param_vector(scene))            # each interval's lam, eta
+    kx, ky, tz = (L.index(k) for k in ("kappa_x", "kappa_y", "tau"))
+    P = tr.interval_params(lin.pb.params(scene))                 # each interval's lam, eta
+    wq = tr.h[:, None] * tr.B[None, :]
     out = []
     for xi in x.T:
-        S = lin.tr.states(xi)[: N * (d + 1)].reshape(N, d + 1, n)[:, 1:, :]   # stage values
-        wq = h[:, None] * B[None, :]
-        e = np.array([np.sum(wq * np.abs(S[:, :, 3]) ** 2 / P[:, 1, None]),
-                      np.sum(wq * np.abs(S[:, :, 4]) ** 2),
-                      np.sum(wq * np.abs(S[:, :, 5]) ** 2 / P[:, 2, None])])
+        S = tr.states(xi)[: N * (d + 1)].reshape(N, d + 1, n)[:, 1:, :]   # stage values
+        e = np.array([np.sum(wq * np.abs(S[:, :, kx]) ** 2 / P[:, 1, None]),
+                      np.sum(wq * np.abs(S[:, :, ky]) ** 2),
+                      np.sum(wq * np.abs(S[:, :, tz]) ** 2 / P[:, 2, None])])
         out.append(e / e.sum() if e.sum() > 0 else e)
     return np.array(out).reshape(-1, 3)
 
 
 def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
-          specimen: Specimen | None = None) -> Modes:
+          specimen: Specimen | None = None, options: StabilityOptions | None = None) -> Modes:
     """The lowest modes of vibration of the rod about an equilibrium, and its stability.
 
     Parameters
@@ -394,6 +342,8 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
         quasi-static torsion, undamped).
     specimen : Specimen, optional
         Adds ``frequency_hz`` (omega / (2 pi T), T = sqrt(mu L^4 / (EI)_y)).
+    options : StabilityOptions, optional
+        The threshold of the verdict (``growth_tol``).
 
     Returns
     -------
@@ -413,29 +363,40 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
+    opts = _check_options(options)
     dyn = check_dynamics(dynamics, specimen)
-    rows, sig, st, x, tr = _modes(eq.transcription, eq.scene, np.asarray(eq.w), dyn, int(n),
-                                  specimen.time_unit if specimen is not None else None)
-    return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, tr)
+    rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
+                                  specimen.time_unit if specimen is not None else None, opts)
+    return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
 
 
-def _modes(src: Transcription, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
-           vectors: bool = True):
+def _check_options(options) -> StabilityOptions:
+    if options is None:
+        return _DEFAULTS
+    if not isinstance(options, StabilityOptions):
+        raise InputError(f"`options` must be a rodnlp.StabilityOptions, got {type(options).__name__}.",
+                         argument="options")
+    return options
+
+
+def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
+           opts: StabilityOptions = _DEFAULTS):
     """The modes computation on a raw solution (see :func:`modes`)."""
     lin = _linearise(src, scene, w, dyn)
-    ref = _reference_sign(lin.tr)
+    ref = _reference_sign(lin.pb)
+    gtol = opts.growth_tol
     k = n
     for _ in range(3):
         sig, q = _eigs(lin, k)
         sig, q = _select(sig, q)
-        n_real_unstable = int(np.sum((np.abs(sig.imag) <= 1e-9 * np.abs(sig)) & _unstable(sig)))
+        n_real_unstable = int(np.sum((np.abs(sig.imag) <= 1e-9 * np.abs(sig)) & _unstable(sig, gtol)))
         hidden = (lin.det_sign != ref) != (n_real_unstable % 2 == 1)
         if not hidden or dyn.j_z == 0.0:
             break
         k *= 2          # an unstable real eigenvalue beyond the computed ones: look further
     # the n modes nearest 0, and every unstable one found beyond them
     order = np.argsort(np.abs(sig), kind="stable")
-    extra = [i for i in order[n:] if _unstable(sig[i:i + 1])[0]]
+    extra = [i for i in order[n:] if _unstable(sig[i:i + 1], gtol)[0]]
     order = np.concatenate([order[:n], np.array(extra, int)]).astype(int)
     sig, q = sig[order], q[:, order]
     x = _full_vectors(lin, sig, q)
@@ -446,22 +407,22 @@ def _modes(src: Transcription, scene: Scene, w: np.ndarray, dyn: Dynamics, n: in
         r = dict(mode=i, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
                  omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
                  kind=kind, share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]),
-                 unstable=bool(_unstable(np.array([s]))[0]))
+                 unstable=bool(_unstable(np.array([s]), gtol)[0]))
         if T is not None:
             r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
         rows.append(r)
-    st = _stability(rows, sig, hidden, dyn.j_z == 0.0)
-    return rows, sig, st, x, lin.tr            # rows, not a DataFrame: checks need no pandas
+    st = _stability(rows, hidden, dyn, gtol)
+    return rows, sig, st, x, lin.pb            # rows, not a DataFrame: checks need no pandas
 
 
-def stability_at(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynamics | None = None,
-                 n: int = 6) -> Stability:
-    """:func:`stability` of a raw solution w of ``scene`` on ``tr`` (for continuation)."""
-    return _modes(tr, scene, w, dynamics or Dynamics(), n, None)[2]
+def stability_at(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics | None = None,
+                 options: StabilityOptions = _DEFAULTS) -> Stability:
+    """:func:`stability` of a raw solution w of ``scene`` on ``pb`` (for continuation)."""
+    return _modes(pb, scene, w, dynamics or Dynamics(), options.modes, None, options)[2]
 
 
-def _unstable(sig: np.ndarray) -> np.ndarray:
-    return sig.real > GROWTH_TOL * np.maximum(1.0, np.abs(sig))
+def _unstable(sig: np.ndarray, gtol: float) -> np.ndarray:
+    return sig.real > gtol * np.maximum(1.0, np.abs(sig))
 
 
 def _select(sig: np.ndarray, q: np.ndarray):
@@ -474,9 +435,10 @@ def _select(sig: np.ndarray, q: np.ndarray):
     return sig[o], q[:, o]
 
 
-def _stability(rows: list[dict], sig: np.ndarray, hidden: bool, quasi_static: bool) -> Stability:
+def _stability(rows: list[dict], hidden: bool, dyn: Dynamics, gtol: float) -> Stability:
+    quasi_static = dyn.j_z == 0.0
     unstable = [r for r in rows if r["unstable"]]
-    osc = [r["omega"] for r in rows if r["omega"] > GROWTH_TOL * max(1.0, abs(complex(r["sigma_re"], r["omega"])))]
+    osc = [r["omega"] for r in rows if r["omega"] > gtol * max(1.0, abs(complex(r["sigma_re"], r["omega"])))]
     omega_1 = float(min(osc)) if osc else math.nan
     if hidden:
         # the parity of det J says an unstable real mode is missing from the computed ones:
@@ -485,60 +447,25 @@ def _stability(rows: list[dict], sig: np.ndarray, hidden: bool, quasi_static: bo
         kind = "quasi-static torsion" if quasi_static else "divergence"
         g = math.inf if quasi_static else math.nan
         least = {"mode": -1, "growth": g, "omega": 0.0, "kind": kind}
-        return Stability(False, len(unstable) + 1, kind, g, least, omega_1)
+        return Stability(False, len(unstable) + 1, kind, g, least, omega_1, dyn, gtol)
     if not unstable:
         least = max(rows, key=lambda r: r["growth"]) if rows else {}
-        return Stability(True, 0, "stable", float(least.get("growth", math.nan)), least, omega_1)
+        return Stability(True, 0, "stable", float(least.get("growth", math.nan)), least, omega_1, dyn, gtol)
     worst = max(unstable, key=lambda r: r["growth"])
-    kind = "flutter" if worst["omega"] > GROWTH_TOL * max(1.0, abs(worst["growth"])) else "divergence"
-    return Stability(False, len(unstable), kind, float(worst["growth"]), worst, omega_1)
+    kind = "flutter" if worst["omega"] > gtol * max(1.0, abs(worst["growth"])) else "divergence"
+    return Stability(False, len(unstable), kind, float(worst["growth"]), worst, omega_1, dyn, gtol)
 
 
 def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
-              specimen: Specimen | None = None) -> Stability:
+              specimen: Specimen | None = None, options: StabilityOptions | None = None) -> Stability:
     """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes)."""
-    return modes(eq, n, dynamics=dynamics, specimen=specimen).stability
+    return modes(eq, n, dynamics=dynamics, specimen=specimen, options=options).stability
 
 
-@functools.lru_cache(maxsize=16)
-def mass_action(tr: Transcription, dyn: Dynamics):
-    """The inertia term as a CasADi function ``Mx(w, x, p)`` (n_w,) on a transcription of the 3-D
-    model with position states: the rows ``h_k e_i . x_r`` (force rows) and
-    ``h_k j_i theta_i(x) / B_i`` (curvature rows) of every stage, so that the undamped
-    eigenproblem reads ``J(w) x + omega^2 Mx(w, x) = 0``.  Used by the design NLP's
-    stability constraint (the eigenpair tracked as unknowns)."""
-    import casadi as ca
-    if not (tr.variant.spatial and tr.variant.positions):
-        raise ValueError("mass_action needs the 3-D model with position states")
-    cn = condensed_newton(tr)
-    N, d, n = cn.N, cn.d, cn.n
-    w = ca.SX.sym("w", tr.n_w)
-    x = ca.SX.sym("x", tr.n_w)
-    p = ca.SX.sym("p", len(M.PARAMS))
-    out = ca.SX.zeros(tr.n_w)
-    for k in range(N):
-        hk = float(tr.h[k])
-        for j in range(d):
-            base = (k * (d + 1) + j + 1) * n
-            z, dz = w[base:base + n], x[base:base + n]
-            ex, ez = z[6:9], z[9:12]
-            ey = ca.cross(ez, ex)
-            rows = cn.rows_colloc[k, j * n:(j + 1) * n]
-            for i, e in enumerate((ex, ey, ez)):
-                out[int(rows[i])] = hk * ca.dot(e, dz[12:15])
-            if dyn.rotary:
-                dex, dez = dz[6:9], dz[9:12]
-                out[int(rows[3])] = hk * p[1] * dyn.j_x * (-ca.dot(ey, dez))
-                out[int(rows[4])] = hk * dyn.j_y * ca.dot(ex, dez)
-                out[int(rows[5])] = hk * p[2] * dyn.j_z * ca.dot(ey, dex)
-    return ca.Function("mass_action", [w, x, p], [out], ["w", "x", "p"], ["Mx"])
-
-
-def lowest_mode(tr: Transcription, scene: Scene, w: np.ndarray, dynamics: Dynamics):
-    """(omega^2, real eigenvector x on ``tr``) of the lowest undamped mode at (w, scene): the
-    start of the eigenpair a design tracks.  ``tr`` is the 3-D model with positions."""
-    _, sig, st, x, tr2 = _modes(tr, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z),
-                                4, None)
+def lowest_mode(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics):
+    """(omega^2, real eigenvector x on ``pb``) of the lowest undamped mode at (w, scene): the
+    start of the eigenpair a design tracks.  ``pb`` is the 3-D model with positions."""
+    _, sig, st, x, _ = _modes(pb, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z), 4, None)
     # the lowest in omega^2 = -sigma^2 among the modes whose sigma^2 is real (a divergence,
     # omega^2 < 0, comes first); a flutter pair has complex sigma^2 and cannot be tracked
     om2 = -(sig ** 2)

@@ -37,7 +37,7 @@ import re
 import sys
 
 from ..numerics.collocation import Discretisation
-from ..analysis.design.api import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
+from ..analysis.design.spec import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
                      operating_scenes, parse_objective)
 from ..errors import InputError
 from ..analysis.design.expressions import parse_constraint

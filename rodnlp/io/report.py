@@ -11,6 +11,7 @@ import numpy as np
 from ..lazy import pandas as pd
 
 from ..errors import InputError
+from ..output import check_figure_target, check_file_target, check_folder_target
 from ..model.scene import Scene, Specimen
 from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
 from ..results import Equilibrium
@@ -19,6 +20,7 @@ __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "writ
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
            "collect_report", "modes_report", "check_file_target", "check_figure_target",
            "check_folder_target"]
+# the output targets are checked by rodnlp.output (re-exported here for the command line)
 
 _FMT = "{: .4g}".format
 
@@ -41,7 +43,7 @@ def _pivot(tab: pd.DataFrame, col: str) -> pd.DataFrame:
 def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) -> str:
     """Tables of values, derivatives and elasticities at one point; writes
     ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
-    tab = sensitivities(eq, specimen)
+    tab = sensitivities(eq, specimen).table
     tab.to_csv(os.path.join(outdir, "sensitivity.csv"), index=False)
     sc = eq.scene
     where = (f"specimen {specimen.name} at U = {specimen.speed(sc.cauchy):.4g} m/s, psi0 = "
@@ -54,7 +56,7 @@ def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) 
             + ("  ** SINGULAR (fold or branch point): derivatives withheld **"
                if tab.attrs["singular"] else f" (singular below {SINGULAR_RCOND:g})"))
     if tab.attrs.get("unstable"):
-        cond += (f"  ** UNSTABLE equilibrium ({eq.stats.get('stability')}): the derivatives describe "
+        cond += (f"  ** UNSTABLE equilibrium ({eq.stability.kind if eq.stability else 'unknown'}): the derivatives describe "
                  "a state a real rod would leave **")
     units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
              "outputs dimensionless (NOTES.md) or SI (drag_N, torque_Nm, *_mm)"
@@ -155,13 +157,13 @@ def _num(v) -> str:
 def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
     """The printed summary of one equilibrium (SI figures too for a specimen)."""
     text = eq.summary()
-    if "stable" in eq.stats:
-        st = eq.stats
-        text += ("\n  stable (lowest modes of the linearised dynamics)" if st["stable"] else
-                 f"\n  UNSTABLE: {st['stability']}, growth {st['growth']:.4g}")
+    st = eq.stability
+    if st is not None:
+        text += ("\n  stable (lowest modes of the linearised dynamics)" if st.stable else
+                 f"\n  UNSTABLE: {st.kind}, growth {st.growth:.4g}")
     if eq.branch:
-        text += (f"\n  on the side {eq.branch['side']:+d} branch past the branch point at C_Y = "
-                 f"{eq.branch['branch_point']:.6g}; its mirror image (side {-eq.branch['side']:+d}) "
+        text += (f"\n  on the side {eq.branch.side:+d} branch past the branch point at C_Y = "
+                 f"{eq.branch.branch_point:.6g}; its mirror image (side {-eq.branch.side:+d}) "
                  "is an equilibrium too")
     if specimen is not None:
         U = specimen.speed(eq.scene.cauchy)
@@ -203,17 +205,13 @@ def write_sweep_plot(df: pd.DataFrame, path: str, title: str) -> str:
 
 def design_report(res, outdir: str, seconds: float) -> str:
     """Write design.json, equilibria.csv, constraints.csv and bounds.csv; return the summary."""
+    import dataclasses
     import json
     os.makedirs(outdir, exist_ok=True)
-    rows = []
-    for i, eq in enumerate(res.equilibria):
-        r = eq.row()
-        r["point"] = i
-        rows.append(r)
-    pd.DataFrame(rows).to_csv(os.path.join(outdir, "equilibria.csv"), index=False)
+    res.table.to_csv(os.path.join(outdir, "equilibria.csv"), index=False)
     res.constraints.to_csv(os.path.join(outdir, "constraints.csv"), index=False)
     res.bounds.to_csv(os.path.join(outdir, "bounds.csv"), index=False)
-    stats = {k: (str(v) if k == "status" else v) for k, v in res.stats.items()}
+    stats = {k: (str(v) if k == "status" else v) for k, v in dataclasses.asdict(res.stats).items()}
     with open(os.path.join(outdir, "design.json"), "w") as fh:
         json.dump({"design": res.design, "objective": res.objective, "stats": stats}, fh, indent=2)
     return (res.summary() + f"\ndone in {seconds:.1f} s; written design.json, equilibria.csv, "
@@ -224,7 +222,7 @@ def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, s
     """Write branches.csv, special_points.csv and bifurcation.png of a bifurcation diagram."""
     from .plots import plot_bifurcation
     os.makedirs(outdir, exist_ok=True)
-    br, sp = diagram.table(), diagram.special_table()
+    br, sp = diagram.table, diagram.special_table
     if specimen is not None:
         br["U"] = [specimen.speed(c) for c in br.cauchy]
         sp["U"] = [specimen.speed(c) for c in sp.cauchy]
@@ -287,60 +285,3 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
              m.table[cols].to_string(index=False, float_format=_FMT), "",
              f"written modes.csv, shapes.csv, modes.png to {outdir}"]
     return "\n".join(lines)
-
-
-# ---------------------------------------------------------------------------
-# Output targets, checked before any work is done
-# ---------------------------------------------------------------------------
-_FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
-
-
-def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = None) -> str:
-    """A file the command will write: not empty, not a folder, a known suffix if asked, and
-    writable (its folder is created if missing).  Returns the path; InputError otherwise."""
-    if path is None or not isinstance(path, (str, os.PathLike)):
-        raise InputError(f"`{argument}` must be a file path, got {path!r}.", argument=argument)
-    p = os.fspath(path)
-    if not p.strip():
-        raise InputError(f"`{argument}` must be a file path, got an empty string.", argument=argument)
-    if os.path.isdir(p):
-        raise InputError(f"`{argument}` {p!r} is a folder; give a file name.", argument=argument)
-    if suffixes is not None and not p.lower().endswith(suffixes):
-        raise InputError(f"`{argument}` {p!r} must end with one of {', '.join(suffixes)}.", argument=argument)
-    folder = os.path.dirname(os.path.abspath(p))
-    _make_folder(folder, argument)
-    if not os.access(folder, os.W_OK) or (os.path.exists(p) and not os.access(p, os.W_OK)):
-        raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
-    return p
-
-
-def check_figure_target(path, argument: str) -> str:
-    """:func:`check_file_target` for a figure (png, pdf, svg, jpg)."""
-    return check_file_target(path, argument, _FIGURE_SUFFIXES)
-
-
-def check_folder_target(path, argument: str) -> str:
-    """A folder the command will write into: created if missing; refused if it is a file or
-    cannot be written.  Returns the path; InputError otherwise."""
-    if path is None or not isinstance(path, (str, os.PathLike)):
-        raise InputError(f"`{argument}` must be a folder path, got {path!r}.", argument=argument)
-    p = os.fspath(path)
-    if not p.strip():
-        raise InputError(f"`{argument}` must be a folder path, got an empty string.", argument=argument)
-    if os.path.exists(p) and not os.path.isdir(p):
-        raise InputError(f"`{argument}` {p!r} is a file; give a folder (it is created if missing).",
-                         argument=argument)
-    _make_folder(p, argument)
-    if not os.access(p, os.W_OK):
-        raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
-    return p
-
-
-def _make_folder(folder: str, argument: str) -> None:
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except FileExistsError:
-        raise InputError(f"`{argument}`: {folder!r} exists and is not a folder.", argument=argument) from None
-    except OSError as e:
-        raise InputError(f"`{argument}`: cannot create the folder {folder!r} ({e.strerror}).",
-                         argument=argument) from None

@@ -26,13 +26,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import casadi as ca
 import numpy as np
 
-__all__ = ["Variant", "PARAMS", "SPATIAL_STATES", "PLANAR_STATES", "variant_for"]
+from .layout import LOCAL_PARAMS, StateLayout
 
-PARAMS = ("cauchy", "lam", "eta", "weight", "psi0_rad", "compliance")
-"""Order of the NLP parameter vector p; compliance = 1 / (k_s L/(EI)_y)."""
+__all__ = ["Variant", "SPATIAL_STATES", "PLANAR_STATES", "variant_for", "physical", "sin_theta", "rhs",
+           "root_bc", "root_alpha_residual", "moment_about", "tip_bc", "straight_state", "DELTA"]
 
 SPATIAL_STATES = ("N_x", "N_y", "T", "kappa_x", "kappa_y", "tau",
                   "c11", "c12", "c13", "c31", "c32", "c33")
@@ -78,6 +80,11 @@ class Variant:
     def n_state(self) -> int:
         return len(self.states)
 
+    @property
+    def layout(self) -> StateLayout:
+        """Where each state sits (:class:`rodnlp.model.layout.StateLayout`)."""
+        return StateLayout(self.states)
+
 
 def variant_for(scene, *, full: bool = False, positions: bool = False) -> Variant:
     """The smallest variant that is exact for ``scene`` (or the full one if ``full``)."""
@@ -120,9 +127,16 @@ def sin_theta(q):
     return ca.sqrt(q["c32"] ** 2 + q["c33"] ** 2 + DELTA)
 
 
+def _local(p) -> dict:
+    """The local parameters of one interval by name (:data:`rodnlp.model.layout.LOCAL_PARAMS`)."""
+    return {k: p[i] for i, k in enumerate(LOCAL_PARAMS)}
+
+
 def rhs(variant: Variant, x, p):
-    """Right-hand side dx/ds of the variant's ODE; ``p`` ordered as :data:`PARAMS`."""
-    cy, lam, eta, w = p[0], p[1], p[2], p[3]
+    """Right-hand side dx/ds of the variant's ODE; ``p`` the local parameters of the interval
+    (:data:`rodnlp.model.layout.LOCAL_PARAMS`)."""
+    lp = _local(p)
+    cy, lam, eta, w = lp["cauchy"], lp["lam"], lp["eta"], lp["weight"]
     q = physical(variant, x)
     st = sin_theta(q)
     Nx, Ny, T = q["N_x"], q["N_y"], q["T"]
@@ -160,7 +174,7 @@ def rhs(variant: Variant, x, p):
 
 def root_alpha_residual(variant: Variant, x0, alpha, p):
     """Spring root (Eq. 3) written with the compliance: alpha - compliance * M_Y(0)."""
-    return alpha - p[5] * moment_about(variant, x0, p, axis=1)
+    return alpha - _local(p)["compliance"] * moment_about(variant, x0, p, axis=1)
 
 
 def moment_about(variant: Variant, x, p, axis: int):
@@ -170,7 +184,8 @@ def moment_about(variant: Variant, x, p, axis: int):
     (EI)_y: M = (kappa_x / lam) e_x + kappa_y e_y + (tau / eta) e_z.
     """
     q = physical(variant, x)
-    lam, eta = p[1], p[2]
+    lp = _local(p)
+    lam, eta = lp["lam"], lp["eta"]
     col = axis + 1
     return (q["kappa_x"] / lam * q[f"c1{col}"] + q["kappa_y"] * q[f"c2{col}"]
             + q["tau"] / eta * q[f"c3{col}"])
@@ -178,35 +193,33 @@ def moment_about(variant: Variant, x, p, axis: int):
 
 def root_bc(variant: Variant, x0, alpha, p):
     """Root conditions: the frame R_Y(alpha) R_Z(psi0) of NOTES.md, positions zero."""
-    psi = p[4]
+    psi = _local(p)["psi0_rad"]
+    L = variant.layout
     ca_, sa = ca.cos(alpha), ca.sin(alpha)
     if variant.spatial:
-        res = [x0[6] - ca_ * ca.cos(psi), x0[7] - ca.sin(psi), x0[8] + sa * ca.cos(psi),
-               x0[9] - sa, x0[10], x0[11] - ca_]
-        npos = 3
+        c = {k: x0[L.index(k)] for k in ("c11", "c12", "c13", "c31", "c32", "c33")}
+        res = [c["c11"] - ca_ * ca.cos(psi), c["c12"] - ca.sin(psi), c["c13"] + sa * ca.cos(psi),
+               c["c31"] - sa, c["c32"], c["c33"] - ca_]
     else:
-        res = [x0[3] - alpha]
-        npos = 2
-    if variant.positions:
-        k = len(variant.core_states)
-        res += [x0[k + i] for i in range(npos)]
+        res = [x0[L.index("phi")] - alpha]
+    if L.positions is not None:
+        res += [x0[i] for i in range(L.positions.start, L.positions.stop)]
     return ca.vertcat(*res)
 
 
 def tip_bc(variant: Variant, x1):
     """Free end: forces and curvatures vanish at s = 1."""
-    n = 6 if variant.spatial else 3
-    return ca.vertcat(*[x1[i] for i in range(n)])
+    return ca.vertcat(*[x1[i] for i in range(variant.layout.free_end)])
 
 
 def straight_state(variant: Variant, s: float, p) -> list[float]:
     """State of the straight, unloaded-by-flow rod (tension from the weight only).
 
-    The initial guess of a cold solve.  ``p`` numeric, ordered as :data:`PARAMS`.
+    The initial guess of a cold solve.  ``p`` numeric local parameters (root segment).
     """
-    import math
-    w = float(p[3]) if variant.weight else 0.0
-    psi = float(p[4])
+    lp = _local(p)
+    w = float(lp["weight"]) if variant.weight else 0.0
+    psi = float(lp["psi0_rad"])
     T = w * (1.0 - s)
     if variant.spatial:
         x = [0.0, 0.0, T, 0.0, 0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, 1.0]

@@ -422,6 +422,16 @@ class Specimen:
         """A length in units of L, converted to mm."""
         return value * self.L * 1e3
 
+    def dimensional(self, values, cauchy: float) -> dict:
+        """The SI columns of an equilibrium's outputs ``values`` (R, tips, root torque) at
+        Cauchy number ``cauchy``: specimen, U (m/s), drag_N, torque_Nm, x_tip_mm, y_tip_mm,
+        z_tip_mm."""
+        U = self.speed(cauchy)
+        return {"specimen": self.name, "U": U, "drag_N": self.drag(values["R"], U),
+                "torque_Nm": self.torque(values["root_torque"]),
+                "x_tip_mm": self.length_mm(values["x_tip"]), "y_tip_mm": self.length_mm(values["y_tip"]),
+                "z_tip_mm": self.length_mm(values["z_tip"])}
+
 
 # Table 2 of the paper.  W follows from mass, g, L and (EI)_y (R3: W = 3.716).
 SPECIMENS: dict[str, Specimen] = {

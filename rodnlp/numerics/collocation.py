@@ -29,9 +29,10 @@ import casadi as ca
 import numpy as np
 
 from ..model import equations as M
+from ..model.layout import LOCAL_PARAMS, Layout, ParamLayout
 from ..errors import InputError
 
-__all__ = ["Discretisation", "Transcription", "transcription"]
+__all__ = ["Discretisation", "Transcription", "OUTPUTS", "gauss_coefficients", "param_vector"]
 
 
 @dataclass(frozen=True)
@@ -155,12 +156,26 @@ OUTPUTS = ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "alpha_s
 
 
 class Transcription:
-    """The collocation NLP of one (variant, discretisation) pair, built once.
+    """The collocation system of one (variant, discretisation) pair: the discrete equations,
+    their layout and the dense output of a solution.
+
+    The equations of one interval are written once, :attr:`collocation` (the d n collocation
+    residuals of one interval from its node state and stage values); the whole residual
+    :attr:`G` maps them over the mesh, and the condensed Newton of :mod:`rodnlp.numerics.newton`
+    differentiates the same function.
 
     Attributes
     ----------
+    layout : rodnlp.model.layout.Layout
+        Where the states and the parameters sit (``layout.state``, ``layout.params``).
     G : casadi.Function
-        ``G(w, p) -> g``, the square residual, shapes (n_w,), (6,) -> (n_w,).
+        ``G(w, p) -> g``, the square residual, shapes (n_w,), (n_p,) -> (n_w,).
+    collocation : casadi.Function
+        ``collocation(x, z, h, pk) -> r``: one interval's collocation residuals, shapes (n,),
+        (d n,), scalar, (6,) local parameters -> (d n,).
+    root : casadi.Function
+        ``root(x0, alpha, pk) -> r``: the root conditions (and, for a spring root, the spring
+        equation last), pk the root segment's local parameters.
     outputs : casadi.Function
         ``outputs(w, p) -> [R, x_tip, y_tip, z_tip, root_torque, root_twist, alpha_s]``.
     """
@@ -175,30 +190,44 @@ class Transcription:
         self.n_w = (N * (d + 1) + 1) * n + (1 if variant.spring else 0)
         self.segments = len(disc.breaks) + 1
         self.segment = disc.segment_of()                         # segment of every interval
-        self.n_p = len(M.PARAMS) + (2 * self.segments if self.segments > 1 else 0)
+        self.layout = Layout(variant.layout, ParamLayout(self.segments))
+        self.n_p = self.layout.params.size
         w = ca.SX.sym("w", self.n_w)
         p = ca.SX.sym("p", self.n_p)
-        P_int, jump = self._interval_params(p, ca), self._jumps(p, ca)
+        P_int = ca.horzcat(*[ca.vertcat(*self.layout.params.local(p, int(k))) for k in self.segment])
+        jump = ca.horzcat(*[ca.vertcat(*col) for col in self.layout.jump_factors(p, self.segment)])
         p_root = P_int[:, 0]
         # One interval written once and mapped over the mesh (CasADi evaluates the map on
         # the symbols in C++): building costs about the same for any N, 10x less than
         # writing every interval out in Python at N = 24.
         xs = ca.SX.sym("x", n)
-        pk = ca.SX.sym("pk", len(M.PARAMS))                      # one interval's parameters
+        zs = ca.SX.sym("z", d * n)
+        pk = ca.SX.sym("pk", len(LOCAL_PARAMS))                  # one interval's parameters
+        hk = ca.SX.sym("h")
         f = ca.Function("rhs", [xs, pk], [M.rhs(variant, xs, pk)], ["x", "p"], ["dxds"])
-        blk, nxt, hk = ca.SX.sym("blk", (d + 1) * n), ca.SX.sym("next", n), ca.SX.sym("h")
-        jk = ca.SX.sym("jump", n)
+        X = [xs] + [zs[j * n:(j + 1) * n] for j in range(d)]
+        R = ca.vertcat(*[sum(float(self.C[r, j]) * X[r] for r in range(d + 1)) - hk * f(X[j + 1], pk)
+                         for j in range(d)])
+        self.collocation = ca.Function("collocation", [xs, zs, hk, pk], [R], ["x", "z", "h", "p"], ["r"])
+        a = ca.SX.sym("alpha")
+        root = [M.root_bc(variant, xs, a if variant.spring else 0, pk)]
+        if variant.spring:
+            root.append(M.root_alpha_residual(variant, xs, a, pk))
+        self.root = ca.Function("root", [xs, a, pk], [ca.vertcat(*root)], ["x0", "alpha", "p"], ["r"])
+        self.n_root = int(root[0].numel())
+        """Rows of the root conditions proper (the spring equation, if any, is the last row of G)."""
+
+        blk, nxt, jk = ca.SX.sym("blk", (d + 1) * n), ca.SX.sym("next", n), ca.SX.sym("jump", n)
         Xk = [blk[r * n:(r + 1) * n] for r in range(d + 1)]
-        res, Rk, posk = [], 0, [0, 0, 0]
+        Rk, posk = 0, [0, 0, 0]
         for j in range(1, d + 1):
-            dx = sum(float(self.C[r, j - 1]) * Xk[r] for r in range(d + 1))
-            res.append(dx - hk * f(Xk[j], pk))
             q = M.physical(variant, Xk[j])
             wq = hk * float(self.B[j - 1])
             Rk += wq * M.sin_theta(q) ** 3
             posk = [posk[i] + wq * q[c] for i, c in enumerate(("c31", "c32", "c33"))]
         # continuity; at a break the curvatures jump so that the moments are continuous
-        res.append(nxt - jk * sum(float(self.D[r]) * Xk[r] for r in range(d + 1)))
+        res = [self.collocation(blk[:n], blk[n:], hk, pk),
+               nxt - jk * sum(float(self.D[r]) * Xk[r] for r in range(d + 1))]
         interval = ca.Function("interval", [blk, nxt, hk, pk, jk],
                                [ca.vertcat(*res), ca.vertcat(Rk, *posk)]).map(N, "serial")
 
@@ -209,15 +238,17 @@ class Transcription:
         nexts = ca.horzcat(blocks[:n, 1:], tipx) if N > 1 else tipx
         G_int, quad = interval(blocks, nexts, ca.DM(self.h).T, P_int, jump)
         x0 = blocks[:n, 0]
-        g = [M.root_bc(variant, x0, alpha, p_root), ca.vec(G_int), M.tip_bc(variant, tipx)]
+        rootg = self.root(x0, alpha, p_root)
+        g = [rootg[:self.n_root], ca.vec(G_int), M.tip_bc(variant, tipx)]
         if variant.spring:
-            g.append(M.root_alpha_residual(variant, x0, alpha, p_root))
+            g.append(rootg[self.n_root:])
         g = ca.vertcat(*g)
         assert g.numel() == self.n_w, (g.numel(), self.n_w)  # internal invariant, not user input
         R = ca.sum2(quad[0, :])
         pos = [ca.sum2(quad[1 + i, :]) for i in range(3)]
-        if variant.positions:
-            k0 = len(variant.core_states)
+        L = self.layout.state
+        if L.positions is not None:
+            k0 = L.positions.start
             pos = [tipx[k0], tipx[k0 + 1], tipx[k0 + 2]] if variant.spatial else \
                 [tipx[k0], 0, tipx[k0 + 1]]
         outs = [R, pos[0], pos[1], pos[2],
@@ -230,46 +261,35 @@ class Transcription:
         """The symbolic unknowns, parameters and residual (CasADi SX), for solvers and
         derivatives built on this transcription."""
 
-    # -- graded rods --------------------------------------------------------
-    def _interval_params(self, p, lib=np):
-        """The six scene parameters of every interval, shape (6, N): lam and eta those of
-        the interval's segment (p = [6 scene parameters, lam_0..lam_{S-1}, eta_0..eta_{S-1}]
-        for S > 1 segments)."""
-        N, S, n6 = self.disc.intervals, self.segments, len(M.PARAMS)
-        if S == 1:
-            return lib.repmat(p, 1, N) if lib is ca else np.tile(np.asarray(p, float)[:, None], (1, N))
-        cols = []
-        for k in range(N):
-            s = int(self.segment[k])
-            cols.append([p[0], p[n6 + s], p[n6 + S + s], p[3], p[4], p[5]])
-        return ca.horzcat(*[ca.vertcat(*c) for c in cols]) if lib is ca else np.array(cols, float).T
+    @property
+    def tip(self) -> slice:
+        """The entries of w holding the state at the free end (s = 1)."""
+        n = self.variant.n_state
+        start = self.disc.intervals * (self.disc.degree + 1) * n
+        return slice(start, start + n)
 
-    def _jumps(self, p, lib=np):
-        """Factors of the continuity equations, shape (n, N): 1, except at the end of an
-        interval followed by a break, where kappa_x is scaled by lam_next / lam and tau by
-        eta_next / eta (M_x = kappa_x / lam and M_z = tau / eta continuous)."""
-        N, S, n, n6 = self.disc.intervals, self.segments, self.variant.n_state, len(M.PARAMS)
-        if S == 1 or not self.variant.spatial:
-            return ca.DM.ones(n, N) if lib is ca else np.ones((n, N))
-        cols = []
-        for k in range(N):
-            col = [1.0] * n
-            if k + 1 < N and self.segment[k + 1] != self.segment[k]:
-                a, b = int(self.segment[k]), int(self.segment[k + 1])
-                col[3] = p[n6 + b] / p[n6 + a]
-                col[5] = p[n6 + S + b] / p[n6 + S + a]
-            cols.append(col)
-        if lib is ca:
-            return ca.horzcat(*[ca.vertcat(*c) for c in cols])
-        return np.array([[float(v) for v in c] for c in cols]).T
+    # -- parameters -----------------------------------------------------------
+    def params(self, scene) -> np.ndarray:
+        """The parameter vector p of a scene (:meth:`rodnlp.model.layout.ParamLayout.vector`)."""
+        return self.layout.params.vector(scene)
 
     def interval_params(self, p: np.ndarray) -> np.ndarray:
-        """Numeric :meth:`_interval_params`, shape (N, 6) (the layout of the Newton solver)."""
-        return self._interval_params(np.asarray(p, float)).T
+        """The local parameters of every interval, shape (N, 6) (each its segment's lam, eta)."""
+        pl = self.layout.params
+        if not pl.graded:
+            return np.tile(np.asarray(p, float)[:6], (self.disc.intervals, 1))
+        by_segment = np.array([pl.local(np.asarray(p, float), s) for s in range(self.segments)], float)
+        return by_segment[self.segment]
 
     def jumps(self, p: np.ndarray) -> np.ndarray:
-        """Numeric continuity factors, shape (N, n)."""
-        return self._jumps(np.asarray(p, float)).T
+        """Numeric continuity factors, shape (N, n) (:meth:`rodnlp.model.layout.Layout.jump_factors`)."""
+        return np.array(self.layout.jump_factors(np.asarray(p, float), self.segment), float)
+
+    def point_params(self, p: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The local parameters at arclengths ``s``, shape (len(s), 6): those of the segment
+        each point lies in (a break belongs to the segment after it, as in :meth:`locate`)."""
+        k, _ = self.locate(s)
+        return self.interval_params(p)[k]
 
     # -- layout -------------------------------------------------------------
     def points(self) -> np.ndarray:
@@ -348,7 +368,8 @@ class Transcription:
         if not self.variant.spatial:
             return 0.0
         X = self.states(w)[:: self.disc.degree + 1]
-        ex, ez = X[:, 6:9], X[:, 9:12]
+        L = self.layout.state
+        ex, ez = X[:, L.e_x], X[:, L.e_z]
         dev = np.concatenate([np.abs(np.sum(ex * ex, 1) - 1), np.abs(np.sum(ez * ez, 1) - 1),
                               np.abs(np.sum(ex * ez, 1))])
         return float(dev.max())
@@ -367,19 +388,6 @@ class Transcription:
         return float(np.max(np.abs(g)) / (1.0 + np.max(np.abs(w))))
 
 
-@functools.lru_cache(maxsize=64)
-def transcription(variant: M.Variant, disc: Discretisation) -> Transcription:
-    """The transcription of (variant, discretisation), built once and cached."""
-    return Transcription(variant, disc)
-
-
 def param_vector(scene) -> np.ndarray:
-    """The NLP parameter vector of a scene, ordered as :data:`rodnlp.model.PARAMS`; for a
-    graded rod (S > 1 segments) the root's lam and eta, then lam and eta of every segment."""
-    comp = 0.0 if math.isinf(scene.root_stiffness) else 1.0 / scene.root_stiffness
-    if not scene.breaks:
-        return np.array([scene.cauchy, scene.lam, scene.eta, scene.weight,
-                         math.radians(scene.psi0), comp])
-    lam, eta = scene.segment_values("lam"), scene.segment_values("eta")
-    return np.array([scene.cauchy, lam[0], eta[0], scene.weight, math.radians(scene.psi0), comp,
-                     *lam, *eta])
+    """The NLP parameter vector of a scene (the layout of its segments)."""
+    return ParamLayout(len(scene.breaks) + 1).vector(scene)

@@ -27,17 +27,19 @@ reports the condition estimate and the sign of det J when asked;
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 from scipy.linalg import lapack
 
-from ..model import equations as M
 from ..errors import SolverStatus
+from ..model.layout import LOCAL_PARAMS
+from ..options import NewtonOptions
 
-__all__ = ["CondensedNewton", "CondensedLU", "LinearSolution", "NewtonResult", "FastFunction",
-           "condensed_newton"]
+NEWTON_DEFAULTS = NewtonOptions()
+
+__all__ = ["CondensedNewton", "CondensedLU", "LinearSolution", "NewtonResult", "FastFunction"]
 
 
 class FastFunction:
@@ -84,6 +86,8 @@ class NewtonResult:
     itself confirms it (:meth:`rodnlp.continuation.Path.make_exact`)."""
     factorisations: int = 0
     """Jacobian factorisations made (the steps that reused one are chord steps)."""
+    factors: "CondensedLU | None" = field(default=None, repr=False, compare=False)
+    """The factorisation the iteration ended with (to start a later solve on, ``start``)."""
 
 
 @dataclass(frozen=True)
@@ -214,46 +218,47 @@ class CondensedLU:
         return self.solve(rhs, _a_k=self._a0)
 
 
-THETA_MAX = 0.25
-"""Largest contraction of a chord step before the Jacobian is refactorised."""
-
-
 class CondensedNewton:
-    """Newton solver and condensed linear algebra for one Transcription; built once."""
+    """Newton solver and condensed linear algebra for one Transcription; built once.
 
-    def __init__(self, tr, *, abstol: float = 1e-13, steptol: float = 1e-13,
-                 max_iter: int = 40) -> None:
+    The Jacobian blocks are those of the transcription's own interval function
+    (:attr:`rodnlp.numerics.collocation.Transcription.collocation`) and root conditions,
+    differentiated here: the discrete equations are written once.  It keeps no state between
+    calls: a caller that wants the next solve to start on this one's factorisation passes it
+    back (``start``), so the same call gives the same answer and iteration count whatever ran
+    before.  Its evaluation buffers are reused by every call, so one object serves one thread
+    (:mod:`rodnlp.numerics.cache`).
+    """
+
+    def __init__(self, tr) -> None:
         self.tr = tr
-        v, d, N, n = tr.variant, tr.disc.degree, tr.disc.intervals, tr.variant.n_state
+        d, N, n = tr.disc.degree, tr.disc.intervals, tr.variant.n_state
         self.d, self.N, self.n = d, N, n
-        self.abstol, self.steptol, self.max_iter = abstol, steptol, max_iter
         x = ca.SX.sym("x", n)
         z = ca.SX.sym("z", d * n)
         h = ca.SX.sym("h")
-        p = ca.SX.sym("p", len(M.PARAMS))
+        p = ca.SX.sym("p", len(LOCAL_PARAMS))
         a = ca.SX.sym("a")
-        f = ca.Function("rhs", [x, p], [M.rhs(v, x, p)])
-        X = [x] + [z[j * n:(j + 1) * n] for j in range(d)]
-        R = ca.vertcat(*[sum(float(tr.C[r, j]) * X[r] for r in range(d + 1)) - h * f(X[j + 1], p)
-                         for j in range(d)])
+        R = tr.collocation(x, z, h, p)
         interval = ca.Function("interval", [x, z, h, p],
                                [R, ca.jacobian(R, x), ca.jacobian(R, z)])
         self.intervals = FastFunction(interval.map(N, "serial"))
         self.G = FastFunction(tr.G)
-        alpha = a if v.spring else 0
-        root = M.root_bc(v, x, alpha, p)
+        spring = tr.variant.spring
+        rr = tr.root(x, a, p)
+        root = rr[:tr.n_root]
         outs = [root, ca.jacobian(root, x), ca.jacobian(root, a)]
-        if v.spring:
-            spr = M.root_alpha_residual(v, x, a, p)
+        if spring:
+            spr = rr[tr.n_root:]
             outs += [spr, ca.jacobian(spr, x), ca.jacobian(spr, a)]
         self.root = FastFunction(ca.Function("root", [x, a, p], outs))
-        self.m0 = int(root.numel()) + (1 if v.spring else 0)      # rows at s = 0
-        self.m1 = n + (1 if v.spring else 0) - self.m0            # rows at s = 1
+        self.m0 = int(root.numel()) + (1 if spring else 0)        # rows at s = 0
+        self.m1 = n + (1 if spring else 0) - self.m0            # rows at s = 1
         self.Dz = np.asarray(tr.D[1:])
         self.D0 = float(tr.D[0])
         self.h = tr.h.reshape(1, N)
         # layout of the condensed unknowns: [alpha?] + X_0 .. X_N
-        self.off = 1 if v.spring else 0
+        self.off = 1 if spring else 0
         self.size = self.off + (N + 1) * n
         self.kl = self.ku = 2 * n + self.off
         # rows of G: root conditions, per interval (d n collocation, n continuity), tip, spring
@@ -263,7 +268,7 @@ class CondensedNewton:
         self.rows_colloc = base + np.arange(d * n)[None, :]
         self.rows_cont = base + d * n + np.arange(n)[None, :]
         self.rows_tip = nr + N * (d + 1) * n + np.arange(self.m1)
-        self.rows_spring = np.array([tr.n_w - 1]) if v.spring else np.array([], int)
+        self.rows_spring = np.array([tr.n_w - 1]) if spring else np.array([], int)
         # banded positions of the continuity blocks: rows i0 + k n + m, columns off + k n + c
         i0 = self.m0
         k, m, c = np.meshgrid(np.arange(N), np.arange(n), np.arange(n), indexing="ij")
@@ -273,7 +278,6 @@ class CondensedNewton:
         self._eye_rows = (i0 + kk * n + mm).ravel()
         self._eye_cols = (self.off + (kk + 1) * n + mm).ravel()
         self._g_last: np.ndarray | None = None
-        self._kept: CondensedLU | None = None     # the last call's factors (``reuse``)
 
     # -- helpers ------------------------------------------------------------
     def split(self, w: np.ndarray):
@@ -407,43 +411,41 @@ class CondensedNewton:
             g = self.G(w, p)[0].ravel()
         return self.solve_linear(w, p, -np.asarray(g).reshape(-1, 1)).x[:, 0]
 
-    def __call__(self, w0: np.ndarray, p: np.ndarray, *, reuse: bool = False) -> NewtonResult:
+    def __call__(self, w0: np.ndarray, p: np.ndarray, *, options: NewtonOptions = NEWTON_DEFAULTS,
+                 start: CondensedLU | None = None) -> NewtonResult:
         """Newton's method with the Jacobian kept while it still contracts (chord steps).
 
         A factorisation costs about 15 back-substitutions here (1.4 ms against 0.09 ms at
         N = 24, d = 5), so after a fresh Newton step the same factors are reused: the
         chord iteration contracts by theta = |dw_k| / |dw_{k-1}|, about |dw_0| times a
         curvature constant from a good predictor.  The Jacobian is refactorised at the
-        current iterate when theta exceeds THETA_MAX or a chord step does not lower the
-        residual; fresh steps keep the backtracking line search.  A chord step is
+        current iterate when theta exceeds ``options.theta_max`` or a chord step does not
+        lower the residual; fresh steps keep the backtracking line search.  A chord step is
         accepted as the last one when the error left after it, theta / (1 - theta) |dw|,
         is below 1e-15 of the solution's scale (a fresh one, as before, when |dw| <= 1e-8
         of it: the error left is then of order |dw|^2).  The residual is verified by
         the caller either way.
 
-        ``reuse``: start with chord steps on the factors this solver kept from its last
-        call (another point of a sweep, another parameter value): the first step must
-        cut the residual by THETA_MAX, else the Jacobian is factorised here.  The sign of
-        det J is then from that other point: use it only where no sign is needed (the
-        error estimate's d + 1 solve).
+        ``start``: begin with chord steps on a factorisation the caller kept (of another
+        point of a sweep, say; :attr:`NewtonResult.factors` of an earlier call): the first
+        step must cut the residual by ``theta_max``, else the Jacobian is factorised here.
+        The sign of det J is then from that other point: use it only where no sign is needed
+        (the error estimate's d + 1 solve).
         """
         w = np.array(w0, dtype=float)
         p = np.asarray(p, dtype=float)
         res = self._residual_norm(w, p)
         sign = None
-        fac, last = None, None          # factors kept for chord steps; |dw| of the last step
-        stale = reuse and self._kept is not None
-        if stale:
-            fac = self._kept
+        fac, last = start, None         # factors kept for chord steps; |dw| of the last step
+        stale = start is not None
         it = nfac = 0
+        theta_max = options.theta_max
 
         def done(ok: bool, status: SolverStatus) -> NewtonResult:
-            if fac is not None:
-                self._kept = fac
-            return NewtonResult(w, it, ok, status, res, sign, nfac)
+            return NewtonResult(w, it, ok, status, res, sign, nfac, fac)
 
-        while it < self.max_iter:
-            if res <= self.abstol:
+        while it < options.max_iter:
+            if res <= options.abstol:
                 return done(True, SolverStatus.SUCCESS)
             rhs = -self._g_last.reshape(-1, 1)
             chord = fac is not None
@@ -474,8 +476,8 @@ class CondensedNewton:
                     stale = False
                 else:
                     theta = size / last if last else np.inf
-                    res_new = self._residual_norm(w_new, p) if theta <= THETA_MAX else np.inf
-                if not (res_new < res and theta <= THETA_MAX):
+                    res_new = self._residual_norm(w_new, p) if theta <= theta_max else np.inf
+                if not (res_new < res and theta <= theta_max):
                     fac = None              # refactorise here; the chord step is dropped
                     continue
                 t = 1.0
@@ -485,14 +487,14 @@ class CondensedNewton:
                     w_new = w + t * dw
                     res_new = self._residual_norm(w_new, p)
                     if res_new < (1.0 - 1e-4 * t) * res or t < 1e-3 or \
-                            t * size <= self.steptol * scale:
+                            t * size <= options.steptol * scale:
                         break
                     t *= 0.5
             it += 1
             w, res_old, res = w_new, res, res_new
             scale = 1.0 + np.max(np.abs(w))
             small = t * size
-            if small <= self.steptol * scale:
+            if small <= options.steptol * scale:
                 return done(True, SolverStatus.STEP_SMALL)
             left = theta / (1.0 - theta) * small if chord else small
             bound = 1e-15 if chord else 1e-8
@@ -504,9 +506,3 @@ class CondensedNewton:
             if t < 1.0:
                 fac = None                  # a damped step: the next one fresh
         return done(False, SolverStatus.MAX_ITERATIONS)
-
-
-@functools.lru_cache(maxsize=64)
-def condensed_newton(tr) -> CondensedNewton:
-    """The condensed Newton solver of a transcription, built once and cached."""
-    return CondensedNewton(tr)

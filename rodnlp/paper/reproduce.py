@@ -142,8 +142,8 @@ def _compute(out: str, grid: dict) -> dict:
         if key == "diagram":
             d = bifurcation_diagram(r3.scene(cauchy=0.1, psi0=90.0), 0.1, grid["diagram_to"], grid["diagram"],
                                     dynamics=dyn)
-            res["b90"] = _dim(d.table(), r3)
-            sp = d.special_table()
+            res["b90"] = _dim(d.table, r3)
+            sp = d.special_table
             sp["U"] = [r3.speed(c) for c in sp.cauchy]
             res["special"] = sp
         elif key == "speed":

@@ -74,7 +74,7 @@ def check_scene(scene: Scene) -> dict:
         err, ref = math.nan, None
         row["message"] = f"reference failed: {str(e)[:200]}"
     row.update(outcome="returned" if not (err > WRONG) else "wrong", error=err, estimate=eq.max_error,
-               residual=eq.stats["residual"], orthonormality=eq.stats["orthonormality"],
-               stable=eq.stats.get("stable"), intervals=eq.disc.intervals, cpu_s=cpu,
+               residual=eq.stats.residual, orthonormality=eq.stats.orthonormality,
+               stable=eq.stable, intervals=eq.disc.intervals, cpu_s=cpu,
                R=eq.R, y_tip=eq.y_tip)
     return row

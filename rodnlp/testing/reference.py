@@ -23,7 +23,6 @@ the peer in the benchmarks; it needs scipy (a dependency of rodnlp).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -31,6 +30,8 @@ import numpy as np
 
 from ..errors import SolveError, Stage
 from ..model.scene import Scene
+from ..numerics.cache import ThreadCache
+from ..numerics.newton import FastFunction
 
 __all__ = ["BVPResult", "solve_bvp_scene", "sweep_bvp", "sweep_bvp_graded"]
 
@@ -85,7 +86,10 @@ def _rhs(s, y, scene: Scene):
     return np.vstack([dn, dm, dq, d3, sin_t ** 3])
 
 
-@functools.lru_cache(maxsize=4)
+_BUILT = ThreadCache("reference solver", maxsize=64)
+"""The reference solver's exact Jacobians (one per mesh size; they hold evaluation buffers)."""
+
+
 def _jacobian_function(spatial_dim: int = 14):
     """CasADi Function (y, (C_Y, W, lam, eta)) -> d rhs / d y, the same equations as _rhs
     written once more in CasADi's symbols: the exact Jacobian solve_bvp can be given."""
@@ -112,10 +116,10 @@ def _jacobian_function(spatial_dim: int = 14):
     return ca.Function("bvp_jac", [y, ca.vertcat(c, wgt, lam, eta)], [ca.jacobian(rhs, y)])
 
 
-@functools.lru_cache(maxsize=256)
 def _mapped_jacobian(m: int):
-    from ..numerics.newton import FastFunction             # numpy buffers: DM .full() cost more
-    return FastFunction(_jacobian_function().map(m))
+    """The exact Jacobian mapped over m nodes, with numpy buffers (DM .full() cost more)."""
+    base = _BUILT.get("jacobian", _jacobian_function)
+    return _BUILT.get(m, lambda: FastFunction(base.map(m)))
 
 
 def _fun_jac(s, y, scene: Scene):
