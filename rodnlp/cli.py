@@ -313,7 +313,8 @@ def _cmd_critical(args, ap) -> int:
 
 
 def _cmd_study(args, ap) -> int:
-    from .io.study import collect, load_study, run_study
+    from .io.study import collect, run_study
+    from .io.study_file import load_study
     if args.study_command == "collect":
         print(report.collect_report(collect(args.folder), args.folder, args.out))
         return 0

@@ -19,7 +19,8 @@ import tempfile
 import time
 
 import rodnlp  # noqa: F401  (imported so the workers' import cost is comparable)
-from rodnlp.io.study import load_study, local_cluster, run_study, run_task
+from rodnlp.io.study import local_cluster, run_study, run_task
+from rodnlp.io.study_file import load_study
 
 STUDY = """
 [study]

@@ -145,7 +145,6 @@ def test_no_private_names_cross_modules():
                 pytest.fail(f"{_name(p)}:{node.lineno} uses the private {node.value.id}.{node.attr}")
 
 
-@pytest.mark.xfail(strict=True, reason="the long modules are split in the next commits")
 def test_sizes_a_reader_can_hold():
     long_modules = [f"{_name(p)}: {n} lines" for p in _modules()
                     if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES]

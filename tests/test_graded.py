@@ -212,7 +212,8 @@ def test_study_grid_of_graded_rods(tmp_path):
     values; each task's sweep is the graded rod's; a profile of the wrong length is refused
     naming the key."""
     import pandas as pd
-    from rodnlp.io.study import load_study, run_task, task_scene
+    from rodnlp.io.study import run_task
+    from rodnlp.io.study_file import load_study, task_scene
     path = tmp_path / "g.toml"
     path.write_text('[study]\nname = "g"\n[grid]\nbreaks = [0.5]\nlam = [[0.21, 0.6], 0.3]\npsi0 = [45]\n'
                     '[sweep]\ncauchy = [1, 30]\npoints = 3\n')

@@ -12,7 +12,8 @@ import pandas as pd
 import pytest
 
 import rodnlp
-from rodnlp.io.study import collect, load_study, run_study
+from rodnlp.io.study import collect, run_study
+from rodnlp.io.study_file import load_study
 
 SMALL = """
 [study]

@@ -33,105 +33,22 @@ Errors name the file, the line and the key.
 
 from __future__ import annotations
 
-import re
-import sys
-
 from ..numerics.collocation import Discretisation
 from ..analysis.design.spec import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
                      operating_scenes, parse_objective)
 from ..errors import InputError
 from ..analysis.design.expressions import parse_constraint
 from ..model.scene import Scene, graded_fields, specimen
+from .toml_file import at, line_after, nth_header, read_toml, toml_error
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-__all__ = ["load_design_config", "read_toml", "toml_error"]
+__all__ = ["load_design_config"]
 
 _TABLES = {"scene", "specimen", "vary", "operating_points", "design", "discretisation"}
 _DESIGN_KEYS = {"objective", "constraints", "starts", "weights", "tol", "method"}
 
 
-def _line_of(text: str, table: str | None, key: str) -> int | None:
-    """Line number (1-based) of ``key =`` inside ``[table]`` (or anywhere if table is None)."""
-    current = None
-    for n, line in enumerate(text.splitlines(), 1):
-        m = re.match(r"\s*\[\[?\s*([A-Za-z_]+)\s*\]\]?", line)
-        if m:
-            current = m.group(1)
-            if (table is not None and key is None and current == table) or \
-                    (table is None and current == key):
-                return n
-            continue
-        if (table is None or current == table) and re.match(rf"\s*{re.escape(key)}\s*=", line):
-            return n
-    return None
-
-
-def toml_error(path: str, text: str, table: str | None, key: str | None, msg: str) -> InputError:
-    """An InputError naming the file, the line (where found) and the key `table.key`."""
-    line = _line_of(text, table, key) if key else _line_of(text, table, None) if table else None
-    where = f"{path}" + (f", line {line}" if line else "")
-    k = f"{table}.{key}" if table and key else (table or key or "")
-    return InputError(f"{where}: `{k}`: {msg}", argument=k or None)
-
-
-def _at(path: str, text: str, table: str, key: str, check) -> None:
-    """Run ``check()``; turn its InputError into one naming the file, line and key."""
-    try:
-        check()
-    except InputError as e:
-        raise toml_error(path, text, table, key, str(e)) from None
-
-
-def _nth_header(text: str, table: str, n: int) -> int | None:
-    """Line (1-based) of the n-th ``[[table]]`` header."""
-    k = -1
-    for i, line in enumerate(text.splitlines(), 1):
-        if re.match(rf"\s*\[\[\s*{table}\s*\]\]", line):
-            k += 1
-            if k == n:
-                return i
-    return None
-
-
-def _line_after(text: str, start: int | None, key: str) -> int | None:
-    """Line of ``key =`` after line ``start`` (before the next table header)."""
-    if start is None:
-        return None
-    for i, line in enumerate(text.splitlines()[start:], start + 1):
-        if re.match(r"\s*\[", line):
-            return None
-        if re.match(rf"\s*{re.escape(key)}\s*=", line):
-            return i
-    return None
-
-
-def read_toml(path: str, what: str) -> tuple[str, dict]:
-    """The text and the parsed tables of a TOML file, or an InputError naming the file
-    (and, for syntax errors, tomllib's line and column)."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8", errors="replace")
-    except OSError as e:
-        raise InputError(f"cannot read the {what} file {path!r}: {e.strerror}.") from None
-    try:
-        return text, tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{path}: not valid TOML: {e}") from None
-
-
-def load_design_config(path: str) -> dict:
-    """Read a design TOML file into the keyword arguments of :func:`rodnlp.design`."""
-    text, cfg = read_toml(path, "design")
-    unknown = set(cfg) - _TABLES
-    if unknown:
-        k = sorted(unknown)[0]
-        raise toml_error(path, text, None, k, f"unknown table or key; expected one of {sorted(_TABLES)}.")
-    out: dict = {}
-    spec = None
+def _scene_table(path: str, text: str, cfg: dict):
+    """(scene, specimen or None) from the [scene] or [specimen] table."""
     if "specimen" in cfg:
         t = cfg["specimen"]
         if not isinstance(t, dict) or "name" not in t:
@@ -149,45 +66,54 @@ def load_design_config(path: str) -> dict:
             raise toml_error(path, text, "specimen", key, str(e)) from None
         if "scene" in cfg:
             raise toml_error(path, text, "scene", None, "give either [scene] or [specimen], not both.")
-    else:
-        t = cfg.get("scene")
-        if not isinstance(t, dict):
-            raise toml_error(path, text, None, "scene", "a [scene] (or [specimen]) table is required.")
-        bad = set(t) - set(Scene().as_dict()) - {"breaks"}
-        if bad:
-            raise toml_error(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
-                       f"{sorted(Scene().as_dict())} or breaks.")
-        try:
-            fields = dict(t)
-            scene = Scene(**graded_fields(fields, fields.pop("breaks", None)))
-        except InputError as e:
-            key = e.argument if e.argument in t else ("breaks" if "breaks" in t else None)
-            raise toml_error(path, text, "scene", key, str(e)) from None
-    out["scene"], out["specimen"] = scene, spec
+        return scene, spec
+    t = cfg.get("scene")
+    if not isinstance(t, dict):
+        raise toml_error(path, text, None, "scene", "a [scene] (or [specimen]) table is required.")
+    bad = set(t) - set(Scene().as_dict()) - {"breaks"}
+    if bad:
+        raise toml_error(path, text, "scene", sorted(bad)[0], f"unknown key; expected one of "
+                         f"{sorted(Scene().as_dict())} or breaks.")
+    try:
+        fields = dict(t)
+        return Scene(**graded_fields(fields, fields.pop("breaks", None))), None
+    except InputError as e:
+        key = e.argument if e.argument in t else ("breaks" if "breaks" in t else None)
+        raise toml_error(path, text, "scene", key, str(e)) from None
+
+
+def _vary_table(path: str, text: str, cfg: dict) -> dict:
     vary = cfg.get("vary")
     if not isinstance(vary, dict) or not vary:
         raise toml_error(path, text, None, "vary", "a [vary] table with at least one design variable "
-                   "is required, e.g. lam = [0.05, 1.0].")
+                         "is required, e.g. lam = [0.05, 1.0].")
     for k, v in vary.items():
         if not (isinstance(v, list) and len(v) == 2 and
                 all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
             raise toml_error(path, text, "vary", k, f"expected [lower, upper] (two numbers), got {v!r}.")
-        _at(path, text, "vary", k, lambda k=k, v=v: check_vary({k: tuple(v)}))
-    out["vary"] = {k: tuple(v) for k, v in vary.items()}
+        at(path, text, "vary", k, lambda k=k, v=v: check_vary({k: tuple(v)}))
+    return {k: tuple(v) for k, v in vary.items()}
+
+
+def _operating_points(path: str, text: str, cfg: dict, scene, spec):
     ops = cfg.get("operating_points")
-    if ops is not None:
-        if not isinstance(ops, list) or not all(isinstance(o, dict) for o in ops):
-            raise toml_error(path, text, None, "operating_points", "use [[operating_points]] tables.")
-        for i, o in enumerate(ops):
-            line = _nth_header(text, "operating_points", i)
-            for key in o:
-                try:
-                    operating_scenes(scene, [{key: o[key]}], spec)
-                except InputError as e:
-                    kl = _line_after(text, line, key)
-                    raise InputError(f"{path}, line {kl or line}: `operating_points[{i}].{key}`: {e}",
-                                     argument=f"operating_points.{key}") from None
-        out["operating_points"] = ops
+    if ops is None:
+        return None
+    if not isinstance(ops, list) or not all(isinstance(o, dict) for o in ops):
+        raise toml_error(path, text, None, "operating_points", "use [[operating_points]] tables.")
+    for i, o in enumerate(ops):
+        line = nth_header(text, "operating_points", i)
+        for key in o:
+            try:
+                operating_scenes(scene, [{key: o[key]}], spec)
+            except InputError as e:
+                kl = line_after(text, line, key)
+                raise InputError(f"{path}, line {kl or line}: `operating_points[{i}].{key}`: {e}",
+                                 argument=f"operating_points.{key}") from None
+    return ops
+
+
+def _design_table(path: str, text: str, cfg: dict, spec, n_points: int) -> dict:
     d = cfg.get("design", {})
     if not isinstance(d, dict):
         raise toml_error(path, text, None, "design", "must be a table.")
@@ -200,35 +126,58 @@ def load_design_config(path: str) -> dict:
     if "objective" in d and not isinstance(d["objective"], str):
         raise toml_error(path, text, "design", "objective", "expected a string like \"mean R\".")
     if "starts" in d:
-        _at(path, text, "design", "starts", lambda: check_starts(d["starts"]))
+        at(path, text, "design", "starts", lambda: check_starts(d["starts"]))
     if "tol" in d:
-        _at(path, text, "design", "tol", lambda: check_design_tol(d["tol"]))
+        at(path, text, "design", "tol", lambda: check_design_tol(d["tol"]))
     if "method" in d:
         stab = any(isinstance(c, str) and ("omega_1" in c or c.strip() == "stable")
                    for c in d.get("constraints", []))
-        _at(path, text, "design", "method", lambda: check_design_method(d["method"], stab))
+        at(path, text, "design", "method", lambda: check_design_method(d["method"], stab))
     if "objective" in d:
-        _at(path, text, "design", "objective", lambda: parse_objective(d["objective"], spec))
+        at(path, text, "design", "objective", lambda: parse_objective(d["objective"], spec))
     for c in d.get("constraints", []):
         words = c.split()
         grading = len(words) == 2 and words[0] in ("lam", "eta") and words[1] in ("increasing", "decreasing")
         if c.strip() != "stable" and not grading:
-            _at(path, text, "design", "constraints", lambda c=c: parse_constraint(c))
+            at(path, text, "design", "constraints", lambda c=c: parse_constraint(c))
     if "weights" in d:
-        _at(path, text, "design", "weights",
-            lambda: check_weights(d["weights"], len(ops) if ops is not None else 1))
-    out.update({k: v for k, v in d.items()})
+        at(path, text, "design", "weights", lambda: check_weights(d["weights"], n_points))
+    out = dict(d)
     if "constraints" in out:
         out["constraints"] = list(out["constraints"])
+    return out
+
+
+def _discretisation_table(path: str, text: str, cfg: dict):
     disc = cfg.get("discretisation")
+    if disc is None:
+        return None
+    if not isinstance(disc, dict):
+        raise toml_error(path, text, None, "discretisation", "must be a table.")
+    try:
+        return Discretisation(**disc)
+    except TypeError as e:
+        raise toml_error(path, text, "discretisation", None, str(e)) from None
+    except InputError as e:
+        raise toml_error(path, text, "discretisation", e.argument, str(e)) from None
+
+
+def load_design_config(path: str) -> dict:
+    """Read a design TOML file into the keyword arguments of :func:`rodnlp.design` (and
+    ``_text``, the file's text); errors name the file, the line and the key."""
+    text, cfg = read_toml(path, "design")
+    unknown = set(cfg) - _TABLES
+    if unknown:
+        k = sorted(unknown)[0]
+        raise toml_error(path, text, None, k, f"unknown table or key; expected one of {sorted(_TABLES)}.")
+    scene, spec = _scene_table(path, text, cfg)
+    out: dict = {"scene": scene, "specimen": spec, "vary": _vary_table(path, text, cfg)}
+    ops = _operating_points(path, text, cfg, scene, spec)
+    if ops is not None:
+        out["operating_points"] = ops
+    out.update(_design_table(path, text, cfg, spec, len(ops) if ops is not None else 1))
+    disc = _discretisation_table(path, text, cfg)
     if disc is not None:
-        if not isinstance(disc, dict):
-            raise toml_error(path, text, None, "discretisation", "must be a table.")
-        try:
-            out["disc"] = Discretisation(**disc)
-        except TypeError as e:
-            raise toml_error(path, text, "discretisation", None, str(e)) from None
-        except InputError as e:
-            raise toml_error(path, text, "discretisation", e.argument, str(e)) from None
+        out["disc"] = disc
     out["_text"] = text
     return out

@@ -10,7 +10,6 @@ import time
 import numpy as np
 from ..lazy import pandas as pd
 
-from ..errors import InputError
 from ..output import check_figure_target, check_file_target, check_folder_target
 from ..model.scene import Scene, Specimen
 from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
