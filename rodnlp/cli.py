@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 import warnings
@@ -19,6 +20,7 @@ from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
 from .model.scene import SPECIMENS, Scene, graded_fields, specimen
 from .analysis.forward import solve, sweep
+from .analysis.sensitivity import sensitivities, sensitivity_sweep
 
 EXAMPLES = """examples:
   rodnlp solve --lam 0.21 --eta 1.2 --weight 3.716 --psi0 45 --cauchy 30
@@ -261,13 +263,18 @@ def _cmd_sensitivity(args, ap) -> int:
                   else spec.scene(cauchy=vals[0], psi0=args.psi0))
         else:
             sc = Scene(cauchy=vals[0], **_scene_kwargs(args))
-        eq = solve(sc, **common)
-        print(report.sensitivity_report(eq, spec, args.out))
+        print(report.sensitivity_report(sensitivities(solve(sc, **common), spec), args.out))
     else:
         pts = _sweep_points(args, ap)
-        print(report.sensitivity_sweep_report(spec, Scene(**_scene_kwargs(args)) if spec is None else None,
-                                              pts, "speed" if args.speed is not None else "cauchy",
-                                              args.psi0, args.out, progress=args.progress, **common))
+        t0 = time.perf_counter()
+        rows = os.path.join(args.out, "sweep.csv")          # written row by row while it runs
+        kind = "speed" if args.speed is not None else "cauchy"
+        if spec is not None:
+            df = sensitivity_sweep(spec, **{kind: pts}, psi0=args.psi0, out=rows, progress=args.progress, **common)
+        else:
+            df = sensitivity_sweep(Scene(**_scene_kwargs(args)).replace(psi0=args.psi0), pts, out=rows,
+                                   progress=args.progress, **common)
+        print(report.sensitivity_sweep_report(df, spec, args.out, time.perf_counter() - t0))
     return 0
 
 

@@ -14,6 +14,8 @@ import math
 import pandas as pd
 import pytest
 
+import rodnlp
+
 from rodnlp.testing.campaign import check_scene, random_scenes
 
 
@@ -34,10 +36,17 @@ def test_returned_equilibria_are_right(campaign):
 
 
 def test_refusals_give_advice(campaign):
+    """The campaign's refusals (none on this seed) and a scene that is refused (the branch
+    connected to the unloaded rod folds at C_Y = 89.19, lam = 0.033, psi0 = 89: natural
+    continuation cannot pass it) are SolveErrors whose message says what to try."""
     ref = campaign[campaign.outcome == "refused"]
     assert len(ref) <= 4
-    if len(ref):
-        assert ref.advice.all(), ref.message.tolist()
+    folded = check_scene(rodnlp.Scene(cauchy=7742.718744486046, lam=0.03279009819808509,
+                                      eta=0.3629637879424604, weight=5.2630945453873395, psi0=89.0))
+    assert folded["outcome"] == "refused" and "89.1" in folded["message"]
+    ref = pd.concat([ref, pd.DataFrame([folded])], ignore_index=True)
+    assert ref.advice.all(), ref.message.tolist()
+    assert ref.message.str.contains("pseudo-arclength|try", case=False).all()
 
 
 def test_the_box_is_covered(campaign):

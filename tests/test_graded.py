@@ -250,8 +250,15 @@ def test_reductions_and_per_segment_bounds():
     assert m.stability.stable and len(m.table) >= 3
     g = sc.replace(psi0=45.0)
     res = rodnlp.design(g, {"lam": [(0.05, 0.3), (0.5, 1.0)]}, objective="x_tip", disc=SMALL, starts=1)
-    assert 0.05 <= res.design["lam[0]"] <= 0.3 and 0.5 <= res.design["lam[1]"] <= 1.0
-    assert res.bounds.active.any()
+    shared = rodnlp.design(g, {"lam": (0.05, 1.0)}, objective="x_tip", disc=SMALL, starts=1)
+    # with one box for both segments the outer one goes to 0.05; its own box holds it at its
+    # lower bound 0.5 (active in the optimiser's own iterate, with a positive multiplier), and
+    # the smaller feasible set costs objective
+    assert shared.design["lam[1]"] == pytest.approx(0.05, abs=1e-9)
+    b = res.bounds.set_index(["variable", "side"])
+    assert b.loc[("lam[1]", "lower"), "active"] and b.loc[("lam[1]", "lower"), "multiplier"] > 1e-5
+    assert b.loc[("lam[0]", "lower"), "active"] and not b.loc[("lam[1]", "upper"), "active"]
+    assert res.objective > shared.objective + 1e-5
 
 
 def test_dimensional_sensitivities_and_design_of_a_graded_specimen():

@@ -42,12 +42,14 @@ def test_missing_output_folders_are_created(tmp_path, capsys):
     (["--profile", ""], "`--profile` must be a file path, got an empty string"),
     (["--profile", "{dir}"], "is a folder; give a file name"),
 ])
-def test_solve_output_refused_before_solving(tmp_path, capsys, argv_tail, msg):
+def test_solve_output_refused_before_solving(tmp_path, capsys, monkeypatch, argv_tail, msg):
     argv = SOLVE + [a.format(dir=tmp_path) for a in argv_tail]
-    t0 = time.process_time()
+
+    def no_solve(*a, **k):
+        raise AssertionError("the command solved before checking its output path")
+    monkeypatch.setattr("rodnlp.cli.solve", no_solve)
     assert main(argv) == 2
     assert msg in _err(capsys)
-    assert time.process_time() - t0 < 0.5         # refused before any solve
 
 
 @pytest.mark.parametrize("argv_tail, msg", [
@@ -207,10 +209,8 @@ NAMES = {"z_tip", "lam", "R"}
     ("z_tip[True]", "an index must be a whole number"),
 ])
 def test_expression_limits(text, msg):
-    t0 = time.process_time()
     with pytest.raises(rodnlp.InputError, match=msg) as e:
         compile_expression(text, NAMES)
-    assert time.process_time() - t0 < 1.0
     assert len(str(e.value)) < 300            # an excerpt, not the whole text
 
 

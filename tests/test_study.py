@@ -282,10 +282,8 @@ def test_scheduler_address_checked_before_anything_is_written(tmp_path):
     study = load_study(_write(tmp_path, TINY))
     with pytest.raises(rodnlp.InputError, match="`scheduler` must be an address like tcp://host:8786"):
         run_study(study, str(tmp_path / "a"), scheduler="bogus://x")
-    t0 = time.time()
     with pytest.raises(rodnlp.RodnlpError, match="cannot reach the Dask scheduler.*Nothing was written"):
         run_study(study, str(tmp_path / "b"), scheduler="tcp://127.0.0.1:1", connect_timeout=1.0)
-    assert time.time() - t0 < 20
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
 import numpy as np
 from ..lazy import pandas as pd
 
 from ..output import check_figure_target, check_file_target, check_folder_target
-from ..model.scene import Scene, Specimen
-from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel, sensitivities, sensitivity_sweep
+from ..model.scene import Specimen
+from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel
 from ..results import Equilibrium
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
@@ -39,10 +38,10 @@ def _pivot(tab: pd.DataFrame, col: str) -> pd.DataFrame:
     return out.loc[list(dict.fromkeys(tab["output"])), list(dict.fromkeys(tab["input"]))]
 
 
-def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) -> str:
-    """Tables of values, derivatives and elasticities at one point; writes
-    ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
-    tab = sensitivities(eq, specimen).table
+def sensitivity_report(sens, outdir: str) -> str:
+    """Tables of values, derivatives and elasticities of a :class:`rodnlp.Sensitivity` at one
+    point; writes ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
+    eq, specimen, tab = sens.eq, sens.specimen, sens.table
     tab.to_csv(os.path.join(outdir, "sensitivity.csv"), index=False)
     sc = eq.scene
     where = (f"specimen {specimen.name} at U = {specimen.speed(sc.cauchy):.4g} m/s, psi0 = "
@@ -78,16 +77,9 @@ def sensitivity_report(eq: Equilibrium, specimen: Specimen | None, outdir: str) 
     return "\n".join(text)
 
 
-def sensitivity_sweep_report(specimen: Specimen | None, scene: Scene | None, pts: np.ndarray,
-                             kind: str, psi0: float, outdir: str, *, progress=None, **kw) -> str:
-    """Per-point derivatives along a sweep: ``sensitivity_sweep.csv`` (written row by row as
-    ``sweep.csv`` while it runs), ``sensitivity.png`` and ``report.md``."""
-    t0 = time.perf_counter()
-    path = os.path.join(outdir, "sweep.csv")
-    if specimen is not None:
-        df = sensitivity_sweep(specimen, **{kind: pts}, psi0=psi0, out=path, progress=progress, **kw)
-    else:
-        df = sensitivity_sweep(scene.replace(psi0=psi0), pts, out=path, progress=progress, **kw)
+def sensitivity_sweep_report(df: pd.DataFrame, specimen: Specimen | None, outdir: str, seconds: float) -> str:
+    """Per-point derivatives along a sweep (a :func:`rodnlp.sensitivity_sweep` table):
+    ``sensitivity_sweep.csv``, ``sensitivity.png`` and ``report.md``."""
     df.to_csv(os.path.join(outdir, "sensitivity_sweep.csv"), index=False)
     _plot(df, specimen, os.path.join(outdir, "sensitivity.png"))
     fits = []
@@ -100,7 +92,7 @@ def sensitivity_sweep_report(specimen: Specimen | None, scene: Scene | None, pts
     show = df[["cauchy"] + (["U"] if specimen is not None else []) +
               ["R", "vogel", "cauchy_eq", "torsion_length", f"e_R_{ins}", "rcond"]]
     step = max(1, len(df) // 12)
-    lines = [f"rodnlp sensitivity sweep: {len(df)} points in {time.perf_counter() - t0:.1f} s",
+    lines = [f"rodnlp sensitivity sweep: {len(df)} points in {seconds:.1f} s",
              show.iloc[::step].to_string(index=False, float_format=_FMT)]
     if fits:
         lines += ["", "Vogel exponent over the Table 3 ranges (log-log fit / mean of the exact local one):"]
