@@ -145,7 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=argparse.RawDescriptionHelpFormatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
-                                "the file format is documented in rodnlp/config.py and the README")
+                                "the file format is documented in rodnlp/io/design_file.py and docs/guide.md")
     pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
     pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
     pb = sub.add_parser("branch", help="branch points on the C_Y branch and the branches leaving the first",
@@ -178,7 +178,7 @@ def _parser() -> argparse.ArgumentParser:
     pcol.add_argument("--out", metavar="CSV", help="write the joined table here (default DIR/study.csv)")
     pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3")
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder (default report/)")
-    pr.add_argument("--data", metavar="CSV", help="measured points to overlay (format in rodnlp/reproduce.py)")
+    pr.add_argument("--data", metavar="CSV", help="measured points to overlay (format in rodnlp/paper/reproduce.py)")
     pr.add_argument("--quick", action="store_true",
                     help="about half the points per curve (to check a data file fast)")
     return ap

@@ -26,7 +26,7 @@ class Stage(_StrEnum):
     """What failed in a :class:`SolveError`."""
 
     NEWTON = "newton"
-    """The condensed Newton iteration (:mod:`rodnlp.newton`)."""
+    """The condensed Newton iteration (:mod:`rodnlp.numerics.newton`)."""
     ROOTFINDER = "rootfinder"
     """CasADi's Newton rootfinder."""
     IPOPT = "ipopt"

@@ -1,4 +1,4 @@
-"""The documented limits of rodnlp's inputs (README, "Limits and errors").
+"""The documented limits of rodnlp's inputs (docs/guide.md, "Limits and errors").
 
 Each is enforced with an :class:`rodnlp.InputError` that names the argument, so that a
 typo (``--points 1000000000``) fails at once instead of running out of memory or time.

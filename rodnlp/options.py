@@ -1,7 +1,7 @@
 """Tuning of the solvers, as frozen option objects passed per call.
 
-Every figure here used to be a module constant; each is now the default of a field, so a call
-can change it without touching the package (``rodnlp.solve(sc, options=rodnlp.Options(
+Every figure here is the default of a field, so a call can change it without touching the
+package (``rodnlp.solve(sc, options=rodnlp.Options(
 newton=rodnlp.NewtonOptions(max_iter=80)))``).  Each object checks itself when built and
 raises an :class:`~rodnlp.InputError` naming the field.
 

@@ -91,7 +91,7 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
         ref_err = f"not available ({e})"
     print()
     print(f"R3 psi0 = 45, {points} points C_Y 0.1-1000, median of {repeats} repeats (CPU time); "
-          f"build of the default solvers {build:.2f} s CPU (once per session)")
+          f"build of the default solvers {build:.2f} s CPU (once per process)")
     print(f"reference (degree 7, 64 intervals) vs solve_bvp tol 1e-10 on C_Y 0.1-10: {ref_err}")
     print()
     print("| solver | CPU ms / point | max rel. error (R, tips) | speed-up vs solve_bvp (exact Jacobian) |")

@@ -47,7 +47,7 @@ def scene(S: int, cauchy: float) -> rodnlp.Scene:
                         eta=rodnlp.Segments(br, [1.2] * S), **R3)
 
 
-def one(S: int, cauchys: list[float], starts: int, method: str = "auto") -> rodnlp.design:
+def one(S: int, cauchys: list[float], starts: int, method: str = "auto") -> rodnlp.DesignResult:
     ops = [{"cauchy": c} for c in cauchys]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", rodnlp.StabilityWarning)     # recorded in the table

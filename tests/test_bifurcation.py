@@ -68,7 +68,7 @@ def test_no_branch_point_when_planar(scene):
 @pytest.mark.parametrize("eta", [1.0, 4.0])
 def test_lateral_torsional_buckling_limit(eta):
     """W = 0, lam = 0.001: the pitchfork tends to the cantilever's lateral-torsional buckling
-    under a uniform load at the centroid, C_Y,crit = 12.85 / sqrt(eta) (NOTES.md); measured
+    under a uniform load at the centroid, C_Y,crit = 12.85 / sqrt(eta) (docs/model.md); measured
     0.19% and 0.11% above it (lam is not exactly 0)."""
     sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
                        np.geomspace(1.0, 30.0, 25)).special

@@ -152,7 +152,7 @@ def test_command_runs_with_one_blas_thread_unless_told(env, expect):
 
 def test_a_one_point_solve_imports_no_pandas():
     """Start-up: a one-point solve (the stability check included) never needs pandas, whose
-    import was 40 % of importing rodnlp; sweeps and tables load it on first use
+    import is 40 % of importing rodnlp; sweeps and tables load it on first use
     (rodnlp.lazy)."""
     import subprocess
     import sys

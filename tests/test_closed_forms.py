@@ -1,4 +1,4 @@
-"""Closed forms and published limits from NOTES.md."""
+"""Closed forms and published limits from docs/model.md."""
 
 import math
 
@@ -15,7 +15,7 @@ def test_small_load_linear_cantilever(lam, eta, psi0):
 
     Linear theory: the load along X has components cos(psi0) on e_x (rigidity (EI)_y) and
     sin(psi0) on e_y ((EI)_x), so x_tip = C_Y/8 (cos^2 + lam sin^2) and
-    1 - R = (3/112) C_Y^2 (cos^2 + lam sin^2)^2 (NOTES.md for psi0 = 0).  Corrections are
+    1 - R = (3/112) C_Y^2 (cos^2 + lam sin^2)^2 (docs/model.md for psi0 = 0).  Corrections are
     O(C_Y^2) relative: 1e-6 at C_Y = 1e-3, so the tolerances are 1e-5.
     """
     c = 1e-3
@@ -62,7 +62,7 @@ def test_planar_cases_stay_in_plane(scene):
 
 
 def test_large_cauchy_scaling():
-    """Planar, W = 0: R C_Y^(1/3) tends to about 0.89 (NOTES.md), local Vogel exponent to -2/3."""
+    """Planar, W = 0: R C_Y^(1/3) tends to about 0.89 (docs/model.md), local Vogel exponent to -2/3."""
     cs = np.array([1e3, 1e4, 1e5])
     R = np.array([rodnlp.solve(rodnlp.Scene(cauchy=c)).R for c in cs])
     a = R * cs ** (1 / 3)

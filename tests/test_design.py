@@ -163,8 +163,8 @@ def test_stability_constraint_on_the_psi0_free_design():
     assert eq.z_tip >= 0.85 - 1e-8
     row = safe.constraints.set_index("constraint").loc["stable"]
     assert row.active and row.value == pytest.approx(0.01, rel=1e-4) and row.multiplier > 0   # binds
-    # a margin: the lowest undamped frequency at least 2 (sqrt((EI)_y/(mu L^4)) units).  An
-    # earlier IPOPT path ended "infeasible" here; the design exists (lam 0.1367, psi0 85.50):
+    # a margin: the lowest undamped frequency at least 2 (sqrt((EI)_y/(mu L^4)) units).  The
+    # design exists (lam 0.1367, psi0 85.50; an IPOPT run can stop short and call it infeasible):
     # its tracked mode is the lowest (retracking checked), and it costs more than 'stable'.
     margin = design(sc, box, specimen=r3, objective="drag",
                     constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
@@ -199,3 +199,14 @@ def test_reduced_and_simultaneous_designs_agree(case):
     for key in ba.index[ba.active]:
         assert bb.loc[key, "active"]
         assert bb.loc[key, "multiplier"] == pytest.approx(ba.loc[key, "multiplier"], rel=1e-4, abs=1e-9)
+
+
+def test_a_failed_start_keeps_its_advice():
+    """When no start can even be solved forward (here: Newton allowed one iteration), the error
+    says so and carries each start's own advice (what failed and what to try), not a bare
+    'infeasible'."""
+    tight = rodnlp.Options(newton=rodnlp.NewtonOptions(max_iter=1), ipopt=rodnlp.IpoptOptions(max_iter=1))
+    with pytest.raises(rodnlp.SolveError, match=r"could even be solved forward \(.*did not converge.*Try") as e:
+        design(rodnlp.Scene(cauchy=30.0, psi0=45.0, **R3), {"lam": (0.1, 1.0)}, disc=SMALL, starts=2,
+               options=tight)
+    assert "max_iteration_reached" in str(e.value)

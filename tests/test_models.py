@@ -134,7 +134,7 @@ def test_against_scipy_solve_bvp(scene):
 
 
 def test_root_frame_is_orthonormal_with_spring():
-    """The root frame R_Y(alpha) R_Z(psi0) of NOTES.md (not the printed c12, c13)."""
+    """The root frame R_Y(alpha) R_Z(psi0) of docs/model.md (not the printed c12, c13)."""
     eq = rodnlp.solve(rodnlp.Scene(cauchy=40.0, lam=0.3, eta=1.0, psi0=50.0, root_stiffness=0.7))
     p = eq.profile([0.0]).iloc[0]
     a, psi = eq.alpha_s, math.radians(50.0)

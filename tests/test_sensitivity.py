@@ -87,7 +87,7 @@ def test_small_load_limit():
 
 
 def test_vogel_exponent_tends_to_minus_two_thirds():
-    """Planar, W = 0: the exact local exponent 2 d ln R / d ln C_Y -> -2/3 (NOTES.md)."""
+    """Planar, W = 0: the exact local exponent 2 d ln R / d ln C_Y -> -2/3 (docs/model.md)."""
     th = [rodnlp.sensitivities(rodnlp.solve(rodnlp.Scene(cauchy=c))).vogel
           for c in (1e3, 1e4, 1e5)]
     assert th[0] == pytest.approx(-0.6635, abs=1e-3)

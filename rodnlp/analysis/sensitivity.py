@@ -4,7 +4,7 @@ At a verified solution w of G(w, p) = 0 the derivatives of the outputs y(w, p) a
 
     dy/dp = y_p - y_w J^{-1} G_p,     J = G_w,
 
-computed with one condensed factorisation of J (:meth:`rodnlp.newton.CondensedNewton.solve_linear`)
+computed with one condensed factorisation of J (:meth:`rodnlp.numerics.newton.CondensedNewton.solve_linear`)
 and six back-substitutions, one per parameter.  The derivatives are taken on the 3-D
 model with weight terms, whatever model the solution was found with, so that directions
 a reduced model cannot move in (psi0 and lam out of the plane, W from zero) are exact

@@ -27,7 +27,7 @@ through the rotation of the frame, which J_s already holds.
 Both M and C act only on the stage unknowns of each collocation interval, so the
 eigenvalues nearest 0 are found by shift-invert Arnoldi (ARPACK) on the few stage
 unknowns they touch, each step one banded back-substitution of the condensed factorisation
-of J_s (:meth:`rodnlp.newton.CondensedLU.restricted`).
+of J_s (:meth:`rodnlp.numerics.newton.CondensedLU.restricted`).
 
 Stability: no eigenvalue with positive real part among the computed ones (undamped: no
 real sigma^2 > 0 and no complex sigma^2), cross-checked with the sign of det J_s, whose

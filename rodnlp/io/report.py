@@ -57,8 +57,8 @@ def sensitivity_report(sens, outdir: str) -> str:
         cond += (f"  ** UNSTABLE equilibrium ({eq.stability.kind if eq.stability else 'unknown'}): the derivatives describe "
                  "a state a real rod would leave **")
     units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
-             "outputs dimensionless (NOTES.md) or SI (drag_N, torque_Nm, *_mm)"
-             if specimen is not None else "psi0 in degrees; outputs dimensionless (NOTES.md)")
+             "outputs dimensionless (lengths in L, moments in (EI)_y/L) or SI (drag_N, torque_Nm, *_mm)"
+             if specimen is not None else "psi0 in degrees; outputs dimensionless (lengths in L, moments in (EI)_y/L)")
     text = [f"rodnlp sensitivities at {where}", f"  local Vogel exponent theta = 2 dlnR/dlnC_Y = "
             f"{tab.attrs['vogel']:.6g};  {cond}", f"  {units}", "",
             "values:", values.to_frame().T.to_string(float_format=_FMT, index=False), "",

@@ -17,7 +17,7 @@ Variants (:class:`Variant`) keep only what a scene needs:
 
 The drag uses sin(theta) = |e_z x e_X| = sqrt(c32^2 + c33^2 + DELTA) instead of
 sqrt(1 - c31^2): both are equal on the orthonormal frame, but this form has a bounded
-derivative where the rod aligns with the flow (NOTES.md asks for such a guard) and is
+derivative where the rod aligns with the flow (a Newton-type solver needs such a guard) and is
 never the square root of a negative number.  DELTA = 1e-30 changes sin(theta) by at
 most 1e-15.
 """
@@ -180,7 +180,7 @@ def root_alpha_residual(variant: Variant, x0, alpha, p):
 def moment_about(variant: Variant, x, p, axis: int):
     """Internal moment M . e_axis (fixed axis 0=X, 1=Y, 2=Z), units (EI)_y/L.
 
-    M = (EI)_x kappa_x e_x + (EI)_y kappa_y e_y + GJ tau e_z (NOTES.md), so in units of
+    M = (EI)_x kappa_x e_x + (EI)_y kappa_y e_y + GJ tau e_z (docs/model.md), so in units of
     (EI)_y: M = (kappa_x / lam) e_x + kappa_y e_y + (tau / eta) e_z.
     """
     q = physical(variant, x)
@@ -192,7 +192,7 @@ def moment_about(variant: Variant, x, p, axis: int):
 
 
 def root_bc(variant: Variant, x0, alpha, p):
-    """Root conditions: the frame R_Y(alpha) R_Z(psi0) of NOTES.md, positions zero."""
+    """Root conditions: the frame R_Y(alpha) R_Z(psi0) (docs/model.md), positions zero."""
     psi = _local(p)["psi0_rad"]
     L = variant.layout
     ca_, sa = ca.cos(alpha), ca.sin(alpha)

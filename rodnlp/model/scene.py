@@ -250,7 +250,7 @@ def _profile(name: str, value, limits: dict):
 
 @dataclass(frozen=True)
 class Dynamics:
-    """Inertia and fluid damping of the linearised dynamics (:mod:`rodnlp.stability`).
+    """Inertia and fluid damping of the linearised dynamics (:mod:`rodnlp.analysis.stability`).
 
     Lengths in L, time in T = sqrt(mu L^4 / (EI)_y), mu the mass per unit length.
 
@@ -317,7 +317,7 @@ class Specimen:
     mass: float
     """Total mass of the rod, kg."""
     rho: float = 1.2
-    """Fluid density, kg/m^3 (air of the lab, NOTES.md)."""
+    """Fluid density, kg/m^3 (the laboratory's air, docs/model.md)."""
     C_D: float = 0.95
     """Drag coefficient of the rigid cylinder (Sec. 2.2)."""
     root_stiffness: float = math.inf

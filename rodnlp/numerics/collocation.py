@@ -12,7 +12,7 @@ continuity joins intervals, and the boundary conditions close the system:
 This is square (as many equations as unknowns).  The unknowns are ordered interval
 by interval (X_0, X_01..X_0d, X_1, ...), so the Jacobian is block-banded.  All six
 physical parameters enter as the CasADi parameter vector p (order
-:data:`rodnlp.model.PARAMS`), so one built transcription serves a whole sweep.
+:data:`rodnlp.model.layout.LOCAL_PARAMS`), so one built transcription serves a whole sweep.
 
 Gauss collocation of degree d converges at order 2d at the mesh nodes (and for the
 quadrature outputs R and the tip), order d + 1 in between.
@@ -40,8 +40,8 @@ class Discretisation:
     """Collocation settings.
 
     The default (degree 5, 24 intervals, grading 3) was chosen from the work-precision
-    measurements of ``studies/speed_vs_error.py`` and the 216-corner accuracy grid of the
-    first session: it keeps the relative error of R and the tips below 1e-8 over the
+    measurements of ``studies/speed_vs_error.py`` and a 216-corner accuracy grid over the
+    documented range: it keeps the relative error of R and the tips below 1e-8 over the
     documented range (C_Y 0.01-1e4, lam 0.01-1, eta 0.1-100, W 0-10, psi0 0-90 away from
     the psi0 = 90 bifurcation); the worst point measured was 5.9e-9 (eta = 100,
     C_Y = 1e4, psi0 = 85; tests/test_accuracy.py checks the corners).  The hardest

@@ -1,6 +1,6 @@
 """Newton's method on the collocation system with the stage unknowns condensed out.
 
-The square system of :mod:`rodnlp.collocation` has, per interval k, the node state X_k
+The square system of :mod:`rodnlp.numerics.collocation` has, per interval k, the node state X_k
 (n unknowns) and the stage values Z_k at the d Gauss points (d n unknowns), joined by
 the collocation equations R_k(X_k, Z_k) = 0 (d n) and continuity
 X_{k+1} = D_0 X_k + sum_j D_j Z_kj (n).  Linearised, each interval's stage correction
@@ -18,7 +18,7 @@ max-norm of the residual guards the first iterations.
 
 The linear algebra has one contract: :meth:`CondensedNewton.factorise` returns a
 :class:`CondensedLU` of J (optionally with the stage blocks shifted, for the eigenvalue
-solves of :mod:`rodnlp.stability`), which solves any number of right-hand sides and
+solves of :mod:`rodnlp.analysis.stability`), which solves any number of right-hand sides and
 reports the condition estimate and the sign of det J when asked;
 :meth:`CondensedNewton.solve_linear` wraps one factorisation and one solve in a
 :class:`LinearSolution`.
@@ -83,7 +83,7 @@ class NewtonResult:
     det_sign: float | None = None
     """Sign of det J at the last factorised iterate (None if no step was taken): with chord
     steps that iterate may be the starting guess, so a caller that needs the sign at w
-    itself confirms it (:meth:`rodnlp.continuation.Path.make_exact`)."""
+    itself confirms it (:meth:`rodnlp.analysis.continuation.Path.make_exact`)."""
     factorisations: int = 0
     """Jacobian factorisations made (the steps that reused one are chord steps)."""
     factors: "CondensedLU | None" = field(default=None, repr=False, compare=False)
@@ -184,7 +184,7 @@ class CondensedLU:
         F puts, in every interval k, the entries v_k (shape (r, m)) into the collocation
         rows ``rows`` of the interval's stage block (indices in [0, d n)); the result keeps,
         in every interval, the stage unknowns ``cols`` (indices in [0, d n)), shape
-        (N, c, m).  The eigenvalue solves of :mod:`rodnlp.stability` act only on such
+        (N, c, m).  The eigenvalue solves of :mod:`rodnlp.analysis.stability` act only on such
         stage-local terms (inertia, damping), so their Arnoldi vectors live on these few
         unknowns and each application costs one banded back-substitution.
         """
@@ -312,7 +312,7 @@ class CondensedNewton:
         stage_shift : ndarray (N, d n, d n), optional
             Added to the stage blocks J_Z,k: the factorisation is then of J + S with S
             acting within each interval's stage unknowns and rows (the inertia and damping
-            terms of :mod:`rodnlp.stability` live there).
+            terms of :mod:`rodnlp.analysis.stability` live there).
         """
         d, N, n, off = self.d, self.N, self.n, self.off
         Xn, Z, alpha = self.split(w)

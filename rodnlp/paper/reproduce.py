@@ -6,7 +6,7 @@ beside ours.  Every curve set is the paper's own (its captions and text); psi0 =
 drawn on its stable branches (both mirror branches where the paper shows the pitchfork),
 with the unstable symmetric branch dashed, and every branch point and change of stability
 (flutter) marked and tabulated.  The stability is that of the linearised dynamics with
-R3's own dynamics (solid circular section, mass number 0.028; :mod:`rodnlp.stability`).
+R3's own dynamics (solid circular section, mass number 0.028; :mod:`rodnlp.analysis.stability`).
 
 Measured data (``--data``) are overlaid on the matching figures and tabulated as model minus
 data in report.md.  The CSV format (one row per measured point)::
@@ -52,7 +52,7 @@ diagram only to C_Y = 150, U = 59 m/s) to check a data file fast."""
 DATA_COLUMNS = ("figure", "quantity", "specimen", "psi0", "x", "value", "uncertainty")
 FIGURE_QUANTITIES = {"6a": "x_tip_mm", "6b": "y_tip_mm", "6c": "z_tip_mm", "7": "drag_N",
                      "8": "torque_Nm", "9": "R", "10a": "R", "10b": "R", "12": "torsion_length"}
-FAST = dict(error_estimate=False, tol=None)   # the default mesh is within 1e-8 here (README)
+FAST = dict(error_estimate=False, tol=None)   # the default mesh is within 1e-8 here (docs/numerics.md)
 
 
 def _say(msg: str) -> None:
@@ -284,7 +284,7 @@ def _write_report(out, res, t3, comparison, cpu) -> None:
              f"Made by `rodnlp reproduce{quick}` in {res['wall']:.1f} s "
              f"wall ({cpu:.1f} s CPU). Default "
              "discretisation (degree 5, 24 intervals), no per-point error estimate (the default mesh "
-             "is within 1e-8 over this range, see README). Stability from the linearised dynamics "
+             "is within 1e-8 over this range, see docs/numerics.md). Stability from the linearised dynamics "
              "with R3's own dynamics (solid circular section, mass number 0.028): stable curves "
              "solid, unstable ones dashed. Each figure's data is in the CSV beside it (PNG and SVG).\n",
              "## Published values beside ours\n",

@@ -1,7 +1,7 @@
 """Random scenes over the documented box, and the checks of a forward solve on each.
 
 Used by ``tests/test_fuzz.py`` (about 200 scenes in CI) and ``studies/fuzz_campaign.py``
-(thousands, on Dask).  The box is the one the README documents: C_Y 1e-2..1e4, lam
+(thousands, on Dask).  The box is the documented range (docs/numerics.md): C_Y 1e-2..1e4, lam
 0.01..1, eta 0.1..100, W 0..10, psi0 0..90, sampled log-uniformly where the range spans
 decades, with edge values (psi0 0, 90 and near 90, lam 1, W 0, the corners of C_Y) mixed
 in, and a spring root in one scene out of five.

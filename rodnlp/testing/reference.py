@@ -9,7 +9,7 @@ that comparing the two checks the equations as well as the discretisation:
 * the rotation of the section as a **unit quaternion** q (the model carries direction
   cosines), with ``q' = q (0, kappa) / 2``, kappa = (kappa_x, kappa_y, tau) the material
   curvatures, obtained from the constitutive law ``m = sum_i B_i kappa_i d_i``,
-  B = ((EI)_x, (EI)_y, GJ) / (EI)_y = (1/lam, 1, 1/eta) (NOTES.md);
+  B = ((EI)_x, (EI)_y, GJ) / (EI)_y = (1/lam, 1, 1/eta) (docs/model.md);
 * the Taylor drag ``f = C_Y |n(e_X)| n(e_X)``, ``n(a) = a - (a . d_3) d_3`` with the
   printed ``|n(e_X)| = sin(theta) = sqrt(1 - c31^2)`` (Eq. 24), and the weight ``W e_Z``;
 * root frame ``R_Y(alpha_s) R_Z(psi0)`` as a quaternion product, spring ``k_s alpha_s =
@@ -143,7 +143,7 @@ def _bc(ya, yb, p, scene: Scene):
 
 @dataclass
 class BVPResult:
-    """Outputs of one solve_bvp solution (NOTES.md units) and its mesh size."""
+    """Outputs of one solve_bvp solution (dimensionless, docs/model.md) and its mesh size."""
 
     R: float
     x_tip: float
