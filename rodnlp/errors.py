@@ -11,18 +11,18 @@ from __future__ import annotations
 
 from enum import Enum
 
-__all__ = ["RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus",
+__all__ = ["RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus", "StrEnum",
            "AccuracyWarning", "StabilityWarning"]
 
 
-class _StrEnum(str, Enum):
+class StrEnum(str, Enum):
     """A string enumeration that formats as its value (like ``enum.StrEnum`` of 3.11)."""
 
     __str__ = str.__str__
     __format__ = str.__format__
 
 
-class Stage(_StrEnum):
+class Stage(StrEnum):
     """What failed in a :class:`SolveError`."""
 
     NEWTON = "newton"
@@ -43,7 +43,7 @@ class Stage(_StrEnum):
     """The independent scipy reference solver (tests and studies)."""
 
 
-class SolverStatus(_StrEnum):
+class SolverStatus(StrEnum):
     """How a solver of the collocation system (or of a design NLP) ended.
 
     Newton statuses are rodnlp's own; the IPOPT ones are IPOPT's return statuses, so that

@@ -221,11 +221,12 @@ DEFAULT = Options()
 """The defaults (every field's default)."""
 
 
-def check_options(options) -> Options:
-    """``options`` (default :data:`DEFAULT`) if it is an :class:`Options`, else an InputError."""
+def check_options(options, kind: type = Options):
+    """``options`` if it is a ``kind`` (default :class:`Options`), its defaults if None, else an
+    InputError naming the argument."""
     if options is None:
-        return DEFAULT
-    if not isinstance(options, Options):
-        raise InputError(f"`options` must be a rodnlp.Options, got {type(options).__name__}.",
+        return DEFAULT if kind is Options else kind()
+    if not isinstance(options, kind):
+        raise InputError(f"`options` must be a rodnlp.{kind.__name__}, got {type(options).__name__}.",
                          argument="options")
     return options

@@ -17,12 +17,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from enum import Enum
 from types import MappingProxyType
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, StrEnum
 from .lazy import pandas as pd
 from .model import equations as M
 from .model.scene import Dynamics, Scene
@@ -34,12 +33,7 @@ __all__ = ["Equilibrium", "BranchInfo", "Stability", "SpecialKind", "PointStatus
            "BifurcationDiagram", "SolveStats"]
 
 
-class _StrEnum(str, Enum):
-    __str__ = str.__str__
-    __format__ = str.__format__
-
-
-class SpecialKind(_StrEnum):
+class SpecialKind(StrEnum):
     """What happens at a special point of a path (compares equal to its value)."""
 
     BRANCH_POINT = "branch point"
@@ -56,7 +50,7 @@ class SpecialKind(_StrEnum):
     """Stability regained."""
 
 
-class PointStatus(_StrEnum):
+class PointStatus(StrEnum):
     """How well a special point is known."""
 
     LOCATED = "located"

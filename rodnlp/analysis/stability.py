@@ -51,7 +51,7 @@ from ..model import equations as M
 from ..model.scene import Dynamics, Scene, Segments, Specimen
 from ..numerics.point import full_variant, solve_from, straight_guess, to_variant
 from ..numerics.problem import Problem
-from ..options import StabilityOptions
+from ..options import StabilityOptions, check_options
 from ..results import Equilibrium, Stability
 
 __all__ = ["Modes", "check_dynamics", "modes", "stability", "stability_at", "lowest_mode", "MODE_KINDS"]
@@ -363,20 +363,11 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
-    opts = _check_options(options)
+    opts = check_options(options, StabilityOptions)
     dyn = check_dynamics(dynamics, specimen)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
                                   specimen.time_unit if specimen is not None else None, opts)
     return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
-
-
-def _check_options(options) -> StabilityOptions:
-    if options is None:
-        return _DEFAULTS
-    if not isinstance(options, StabilityOptions):
-        raise InputError(f"`options` must be a rodnlp.StabilityOptions, got {type(options).__name__}.",
-                         argument="options")
-    return options
 
 
 def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
