@@ -17,6 +17,7 @@ Public names::
     Sensitivity                               their result
     modes, stability, Modes, Stability        vibration modes and stability of an equilibrium
     design, DesignResult                      inverse design: where the fibres go
+    calibrate, CalibrationResult              a specimen's rigidities and C_D from measurements
     Options, NewtonOptions, ContinuationOptions, StabilityOptions, IpoptOptions
                                               solver tuning, passed per call (``options=``)
     clear_caches                              forget every built solver
@@ -42,6 +43,7 @@ if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy"
     _os.environ["OPENBLAS_NUM_THREADS"] = _n if _n.isdigit() and int(_n) > 0 else "1"
 
 from .analysis.bifurcation import arclength, bifurcation_diagram, branch_points, critical_map
+from .analysis.calibration import CalibrationResult, calibrate
 from .analysis.design import DesignResult, design
 from .analysis.forward import continue_in, solve, sweep
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
@@ -59,11 +61,12 @@ from .results import (BifurcationDiagram, Branch, BranchInfo, Equilibrium, Point
 __version__ = "0.2.0"
 
 __all__ = [
-    "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "ContinuationOptions", "DesignResult",
+    "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "CalibrationResult", "ContinuationOptions",
+    "DesignResult",
     "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
     "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "SolveError",
     "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
     "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
-    "clear_caches", "continue_in", "critical_map", "design", "modes", "sensitivities", "sensitivity_sweep",
+    "calibrate", "clear_caches", "continue_in", "critical_map", "design", "modes", "sensitivities", "sensitivity_sweep",
     "solve", "specimen", "stability", "sweep",
 ]

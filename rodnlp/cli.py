@@ -14,6 +14,7 @@ import numpy as np
 from . import __version__
 
 from .io import report
+from .io.specimen_file import read_specimen
 from .numerics.collocation import Discretisation
 from .numerics.point import METHODS
 from .limits import MAX_GRID, MAX_POINTS
@@ -72,6 +73,8 @@ def _scene_args(p: argparse.ArgumentParser, nvals) -> None:
     g = p.add_argument_group("scene (dimensionless) or specimen (SI)")
     g.add_argument("--specimen", metavar="NAME",
                    help=f"built-in specimen ({', '.join(SPECIMENS)}); sets lam, eta, weight")
+    g.add_argument("--specimen-file", metavar="JSON",
+                   help="a specimen from a file (as rodnlp calibrate writes), instead of --specimen")
     g.add_argument("--lam", type=_floats, help="(EI)_y/(EI)_x in (0, 1] (default 1); a graded rod: "
                    "one value per segment, root first, e.g. 0.2,1.0 with --breaks 0.5")
     g.add_argument("--eta", type=_floats, help="(EI)_y/GJ > 0 (default 1); per segment like --lam")
@@ -142,6 +145,12 @@ def _parser() -> argparse.ArgumentParser:
     pz.add_argument("--out", metavar="DIR", required=True, help="folder for the CSV, report.md and plot")
     pz.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                     help="progress bar (default: on a terminal)")
+    _more_parsers(sub)
+    return ap
+
+
+def _more_parsers(sub) -> None:
+    """The parsers of design, branch, critical, study, reproduce and calibrate."""
     pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=argparse.RawDescriptionHelpFormatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
@@ -181,22 +190,44 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument("--data", metavar="CSV", help="measured points to overlay (format in rodnlp/paper/reproduce.py)")
     pr.add_argument("--quick", action="store_true",
                     help="about half the points per curve (to check a data file fast)")
-    return ap
+    pk = sub.add_parser("calibrate", help="a specimen's rigidities and C_D fitted to measurements",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="example:\n  rodnlp calibrate --specimen R3 --data measured.csv --fit EI_x,GJ,C_D "
+                               "--out out/cal/\n\nthe data format: columns psi0 (deg), U (m/s), quantity "
+                               "(drag_N, x_tip_mm, y_tip_mm, z_tip_mm, torque_Nm), value, std (optional)")
+    g = pk.add_mutually_exclusive_group(required=True)
+    g.add_argument("--specimen", metavar="NAME", help=f"built-in specimen to start from ({', '.join(SPECIMENS)})")
+    g.add_argument("--specimen-file", metavar="JSON", help="a specimen file (as rodnlp calibrate writes)")
+    pk.add_argument("--data", metavar="CSV", required=True, help="the measurements, one per row")
+    pk.add_argument("--fit", default="EI_x,GJ,C_D", help="parameters to fit, comma-separated (default "
+                    "EI_x,GJ,C_D; also EI_y, root_stiffness, EI_x[i], GJ[i])")
+    pk.add_argument("--bounds", metavar="NAME=LO:HI", nargs="+", default=(),
+                    help="bounds of fitted parameters (default a factor 100 either side of the start)")
+    pk.add_argument("--level", type=_float, default=0.95, help="confidence level of the intervals (default 0.95)")
+    pk.add_argument("--loss", default="linear", help="linear (least squares, default) or a robust loss: "
+                    "soft_l1, huber, cauchy, arctan")
+    pk.add_argument("--profile", action="store_true", help="also profile-likelihood intervals")
+    pk.add_argument("--out", metavar="DIR", required=True, help="folder for estimates.csv, residuals.csv, "
+                    "calibration.png/.svg, report.md, specimen.json")
+    pk.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                    help="progress line (default: on a terminal)")
 
 
 def _target(args: argparse.Namespace, ap: argparse.ArgumentParser):
     """(specimen or None, base scene kwargs) from the scene arguments."""
-    if args.specimen is not None:
+    if args.specimen is not None and getattr(args, "specimen_file", None) is not None:
+        ap.error("give --specimen or --specimen-file, not both")
+    if args.specimen is not None or getattr(args, "specimen_file", None) is not None:
         clash = [n for n in ("lam", "eta", "weight", "breaks") if getattr(args, n, None) is not None]
         if clash:
-            ap.error(f"--specimen sets {', '.join(clash)}; do not also give --{clash[0]}")
+            ap.error(f"a specimen sets {', '.join(clash)}; do not also give --{clash[0]}")
         if args.root_stiffness != math.inf:
             ap.error("--root-stiffness is dimensionless; not available with --specimen")
         if args.cauchy is None and args.speed is None:
             ap.error("with --specimen give --speed (m/s) or --cauchy")
         if args.cauchy is not None and args.speed is not None:
             ap.error("give only one of --speed and --cauchy")
-        return specimen(args.specimen)
+        return specimen(args.specimen) if args.specimen is not None else read_specimen(args.specimen_file)
     if args.speed is not None:
         ap.error("--speed needs --specimen (a real rod); for a dimensionless scene give --cauchy")
     if args.cauchy is None:
@@ -403,13 +434,36 @@ def _cmd_sweep(args, ap) -> int:
     return 0
 
 
+def _bounds(items, ap) -> dict:
+    out = {}
+    for item in items:
+        name, _, rng = item.partition("=")
+        lo, _, hi = rng.partition(":")
+        try:
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            ap.error(f"--bounds: expected NAME=LO:HI, got {item!r}")
+    return out
+
+
+def _cmd_calibrate(args, ap) -> int:
+    from .analysis.calibration import calibrate, read_measurements
+    spec = specimen(args.specimen) if args.specimen is not None else read_specimen(args.specimen_file)
+    report.check_folder_target(args.out, "--out")
+    data = read_measurements(args.data)
+    res = calibrate(spec, data, fit=args.fit, bounds=_bounds(args.bounds, ap), level=args.level, loss=args.loss,
+                    profile=args.profile, progress=args.progress)
+    print(report.calibration_report(res, args.out))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity, "modes": _cmd_modes,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
-                "critical": _cmd_critical, "study": _cmd_study}
+                "critical": _cmd_critical, "study": _cmd_study, "calibrate": _cmd_calibrate}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             warnings.simplefilter("always", AccuracyWarning)

@@ -56,7 +56,7 @@ def test_bad_values_exit_2_with_message(argv, msg, capsys):
     (["solve", "--lam", "x", "--cauchy", "1"], "argument --lam: expected a number, got 'x'"),
     (["solve", "--lam", "0.5"], "--cauchy is required"),
     (["solve", "--speed", "20", "--lam", "0.5"], "--speed needs --specimen"),
-    (["solve", "--specimen", "R3", "--lam", "0.3", "--speed", "3"], "--specimen sets lam"),
+    (["solve", "--specimen", "R3", "--lam", "0.3", "--speed", "3"], "a specimen sets lam"),
     (["sweep", "--cauchy", "1"], "expected 2 arguments"),
     (["sweep", "--cauchy", "0", "10"], "log spacing needs a range above 0"),
     (["sweep", "--cauchy", "1", "10", "--points", "0"], "expected a whole number >= 1"),

@@ -38,7 +38,8 @@ __all__ = ["sensitivities", "sensitivity_sweep", "Sensitivity", "equivalent", "t
 SCENE_INPUTS = ("cauchy", "lam", "eta", "weight", "psi0", "root_stiffness")
 """Dimensionless inputs (psi0 in degrees, root_stiffness = k_s L/(EI)_y)."""
 SPECIMEN_INPUTS = ("U", "L", "d", "EI_y", "EI_x", "GJ", "mass", "rho", "C_D", "psi0")
-"""Physical inputs of a specimen (SI; psi0 in degrees)."""
+"""Physical inputs of a specimen (SI; psi0 in degrees); a spring root adds root_stiffness (k_s,
+N m/rad), a graded specimen has EI_x[i] and GJ[i] per segment."""
 SI_OUTPUTS = {"drag_N": "R", "torque_Nm": "root_torque", "x_tip_mm": "x_tip",
               "y_tip_mm": "y_tip", "z_tip_mm": "z_tip"}
 SINGULAR_RCOND = 1e-7
@@ -200,15 +201,20 @@ def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.Data
     names, _ = scene_inputs(sc)
     S = len(sc.breaks) + 1
     seg = (lambda base: [f"{base}[{i}]" for i in range(S)]) if S > 1 else (lambda base: [base])
-    inputs = ["U", "L", "d", "EI_y", *seg("EI_x"), *seg("GJ"), "mass", "rho", "C_D", "psi0"]
+    spring = not sc.rigid_root
+    inputs = ["U", "L", "d", "EI_y", *seg("EI_x"), *seg("GJ"), "mass", "rho", "C_D", "psi0"] + \
+        (["root_stiffness"] if spring else [])
     EI_x, GJ = sp.EI_x, sp.GJ
     phys = {"U": U, "L": sp.L, "d": sp.d, "EI_y": sp.EI_y, "mass": sp.mass, "rho": sp.rho,
             "C_D": sp.C_D, "psi0": sc.psi0}
+    if spring:
+        phys["root_stiffness"] = sp.root_stiffness          # k_s, N m/rad
     for base, v in (("EI_x", EI_x), ("GJ", GJ)):
         vals = sc.segment_values("lam" if base == "EI_x" else "eta")
         for i, k in enumerate(seg(base)):
             phys[k] = sp.EI_y / vals[i] if S > 1 else v
-    dln = {"cauchy": _DLN["cauchy"], "weight": _DLN["weight"], "root_stiffness": _DLN["root_stiffness"]}
+    dln = {"cauchy": _DLN["cauchy"], "weight": _DLN["weight"],
+           "root_stiffness": dict(_DLN["root_stiffness"], root_stiffness=1)}   # k_s L / EI_y
     for i in range(S):
         lam_q, eta_q = (f"lam[{i}]", f"eta[{i}]") if S > 1 else ("lam", "eta")
         dln[lam_q] = {"EI_y": 1, seg("EI_x")[i]: -1}

@@ -10,7 +10,7 @@ matplotlib.use("Agg")  # files only; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
 from ..lazy import pandas as pd  # noqa: E402
 
-__all__ = ["plot_sweep", "plot_bifurcation", "plot_critical", "plot_modes"]
+__all__ = ["plot_sweep", "plot_bifurcation", "plot_critical", "plot_modes", "plot_calibration"]
 
 
 def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = None) -> None:
@@ -158,3 +158,44 @@ def plot_modes(m, path, n: int = 4, amplitude: float = 0.15, title: str | None =
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_calibration(res, path_stem: str) -> list[str]:
+    """Model against data after a calibration: one panel per measured quantity, one colour per
+    angle; measurements with their error bars, the calibrated model and its band at the
+    result's level.  Writes ``<path_stem>.png`` and ``.svg``; returns the paths."""
+    import numpy as np
+    data, curves = res.residuals, res.curves
+    quantities = sorted(set(data.quantity))
+    unit = {"drag_N": "drag (N)", "x_tip_mm": "X tip (mm)", "y_tip_mm": "Y tip (mm)", "z_tip_mm": "Z tip (mm)",
+            "torque_Nm": "root torque (N m)"}
+    n = len(quantities)
+    cols = min(n, 3)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
+    angles = sorted(set(data.psi0))
+    for ax, q in zip(axes.ravel(), quantities):
+        for i, a in enumerate(angles):
+            colour = f"C{i % 10}"
+            c = curves[(curves.psi0 == a) & (curves.quantity == q)]
+            d = data[(data.psi0 == a) & (data.quantity == q)]
+            if len(c):
+                ax.fill_between(c.U, c.band_low, c.band_high, color=colour, alpha=0.25, lw=0)
+                ax.plot(c.U, c.model, color=colour, lw=1.4, label=f"model, psi0 = {a:g}")
+            if len(d):
+                err = d["std"] if d["std"].notna().all() else None
+                ax.errorbar(d.U, d.value, yerr=err, fmt="o", ms=4, mfc="none", color=colour, capsize=2, lw=0.8,
+                            label=f"measured, psi0 = {a:g}")
+        ax.set_xlabel("flow speed U (m/s)")
+        ax.set_ylabel(unit.get(q, q))
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    axes.ravel()[0].legend(fontsize=7)
+    fig.suptitle(f"{res.initial.name} calibrated (band: {100 * res.level:g} % of the model's uncertainty)", fontsize=10)
+    fig.tight_layout()
+    out = [f"{path_stem}.png", f"{path_stem}.svg"]
+    fig.savefig(out[0], dpi=130)
+    fig.savefig(out[1])
+    plt.close(fig)
+    return out

@@ -16,7 +16,7 @@ from ..results import Equilibrium
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
-           "collect_report", "modes_report", "check_file_target", "check_figure_target",
+           "collect_report", "modes_report", "calibration_report", "check_file_target", "check_figure_target",
            "check_folder_target"]
 # the output targets are checked by rodnlp.output (re-exported here for the command line)
 
@@ -276,3 +276,35 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
              m.table[cols].to_string(index=False, float_format=_FMT), "",
              f"written modes.csv, shapes.csv, modes.png to {outdir}"]
     return "\n".join(lines)
+
+
+def calibration_report(res, outdir: str) -> str:
+    """Write estimates.csv, residuals.csv, curves.csv, calibration.png/.svg, report.md and the
+    calibrated specimen (specimen.json, readable with --specimen-file); return the summary."""
+    from .plots import plot_calibration
+    from .specimen_file import write_specimen
+    os.makedirs(outdir, exist_ok=True)
+    res.estimates.to_csv(os.path.join(outdir, "estimates.csv"), index=False)
+    res.residuals.to_csv(os.path.join(outdir, "residuals.csv"), index=False)
+    res.curves.to_csv(os.path.join(outdir, "curves.csv"), index=False)
+    plot_calibration(res, os.path.join(outdir, "calibration"))
+    write_specimen(res.specimen, os.path.join(outdir, "specimen.json"))
+    worst = res.residuals.reindex(res.residuals.normalised.abs().sort_values(ascending=False).index).head(5)
+    md = ["# Calibration report\n", f"Specimen {res.initial.name}, {len(res.residuals)} measurements at psi0 = "
+          f"{', '.join(f'{a:g}' for a in sorted(set(res.residuals.psi0)))} deg.\n",
+          f"- method: {res.method}",
+          f"- chi^2 = {res.chi2:.6g} on {res.dof} degrees of freedom (chi^2 / dof = {res.reduced_chi2:.4g})",
+          f"- singular values of the scaled Jacobian: {', '.join(f'{s:.4g}' for s in res.singular_values)}",
+          f"- {res.stats.evaluations} model evaluations, {res.stats.jacobians} exact Jacobians, "
+          f"{res.stats.cpu_s:.1f} s CPU\n",
+          "## Estimates\n", _markdown(res.estimates, index=False),
+          "\n## What the data cannot tell\n",
+          "\n".join(f"- {s}" for s in res.identifiability) or "The data determine every fitted parameter.",
+          "\n## Correlations (of the logarithms)\n", _markdown(res.correlation),
+          "\n## Largest normalised residuals\n", _markdown(worst, index=False),
+          "\n![model against data](calibration.png)\n",
+          "The calibrated specimen is in `specimen.json` (`--specimen-file specimen.json` in any command)."]
+    with open(os.path.join(outdir, "report.md"), "w") as fh:
+        fh.write("\n".join(md) + "\n")
+    return (res.summary() + f"\nwritten estimates.csv, residuals.csv, curves.csv, calibration.png/.svg, report.md, "
+            f"specimen.json to {outdir}")

@@ -366,6 +366,77 @@ class Specimen:
         return cls(name, L=L, d=d, EI_y=EI_y, eta=ratio("GJ", GJ), lam=ratio("EI_x", EI_x),
                    mass=mass, **kwargs)
 
+    # -- the rigidities and coefficients a calibration fits ---------------------
+    def rigidities(self) -> dict:
+        """EI_y, EI_x and GJ in N m^2 (``EI_x[i]``, ``GJ[i]`` per segment of a graded rod),
+        C_D, and root_stiffness (k_s, N m/rad) for a spring root: the quantities a
+        calibration can fit (:meth:`with_values` sets them)."""
+        out = {"EI_y": self.EI_y}
+        for base, prof in (("EI_x", self.lam), ("GJ", self.eta)):
+            if isinstance(prof, Segments):
+                out.update({f"{base}[{i}]": self.EI_y / v for i, v in enumerate(prof.values)})
+            else:
+                out[base] = self.EI_y / prof
+        out["C_D"] = self.C_D
+        if not math.isinf(self.root_stiffness):
+            out["root_stiffness"] = self.root_stiffness
+        return out
+
+    def with_values(self, **values: float) -> "Specimen":
+        """A copy with some of :meth:`rigidities` changed, the others held (changing EI_y keeps
+        EI_x and GJ, so lam and eta change with it).  Names as :meth:`rigidities`; pass segment
+        values by dict unpacking (``**{"EI_x[1]": 0.02}``)."""
+        cur = self.rigidities()
+        unknown = sorted(set(values) - set(cur))
+        if unknown:
+            raise InputError(f"`{unknown[0]}` is not a rigidity of specimen {self.name}; known: "
+                             f"{', '.join(cur)}.", argument=unknown[0])
+        cur.update({k: check_range(k, v, lo=0.0, lo_open=True) for k, v in values.items()})
+        EI_y = cur["EI_y"]
+
+        def ratio(base, prof):
+            if isinstance(prof, Segments):
+                return Segments(prof.breaks, [EI_y / cur[f"{base}[{i}]"] for i in range(len(prof.values))])
+            return EI_y / cur[base]
+        ks = cur.get("root_stiffness", self.root_stiffness)
+        return dataclasses.replace(self, EI_y=EI_y, lam=ratio("EI_x", self.lam), eta=ratio("GJ", self.eta),
+                                   C_D=cur["C_D"], root_stiffness=ks)
+
+    def to_dict(self) -> dict:
+        """The specimen's fields as plain JSON-able values (a graded rod's profiles as
+        {"breaks": [...], "values": [...]}); :meth:`from_dict` reads them back."""
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, Segments):
+                v = {"breaks": list(v.breaks), "values": list(v.values)}
+            elif isinstance(v, float) and math.isinf(v):
+                v = "inf"
+            out[f.name] = v
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Specimen":
+        """The specimen of :meth:`to_dict`'s output; InputError naming a missing or bad field."""
+        if not isinstance(data, dict):
+            raise InputError(f"a specimen must be a table of fields, got {type(data).__name__}.", argument="specimen")
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise InputError(f"unknown specimen field `{unknown[0]}`; fields are {', '.join(sorted(names))}.",
+                             argument=unknown[0])
+        kw = {}
+        for k, v in data.items():
+            if isinstance(v, dict) and k in ("lam", "eta"):
+                v = Segments(v.get("breaks", ()), v.get("values", ()))
+            elif v == "inf":
+                v = math.inf
+            kw[k] = v
+        missing = sorted({"name", "L", "d", "EI_y", "eta", "lam", "mass"} - set(kw))
+        if missing:
+            raise InputError(f"the specimen misses the field `{missing[0]}`.", argument=missing[0])
+        return cls(**kw)
+
     @property
     def weight(self) -> float:
         """Weight number W = m g L^2 / (EI)_y."""

@@ -1,0 +1,39 @@
+"""Specimens as JSON files: a calibrated specimen is written by ``rodnlp calibrate`` and read by
+every command through ``--specimen-file``."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from ..errors import InputError
+from ..model.scene import Specimen
+
+__all__ = ["write_specimen", "read_specimen"]
+
+
+def write_specimen(sp: Specimen, path: str) -> None:
+    """Write a specimen's fields (:meth:`rodnlp.Specimen.to_dict`) as JSON."""
+    with open(path, "w") as fh:
+        json.dump({"specimen": sp.to_dict()}, fh, indent=2)
+        fh.write("\n")
+
+
+def read_specimen(path: str) -> Specimen:
+    """The specimen of a file written by :func:`write_specimen`; InputError naming the file and
+    what is wrong."""
+    p = os.fspath(path)
+    try:
+        with open(p, encoding="utf-8-sig") as fh:
+            data = json.load(fh)
+    except OSError as e:
+        raise InputError(f"cannot read the specimen file {p!r}: {e.strerror}.", argument="specimen-file") from None
+    except ValueError as e:
+        raise InputError(f"{p}: not a JSON specimen file ({e}).", argument="specimen-file") from None
+    if not isinstance(data, dict) or "specimen" not in data:
+        raise InputError(f"{p}: expected an object with a \"specimen\" table (as rodnlp calibrate writes).",
+                         argument="specimen-file")
+    try:
+        return Specimen.from_dict(data["specimen"])
+    except (InputError, TypeError) as e:
+        raise InputError(f"{p}: {e}", argument="specimen-file") from None
