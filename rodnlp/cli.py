@@ -418,6 +418,8 @@ def _cmd_sweep(args, ap) -> int:
         report.check_file_target(args.out, "--out")
     if args.plot is not None:
         report.check_figure_target(args.plot, "--plot")
+        if args.out is not None and os.path.realpath(args.out) == os.path.realpath(args.plot):
+            ap.error("--out and --plot name the same file; the figure would replace the table")
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
                   progress=args.progress, out=args.out, omega_1=args.omega_1, side=args.side)

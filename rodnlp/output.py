@@ -1,22 +1,42 @@
-"""Writing results as they come: output targets checked before any work, tables written row by
-row, progress bars on long runs.
+"""Writing results: output targets checked before any work, files written by what they are,
+tables written row by row, progress bars on long runs.
 
-Every command and every long analysis writes through these, so the same rules hold
-everywhere: a target is checked before the work starts (a folder where a file is wanted, an
-unwritable path, an empty name are refused with an :class:`~rodnlp.InputError` naming the
-argument), and a table written as it grows keeps every row finished before an interruption.
+Every file rodnlp writes goes through :func:`write_bytes` (and :func:`write_text`,
+:func:`write_table`, :func:`write_json`, :func:`save_figure` on top of it), so the same rules
+hold everywhere:
+
+* a target is checked before the work starts (:func:`check_file_target`,
+  :func:`check_folder_target`): a folder where a file is wanted, an unwritable path, an empty
+  name are refused with an :class:`~rodnlp.InputError` naming the argument;
+* a plain file (or a name that does not exist yet) is replaced atomically: written to a
+  temporary file beside it, unique to the process and thread, then renamed over it, so it is
+  whole or absent;
+* a symbolic link is followed: the file it points to is replaced and the link stays;
+* anything else (a FIFO, a character device such as /dev/null, a terminal) is written
+  through: opened and written in place, never replaced;
+* a failure to write (a full disk, a closed pipe, a read-only place) is an
+  :class:`~rodnlp.InputError` naming the path and the reason, not a traceback.
 """
 
 from __future__ import annotations
 
+import io
+import json
 import os
+import stat
 import sys
+import threading
 
 from .errors import InputError
 from .lazy import pandas as pd
 
 __all__ = ["check_file_target", "check_figure_target", "check_folder_target", "RowWriter", "progress_bar",
-           "FIGURE_SUFFIXES"]
+           "FIGURE_SUFFIXES", "write_bytes", "write_text", "write_table", "write_json", "save_figure",
+           "is_regular_target", "TEMP_MARK"]
+
+TEMP_MARK = ".rodnlp-tmp-"
+"""The mark of rodnlp's temporary files (``.<name>.rodnlp-tmp-<pid>-<thread>``): a study folder's
+clean-up removes only files that carry it."""
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
@@ -72,23 +92,105 @@ def check_folder_target(path, argument: str) -> str:
     return p
 
 
+def is_regular_target(path: str) -> bool:
+    """True when ``path`` is a plain file or does not exist yet (after following links): such a
+    target is replaced atomically; anything else is written through."""
+    try:
+        st = os.stat(path)
+    except OSError:                 # missing, or a parent is not a folder: writing it reports why
+        return True
+    return stat.S_ISREG(st.st_mode)
+
+
+def _fail(path: str, e: OSError) -> InputError:
+    return InputError(f"cannot write {path!r}: {e.strerror or e}.", argument=path)
+
+
+def write_bytes(path, data: bytes) -> str:
+    """Write ``data`` to ``path`` by what it is (module docstring); returns the path."""
+    p = os.fspath(path)
+    if os.path.isdir(p):
+        raise InputError(f"cannot write {p!r}: it is a folder.", argument=p)
+    if not is_regular_target(p):
+        try:
+            with open(p, "wb") as fh:           # a FIFO or a device: write through, never replace
+                fh.write(data)
+        except OSError as e:
+            raise _fail(p, e) from None
+        return p
+    real = os.path.realpath(p)                 # a link: replace the file it points to
+    folder, name = os.path.split(real)
+    tmp = os.path.join(folder, f".{name}{TEMP_MARK}{os.getpid()}-{threading.get_ident()}")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, real)
+    except OSError as e:
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        raise _fail(p, e) from None
+    return p
+
+
+def write_text(path, text: str) -> str:
+    """:func:`write_bytes` of UTF-8 text."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path, obj) -> str:
+    """:func:`write_bytes` of an indented JSON document."""
+    return write_text(path, json.dumps(obj, indent=2) + "\n")
+
+
+def write_table(path, df: "pd.DataFrame") -> str:
+    """A DataFrame as CSV through :func:`write_bytes` (no index)."""
+    return write_text(path, df.to_csv(index=False))
+
+
+def save_figure(fig, path, **kwargs) -> str:
+    """A matplotlib figure saved through :func:`write_bytes` (the format from the suffix)."""
+    buf = io.BytesIO()
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower() or "png"
+    fig.savefig(buf, format=fmt, **kwargs)
+    return write_bytes(path, buf.getvalue())
+
+
 class RowWriter:
-    """A CSV table written as its rows arrive: the new row is appended; when earlier rows
-    changed (a sweep corrected the stability of rows behind a located change), the whole table
-    is rewritten to a temporary file and renamed over the old one."""
+    """A CSV table written as its rows arrive.
+
+    To a plain file: the new rows are appended; when earlier rows changed (a sweep corrected the
+    stability of rows behind a located change) the whole table is rewritten atomically.  To
+    anything else (a FIFO, a device) nothing can be rewritten, so the table is written through
+    once, whole, by :meth:`close`."""
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = os.fspath(path)
         self.written = 0
+        self.regular = is_regular_target(self.path)
+        self.rows: list[dict] = []
 
     def write(self, rows: list[dict], rewrite: bool = False) -> None:
+        self.rows = rows
+        if not self.regular:
+            return
         if rewrite or self.written == 0:
-            tmp = self.path + ".tmp"
-            pd.DataFrame(rows).to_csv(tmp, index=False)
-            os.replace(tmp, self.path)
+            write_table(self.path, pd.DataFrame(rows))
         else:
-            pd.DataFrame(rows[self.written:]).to_csv(self.path, mode="a", header=False, index=False)
+            try:
+                with open(self.path, "a") as fh:
+                    fh.write(pd.DataFrame(rows[self.written:]).to_csv(header=False, index=False))
+            except OSError as e:
+                raise _fail(self.path, e) from None
         self.written = len(rows)
+
+    def close(self) -> None:
+        """Write a non-regular target's table (a plain file is already complete)."""
+        if not self.regular and self.rows:
+            write_table(self.path, pd.DataFrame(self.rows))
 
 
 def progress_bar(total: int, show: bool | None, desc: str, unit: str = "pt"):

@@ -164,3 +164,21 @@ def test_command_writes_a_specimen_every_command_reads(exact, tmp_path, capsys):
     capsys.readouterr()
     assert main(["solve", "--specimen-file", str(out / "specimen.json"), "--speed", "20", "--psi0", "45"]) == 0
     assert "specimen R3 at U = 20 m/s" in capsys.readouterr().out
+
+
+def test_a_graded_specimen_per_segment():
+    """A graded specimen's EI_x[0] and GJ[1] recovered from its own model's drag and tips at two
+    angles (unweighted: no std column), to 1e-8."""
+    g = rodnlp.Specimen.from_rigidities("graded", L=0.25, d=0.0158, EI_y=0.0033, mass=0.02, EI_x=[0.02, 0.01],
+                                        GJ=[0.003, 0.002], breaks=(0.5,))
+    truth = g.with_values(**{"EI_x[0]": 0.024, "GJ[1]": 0.0018})
+    rows = []
+    for psi in (30.0, 60.0):
+        df = rodnlp.sweep(truth, speed=[10.0, 20.0, 30.0], psi0=psi, error_estimate=False, tol=None, stability=False)
+        rows += [dict(psi0=psi, U=r.U, quantity=q, value=getattr(r, q)) for r in df.itertuples()
+                 for q in ("drag_N", "x_tip_mm", "y_tip_mm")]
+    res = rodnlp.calibrate(g, pd.DataFrame(rows), fit=("EI_x[0]", "GJ[1]"), progress=False)
+    assert not res.weighted and "Student t" in res.method
+    assert res.specimen.rigidities()["EI_x[0]"] == pytest.approx(0.024, rel=1e-8)
+    assert res.specimen.rigidities()["GJ[1]"] == pytest.approx(0.0018, rel=1e-8)
+    assert res.specimen.rigidities()["EI_x[1]"] == pytest.approx(0.01, rel=1e-14)     # held

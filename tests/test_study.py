@@ -84,7 +84,7 @@ def test_resume_after_kill(tmp_path, cluster_client):
     proc.wait()
     n_before = len([f for f in os.listdir(parts) if f.endswith(".csv")])
     assert 3 <= n_before < 12
-    assert not [f for f in os.listdir(parts) if ".tmp" in f and f.endswith(".csv")]
+    assert not [f for f in os.listdir(parts) if "rodnlp-tmp" in f and not f.startswith(".")]
     study = load_study(path)
     # a part written just before the kill may have no record yet: it is re-run, not trusted
     recorded = len((out / "done.jsonl").read_text().splitlines())
@@ -213,15 +213,18 @@ def test_manifest_damage_lock_and_stale_temporaries(tmp_path, cluster_client):
     out = tmp_path / "o"
     run_study(study, str(out), client=cluster_client, progress=False)
     (out / "manifest.json").write_text("{not json")
-    (out / "parts" / "task_0000.csv.tmp999").write_bytes(b"")             # a full disk's leftovers
-    (out / "manifest.json.tmp999").write_bytes(b"")
+    (out / "parts" / ".task_0000.csv.rodnlp-tmp-999-1").write_bytes(b"")   # a full disk's leftovers
+    (out / ".manifest.json.rodnlp-tmp-999-1").write_bytes(b"")
+    (out / "notes.tmp.txt").write_text("mine")                            # the user's: kept
+    (out / "parts" / "draft.tmpl").write_text("mine")
     with pytest.raises(rodnlp.RodnlpError, match="manifest of .* is missing or damaged"):
         collect(str(out))
     res = run_study(study, str(out), client=cluster_client, progress=False)
     assert res["skipped"] == 2 and res["done"] == 0
     assert any("manifest was damaged" in n for n in res["notes"])
     assert any("2 stale temporary" in n for n in res["notes"])
-    assert not [f for f in os.listdir(out / "parts") if ".tmp" in f]
+    assert not [f for f in os.listdir(out / "parts") if "rodnlp-tmp" in f]
+    assert (out / "notes.tmp.txt").read_text() == "mine" and (out / "parts" / "draft.tmpl").read_text() == "mine"
     assert len(collect(str(out))) == 6
     # one run per folder at a time
     from rodnlp.io.study import _Folder
@@ -262,20 +265,21 @@ def test_write_failure_is_a_failed_task_not_a_traceback(tmp_path, monkeypatch):
     study = load_study(_write(tmp_path, TINY))
     out = tmp_path / "o"
     S._Folder(str(out)).prepare(study)
-    real = S._atomic_write
+    real_open = open
 
-    def full(path, data):
-        if path.endswith(".csv"):
-            with open(f"{path}.tmp{os.getpid()}", "wb"):
-                pass
+    def full_open(path, mode="r", *a, **k):
+        if "rodnlp-tmp" in str(path) and ".csv" in str(path) and "w" in mode:
+            fh = real_open(path, mode, *a, **k)
+            fh.close()
             raise OSError(errno.ENOSPC, "No space left on device")
-        return real(path, data)
+        return real_open(path, mode, *a, **k)
 
-    monkeypatch.setattr(S, "_atomic_write", full)
+    monkeypatch.setattr("builtins.open", full_open)
     tid, fields = study.tasks[0]
     rec = S.run_task(tid, fields, study.kind, study.points, None, {}, str(out))
     assert not rec["ok"] and "No space left on device" in rec["message"]
     assert (out / "failed" / f"task_{tid}.json").exists()
+    assert not [f for f in os.listdir(out / "parts") if "rodnlp-tmp" in f]      # nothing left behind
 
 
 def test_scheduler_address_checked_before_anything_is_written(tmp_path):

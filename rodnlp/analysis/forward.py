@@ -400,6 +400,8 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     finally:
         if bar is not None:
             bar.close()
+    if run.writer is not None:
+        run.writer.close()
     return run.table()
 
 

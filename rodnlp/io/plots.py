@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
 from ..lazy import pandas as pd  # noqa: E402
+from ..output import save_figure  # noqa: E402
 
 __all__ = ["plot_sweep", "plot_bifurcation", "plot_critical", "plot_modes", "plot_calibration"]
 
@@ -49,7 +50,7 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -102,7 +103,7 @@ def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -120,7 +121,7 @@ def plot_critical(m: pd.DataFrame, path, cauchy_max: float) -> None:
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -156,7 +157,7 @@ def plot_modes(m, path, n: int = 4, amplitude: float = 0.15, title: str | None =
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -195,7 +196,7 @@ def plot_calibration(res, path_stem: str) -> list[str]:
     fig.suptitle(f"{res.initial.name} calibrated (band: {100 * res.level:g} % of the model's uncertainty)", fontsize=10)
     fig.tight_layout()
     out = [f"{path_stem}.png", f"{path_stem}.svg"]
-    fig.savefig(out[0], dpi=130)
-    fig.savefig(out[1])
+    save_figure(fig, out[0], dpi=130)
+    save_figure(fig, out[1])
     plt.close(fig)
     return out

@@ -13,6 +13,7 @@ from ..output import check_figure_target, check_file_target, check_folder_target
 from ..model.scene import Specimen
 from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel
 from ..results import Equilibrium
+from ..output import save_figure, write_json, write_table, write_text
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
@@ -42,7 +43,7 @@ def sensitivity_report(sens, outdir: str) -> str:
     """Tables of values, derivatives and elasticities of a :class:`rodnlp.Sensitivity` at one
     point; writes ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
     eq, specimen, tab = sens.eq, sens.specimen, sens.table
-    tab.to_csv(os.path.join(outdir, "sensitivity.csv"), index=False)
+    write_table(os.path.join(outdir, "sensitivity.csv"), tab)
     sc = eq.scene
     where = (f"specimen {specimen.name} at U = {specimen.speed(sc.cauchy):.4g} m/s, psi0 = "
              f"{sc.psi0:g} deg (C_Y = {sc.cauchy:.6g}, W = {sc.weight:.4g})" if specimen is not None
@@ -70,8 +71,7 @@ def sensitivity_report(sens, outdir: str) -> str:
           "## Values\n", _markdown(values.to_frame().T, index=False),
           "\n## Elasticities d ln(output) / d ln(input)\n", _markdown(ela),
           "\n## Derivatives d output / d input\n", _markdown(der), ""]
-    with open(os.path.join(outdir, "report.md"), "w") as fh:
-        fh.write("\n".join(md))
+    write_text(os.path.join(outdir, "report.md"), "\n".join(md))
     text += ["", f"written {os.path.join(outdir, 'sensitivity.csv')} and "
              f"{os.path.join(outdir, 'report.md')}"]
     return "\n".join(text)
@@ -80,7 +80,7 @@ def sensitivity_report(sens, outdir: str) -> str:
 def sensitivity_sweep_report(df: pd.DataFrame, specimen: Specimen | None, outdir: str, seconds: float) -> str:
     """Per-point derivatives along a sweep (a :func:`rodnlp.sensitivity_sweep` table):
     ``sensitivity_sweep.csv``, ``sensitivity.png`` and ``report.md``."""
-    df.to_csv(os.path.join(outdir, "sensitivity_sweep.csv"), index=False)
+    write_table(os.path.join(outdir, "sensitivity_sweep.csv"), df)
     _plot(df, specimen, os.path.join(outdir, "sensitivity.png"))
     fits = []
     for lo, hi in ((100, 300), (300, 500), (500, 1000)):
@@ -107,8 +107,7 @@ def sensitivity_sweep_report(df: pd.DataFrame, specimen: Specimen | None, outdir
                      "their derivatives describe equilibria a real rod would leave")
     md = ["# Sensitivity sweep\n", "```\n" + "\n".join(lines) + "\n```\n",
           "![elasticities and Vogel exponent](sensitivity.png)\n"]
-    with open(os.path.join(outdir, "report.md"), "w") as fh:
-        fh.write("\n".join(md))
+    write_text(os.path.join(outdir, "report.md"), "\n".join(md))
     lines.append(f"written {outdir}/sensitivity_sweep.csv, sensitivity.png, report.md")
     return "\n".join(lines)
 
@@ -134,7 +133,7 @@ def _plot(df: pd.DataFrame, specimen: Specimen | None, path: str) -> None:
     b.grid(True, which="both", alpha=0.3)
     b.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -167,7 +166,7 @@ def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
 
 def write_profile(eq: Equilibrium, path: str) -> str:
     """Write the profile along s (:meth:`Equilibrium.profile`) to a CSV; returns a line to print."""
-    eq.profile().to_csv(path, index=False)
+    write_table(path, eq.profile())
     return f"profile written to {path}"
 
 
@@ -197,14 +196,12 @@ def write_sweep_plot(df: pd.DataFrame, path: str, title: str) -> str:
 def design_report(res, outdir: str, seconds: float) -> str:
     """Write design.json, equilibria.csv, constraints.csv and bounds.csv; return the summary."""
     import dataclasses
-    import json
     os.makedirs(outdir, exist_ok=True)
-    res.table.to_csv(os.path.join(outdir, "equilibria.csv"), index=False)
-    res.constraints.to_csv(os.path.join(outdir, "constraints.csv"), index=False)
-    res.bounds.to_csv(os.path.join(outdir, "bounds.csv"), index=False)
+    write_table(os.path.join(outdir, "equilibria.csv"), res.table)
+    write_table(os.path.join(outdir, "constraints.csv"), res.constraints)
+    write_table(os.path.join(outdir, "bounds.csv"), res.bounds)
     stats = {k: (str(v) if k == "status" else v) for k, v in dataclasses.asdict(res.stats).items()}
-    with open(os.path.join(outdir, "design.json"), "w") as fh:
-        json.dump({"design": res.design, "objective": res.objective, "stats": stats}, fh, indent=2)
+    write_json(os.path.join(outdir, "design.json"), {"design": res.design, "objective": res.objective, "stats": stats})
     return (res.summary() + f"\ndone in {seconds:.1f} s; written design.json, equilibria.csv, "
             f"constraints.csv, bounds.csv to {outdir}")
 
@@ -217,8 +214,8 @@ def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, s
     if specimen is not None:
         br["U"] = [specimen.speed(c) for c in br.cauchy]
         sp["U"] = [specimen.speed(c) for c in sp.cauchy]
-    br.to_csv(os.path.join(outdir, "branches.csv"), index=False)
-    sp.to_csv(os.path.join(outdir, "special_points.csv"), index=False)
+    write_table(os.path.join(outdir, "branches.csv"), br)
+    write_table(os.path.join(outdir, "special_points.csv"), sp)
     plot_bifurcation(br, sp, os.path.join(outdir, "bifurcation.png"), specimen=specimen, title=title)
     lines = [sp.to_string(index=False, float_format=lambda v: f"{v:.8g}") if len(sp) else "no branch point"]
     for k, g in br.groupby("branch"):
@@ -234,7 +231,7 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
     """Write critical.csv and critical.png of a critical map."""
     from .plots import plot_critical
     os.makedirs(outdir, exist_ok=True)
-    m.to_csv(os.path.join(outdir, "critical.csv"), index=False)
+    write_table(os.path.join(outdir, "critical.csv"), m)
     plot_critical(m, os.path.join(outdir, "critical.png"), cauchy_max)
     table = m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=_num)
     return (table + f"\ndone in {seconds:.1f} s; NaN = no branch point below C_Y = {cauchy_max:g}; "
@@ -244,7 +241,7 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
 def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     """Write the joined table of a study folder (default ``folder/study.csv``)."""
     path = check_file_target(out or os.path.join(folder, "study.csv"), "--out")
-    df.to_csv(path, index=False)
+    write_table(path, df)
     fdir = os.path.join(folder, "failed")
     nf = len([f for f in os.listdir(fdir) if f.endswith(".json")]) if os.path.isdir(fdir) else 0
     lines = [f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
@@ -259,9 +256,9 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
     modes.png (the lowest shapes in 3-D); return the printed table."""
     from .plots import plot_modes
     os.makedirs(outdir, exist_ok=True)
-    m.table.to_csv(os.path.join(outdir, "modes.csv"), index=False)
+    write_table(os.path.join(outdir, "modes.csv"), m.table)
     shapes = pd.concat([m.shape(i).assign(mode=i) for i in range(len(m.table))], ignore_index=True)
-    shapes.to_csv(os.path.join(outdir, "shapes.csv"), index=False)
+    write_table(os.path.join(outdir, "shapes.csv"), shapes)
     plot_modes(m, os.path.join(outdir, "modes.png"), title=title)
     st = m.stability
     cols = ["mode", "omega", "growth", "damping_ratio", "kind"] + \
@@ -284,9 +281,9 @@ def calibration_report(res, outdir: str) -> str:
     from .plots import plot_calibration
     from .specimen_file import write_specimen
     os.makedirs(outdir, exist_ok=True)
-    res.estimates.to_csv(os.path.join(outdir, "estimates.csv"), index=False)
-    res.residuals.to_csv(os.path.join(outdir, "residuals.csv"), index=False)
-    res.curves.to_csv(os.path.join(outdir, "curves.csv"), index=False)
+    write_table(os.path.join(outdir, "estimates.csv"), res.estimates)
+    write_table(os.path.join(outdir, "residuals.csv"), res.residuals)
+    write_table(os.path.join(outdir, "curves.csv"), res.curves)
     plot_calibration(res, os.path.join(outdir, "calibration"))
     write_specimen(res.specimen, os.path.join(outdir, "specimen.json"))
     worst = res.residuals.reindex(res.residuals.normalised.abs().sort_values(ascending=False).index).head(5)
@@ -304,7 +301,6 @@ def calibration_report(res, outdir: str) -> str:
           "\n## Largest normalised residuals\n", _markdown(worst, index=False),
           "\n![model against data](calibration.png)\n",
           "The calibrated specimen is in `specimen.json` (`--specimen-file specimen.json` in any command)."]
-    with open(os.path.join(outdir, "report.md"), "w") as fh:
-        fh.write("\n".join(md) + "\n")
+    write_text(os.path.join(outdir, "report.md"), "\n".join(md) + "\n")
     return (res.summary() + f"\nwritten estimates.csv, residuals.csv, curves.csv, calibration.png/.svg, report.md, "
             f"specimen.json to {outdir}")

@@ -8,15 +8,14 @@ import os
 
 from ..errors import InputError
 from ..model.scene import Specimen
+from ..output import write_json
 
 __all__ = ["write_specimen", "read_specimen"]
 
 
 def write_specimen(sp: Specimen, path: str) -> None:
     """Write a specimen's fields (:meth:`rodnlp.Specimen.to_dict`) as JSON."""
-    with open(path, "w") as fh:
-        json.dump({"specimen": sp.to_dict()}, fh, indent=2)
-        fh.write("\n")
+    write_json(path, {"specimen": sp.to_dict()})
 
 
 def read_specimen(path: str) -> Specimen:

@@ -5,7 +5,7 @@ in parallel on a Dask cluster (a local one by default).  The results folder hold
 
 * ``manifest.json`` -- the study (tasks, points, the file's text), written once;
 * ``parts/task_<id>.csv`` -- one finished task, written to a temporary file unique to the
-  writing process and thread and renamed (a part is whole or absent);
+  writing process and thread and renamed (a part is whole or absent; :func:`rodnlp.output.write_bytes`);
 * ``done.jsonl`` -- one line appended per finished task with what proves its part whole:
   row count, columns, SHA-256;
 * ``failed/task_<id>.json`` -- a failed task with its error;
@@ -27,7 +27,6 @@ import os
 import re
 import signal
 import sys
-import threading
 import time
 
 import numpy as np
@@ -36,6 +35,7 @@ from ..errors import InputError, RodnlpError
 from ..lazy import pandas as pd
 from ..model.scene import specimen
 from ..numerics.collocation import Discretisation
+from ..output import TEMP_MARK, write_bytes
 from .study_file import Study, task_scene
 
 __all__ = ["run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN"]
@@ -50,21 +50,6 @@ _PART = re.compile(r"task_(\d+)\.csv")
 # ---------------------------------------------------------------------------
 def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
-
-
-def _atomic_write(path: str, data: bytes) -> None:
-    """Write to a temporary file unique to this process and thread, then rename over ``path``."""
-    tmp = f"{path}.tmp{os.getpid()}.{threading.get_ident()}"
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError:
-        with contextlib.suppress(OSError):
-            os.remove(tmp)
-        raise
 
 
 def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc: dict,
@@ -100,7 +85,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
             df = df[keep + [c for c in columns if c in df and c not in keep]]
         df["task_cpu_s"] = time.process_time() - t0
         data = df.to_csv(index=False).encode()
-        _atomic_write(part, data)
+        write_bytes(part, data)
         with contextlib.suppress(OSError):
             os.remove(failed)
         return {"task": task_id, "ok": True, "rows": len(df), "columns": list(df.columns),
@@ -110,7 +95,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
         rec = {"task": task_id, "ok": False, "fields": fields, "error": type(e).__name__,
                "message": msg, "cpu_s": time.process_time() - t0}
         with contextlib.suppress(OSError):
-            _atomic_write(failed, json.dumps(rec, indent=1).encode())
+            write_bytes(failed, json.dumps(rec, indent=1).encode())
         return rec
 
 
@@ -159,7 +144,7 @@ class _Folder:
         os.makedirs(self.parts, exist_ok=True)
         os.makedirs(self.failed, exist_ok=True)
         stale = [os.path.join(d, f) for d in (self.dir, self.parts, self.failed) for f in os.listdir(d)
-                 if ".tmp" in f]
+                 if TEMP_MARK in f]                   # only rodnlp's own temporaries, never a user's file
         for f in stale:
             with contextlib.suppress(OSError):
                 os.remove(f)
@@ -181,7 +166,7 @@ class _Folder:
                                  "--out.", argument="out")
             if old is not None and old.get("format") == 2:
                 return
-        _atomic_write(self.manifest, json.dumps(want).encode())
+        write_bytes(self.manifest, json.dumps(want).encode())
 
     # -- the log of finished parts ---------------------------------------------------
     def records(self) -> dict:
@@ -202,6 +187,11 @@ class _Folder:
     def record(self, rec: dict) -> None:
         line = json.dumps({k: rec[k] for k in ("task", "rows", "columns", "sha256", "cpu_s")}) + "\n"
         try:
+            if os.path.exists(self.log) and os.path.getsize(self.log):
+                with open(self.log, "rb") as fh:            # a torn last line (a crash mid-write)
+                    fh.seek(-1, os.SEEK_END)               # must not swallow this record
+                    if fh.read(1) != b"\n":
+                        line = "\n" + line
             with open(self.log, "a") as fh:
                 fh.write(line)
                 fh.flush()

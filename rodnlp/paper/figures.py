@@ -15,6 +15,7 @@ from ..analysis.sensitivity import equivalent, loglog_vogel, torsion_length
 from ..io.plots import plt, segments
 from ..lazy import pandas as pd
 from ..model.scene import Scene
+from ..output import save_figure, write_table
 
 __all__ = ["fig5", "fig6_8", "fig9_10", "fig11", "fig12", "table3", "B90_NAMES", "SPEEDS", "PSI_ALL",
            "TABLE3_PAPER", "RANGES"]
@@ -31,8 +32,8 @@ B90_NAMES = {0: "psi0 = 90, symmetric", 1: "psi0 = 90, side +1", 2: "psi0 = 90, 
 
 
 def _save(fig, out: str, name: str) -> None:
-    fig.savefig(os.path.join(out, f"{name}.png"), dpi=150)
-    fig.savefig(os.path.join(out, f"{name}.svg"))
+    save_figure(fig, os.path.join(out, f"{name}.png"), dpi=150)
+    save_figure(fig, os.path.join(out, f"{name}.svg"))
     plt.close(fig)
 
 
@@ -94,7 +95,7 @@ def fig6_8(res, out, data) -> None:
     keep = pd.concat([df.assign(curve=df.psi0.map(lambda p: f"psi0 = {p:g}")),
                       b90u.assign(psi0=90.0, curve=b90u.branch.map(lambda k: B90_NAMES[int(k)]))],
                      ignore_index=True)
-    keep.to_csv(os.path.join(out, "fig6_7_8_r3_vs_speed.csv"), index=False)
+    write_table(os.path.join(out, "fig6_7_8_r3_vs_speed.csv"), keep)
     # Fig. 6: tips for the angles the figure and its text discuss
     fig, ax = plt.subplots(1, 3, figsize=(15, 5.4))
     for a, k, name in zip(ax, ("x", "y", "z"), ("6a", "6b", "6c")):
@@ -152,7 +153,7 @@ def fig9_10(res, out, data) -> None:
     allc = pd.concat(rows, ignore_index=True)
     allc["cauchy_eq"] = [equivalent(Scene(cauchy=c, lam=r3.lam, eta=r3.eta, psi0=p))["cauchy_eq"]
                          for c, p in zip(allc.cauchy, allc.psi0)]
-    allc.to_csv(os.path.join(out, "fig9_10_collapse.csv"), index=False)
+    write_table(os.path.join(out, "fig9_10_collapse.csv"), allc)
     ratio90 = equivalent(Scene(lam=r3.lam, eta=r3.eta, psi0=90.0))["EI_eq_ratio"]
     xx = np.geomspace(100, 1000, 5)
     sets = (("fig9", "9", "cauchy", (0.0, 45.0), "Fig. 9: R3, psi0 = 0, 45 and 90", "Cauchy number $C_Y$"),
@@ -186,7 +187,7 @@ def fig9_10(res, out, data) -> None:
 
 def fig11(res, out) -> None:
     df = res["twist"]
-    df.to_csv(os.path.join(out, "fig11_twist.csv"), index=False)
+    write_table(os.path.join(out, "fig11_twist.csv"), df)
     fig, ax = plt.subplots(1, 2, figsize=(13, 4.6), sharey=False)
     for a, psi in zip(ax, (45.0, 90.0)):
         g = df[df.psi0 == psi]
@@ -218,7 +219,7 @@ def fig12(res, out, data) -> pd.DataFrame:
               for t in g.root_torque]
         rows.append(g.assign(cauchy_eq=g.cauchy / ratio90, curve=lab, psi0=90.0, torsion_length=tl))
     allc = pd.concat(rows, ignore_index=True)
-    allc.to_csv(os.path.join(out, "fig12_torsion_length.csv"), index=False)
+    write_table(os.path.join(out, "fig12_torsion_length.csv"), allc)
     fig, a = plt.subplots(figsize=(7.0, 5.0))
     for i, (lab, g) in enumerate(allc.groupby("curve", sort=False)):
         fin = np.isfinite(g.torsion_length.to_numpy())
@@ -247,7 +248,7 @@ def fig12(res, out, data) -> pd.DataFrame:
 
 def fig5(res, out) -> None:
     df = res["shapes"]
-    df.to_csv(os.path.join(out, "fig5_shapes.csv"), index=False)
+    write_table(os.path.join(out, "fig5_shapes.csv"), df)
     fig, ax = plt.subplots(2, 3, figsize=(13, 9))
     for j, psi in enumerate((0.0, 45.0, 90.0)):
         g = df[df.psi0 == psi]
@@ -286,5 +287,5 @@ def table3(res, out) -> pd.DataFrame:
                              difference=round(v["fit"] - p, 4), all_stable=bool(sel.stable.all()),
                              branch="; ".join(sorted(set(sel.branch)))))
     t = pd.DataFrame(rows)
-    t.to_csv(os.path.join(out, "table3_vogel.csv"), index=False)
+    write_table(os.path.join(out, "table3_vogel.csv"), t)
     return t

@@ -36,6 +36,7 @@ from ..analysis.sensitivity import equivalent
 from ..errors import InputError, StabilityWarning
 from ..model.scene import Scene, specimen
 from .figures import B90_NAMES, PSI_ALL, RANGES, TABLE3_PAPER, fig5, fig6_8, fig9_10, fig11, fig12, table3
+from ..output import write_table, write_text
 
 __all__ = ["DATA_COLUMNS", "FIGURE_QUANTITIES", "read_data", "reproduce"]
 
@@ -260,7 +261,7 @@ def reproduce(out: str = "report", data: str | None = None, quick: bool = False)
         comparison["model"] = [_model_at(res, curves12, r.figure, float(r.psi0), float(r.x), float(r.value))
                                for r in measured.itertuples()]
         comparison["model_minus_data"] = comparison.model - comparison.value
-        comparison.to_csv(os.path.join(out, "model_minus_data.csv"), index=False)
+        write_table(os.path.join(out, "model_minus_data.csv"), comparison)
     cpu = time.process_time() - c0
     _write_report(out, res, t3, comparison, cpu)
     _say(f"done in {res['wall']:.1f} s ({cpu:.1f} s CPU); report in {os.path.join(out, 'report.md')}")
@@ -345,5 +346,4 @@ def _write_report(out, res, t3, comparison, cpu) -> None:
     for f in ("fig5_shapes", "fig6_tips", "fig7_drag", "fig8_torque", "fig9", "fig10a", "fig10b",
               "fig11_twist", "fig12_torsion_length"):
         lines.append(f"![{f}]({f}.png)\n")
-    with open(os.path.join(out, "report.md"), "w") as fh:
-        fh.write("\n".join(lines))
+    write_text(os.path.join(out, "report.md"), "\n".join(lines))
