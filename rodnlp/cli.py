@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
@@ -255,7 +256,7 @@ def _cmd_solve(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec, sc = _point(args, ap)
     if args.profile is not None:
-        report.check_file_target(args.profile, "--profile")
+        report.check_table_target(args.profile, "--profile")
     eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
     print(report.solve_text(eq, spec))
     if args.profile is not None:
@@ -415,7 +416,7 @@ def _cmd_sweep(args, ap) -> int:
     spec = _target(args, ap)
     pts = _sweep_points(args, ap)
     if args.out is not None:
-        report.check_file_target(args.out, "--out")
+        report.check_table_target(args.out, "--out")
     if args.plot is not None:
         report.check_figure_target(args.plot, "--plot")
         if args.out is not None and os.path.realpath(args.out) == os.path.realpath(args.plot):
@@ -488,6 +489,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("rodnlp: interrupted; rows already written to --out are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:                 # `rodnlp ... | head`: the reader left; files are written
+        with contextlib.suppress(OSError, ValueError, AttributeError):   # no more writes to the pipe
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ import threading
 from .errors import InputError
 from .lazy import pandas as pd
 
-__all__ = ["check_file_target", "check_figure_target", "check_folder_target", "RowWriter", "progress_bar",
+__all__ = ["check_file_target", "check_table_target", "check_figure_target", "check_folder_target", "RowWriter", "progress_bar",
            "FIGURE_SUFFIXES", "write_bytes", "write_text", "write_table", "write_json", "save_figure",
            "is_regular_target", "TEMP_MARK"]
 
@@ -59,6 +59,9 @@ def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = No
     p = os.fspath(path)
     if not p.strip():
         raise InputError(f"`{argument}` must be a file path, got an empty string.", argument=argument)
+    if p == "-":
+        raise InputError(f"`{argument}` '-': rodnlp prints its report on standard output and writes "
+                         "results to files; give a file name.", argument=argument)
     if os.path.isdir(p):
         raise InputError(f"`{argument}` {p!r} is a folder; give a file name.", argument=argument)
     if suffixes is not None and not p.lower().endswith(suffixes):
@@ -67,6 +70,22 @@ def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = No
     _make_folder(folder, argument)
     if not os.access(folder, os.W_OK) or (os.path.exists(p) and not os.access(p, os.W_OK)):
         raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
+    return p
+
+
+OTHER_TABLE_FORMATS = (".parquet", ".pq", ".feather", ".arrow", ".xlsx", ".xls", ".ods", ".json", ".h5",
+                       ".hdf5", ".hdf", ".pkl", ".pickle", ".npy", ".npz", ".mat", ".nc") + FIGURE_SUFFIXES
+"""Suffixes that name another format than the CSV text rodnlp's tables are written as."""
+
+
+def check_table_target(path, argument: str) -> str:
+    """:func:`check_file_target` for a CSV table: a name whose suffix says another format
+    (``x.parquet``, ``x.xlsx``, ``x.png``) is refused rather than given CSV text."""
+    p = check_file_target(path, argument)
+    suffix = os.path.splitext(p)[1].lower()
+    if suffix in OTHER_TABLE_FORMATS:
+        raise InputError(f"`{argument}` {p!r}: tables are written as CSV text, not {suffix}; give a "
+                         "name ending in .csv (or .txt, .dat).", argument=argument)
     return p
 
 

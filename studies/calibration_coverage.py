@@ -9,7 +9,8 @@ has a standard deviation of sqrt(0.95 0.05 / n) (1.5 % at 200 seeds).
 
     python studies/calibration_coverage.py [--seeds 200] [--workers 2] [--out studies/results/calibration]
 
-Writes coverage.csv (one row per seed and parameter) and summary.md.
+Writes coverage.csv (one row per seed and parameter, as each seed finishes; a rerun resumes)
+and summary.md.
 """
 
 from __future__ import annotations
@@ -47,11 +48,19 @@ def one(seed: int) -> list[dict]:
 
 
 def run(seeds: int, workers: int, outdir: str) -> pd.DataFrame:
+    """Each seed's rows are appended to coverage.csv as it finishes; a rerun skips the seeds
+    already there, so an interrupted study loses only the fits in flight."""
     os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, "coverage.csv")
+    done = set(pd.read_csv(path).seed) if os.path.exists(path) and os.path.getsize(path) else set()
+    todo = [s for s in range(seeds) if s not in done]
     with mp.get_context("spawn").Pool(workers) as pool:
-        rows = [r for part in pool.imap_unordered(one, range(seeds)) for r in part]
-    df = pd.DataFrame(rows).sort_values(["seed", "parameter"])
-    df.to_csv(os.path.join(outdir, "coverage.csv"), index=False)
+        for i, part in enumerate(pool.imap_unordered(one, todo), 1):
+            header = not (os.path.exists(path) and os.path.getsize(path))
+            pd.DataFrame(part).to_csv(path, mode="a", header=header, index=False)
+            print(f"seed {part[0]['seed']} done ({i}/{len(todo)})", flush=True)
+    df = pd.read_csv(path)
+    df = df[df.seed < seeds].sort_values(["seed", "parameter"])
     sd = math.sqrt(0.95 * 0.05 / seeds)
     lines = ["# Coverage of the calibration's 95 % intervals\n",
              f"{seeds} noise seeds on the 52 measurements of studies/calibration_data.py (independent solver), "

@@ -54,8 +54,9 @@ def test_write_failures_are_errors_not_tracebacks(tmp_path):
 
 def test_table_and_figure_on_one_path_refused_before_work(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("rodnlp.cli.sweep", lambda *a, **k: pytest.fail("solved before checking"))
+    (tmp_path / "r.png").symlink_to(tmp_path / "r.csv")         # a figure name that is the table
     with pytest.raises(SystemExit):
-        main(SWEEP + ["--out", str(tmp_path / "r.png"), "--plot", str(tmp_path / "r.png")])
+        main(SWEEP + ["--out", str(tmp_path / "r.csv"), "--plot", str(tmp_path / "r.png")])
     assert "name the same file" in capsys.readouterr().err
 
 
@@ -71,7 +72,7 @@ def test_row_writer_to_a_plain_file_streams_and_rewrites(tmp_path):
 def test_a_torn_log_line_does_not_swallow_the_next_record(tmp_path):
     from rodnlp.io.study import _Folder
     folder = _Folder(str(tmp_path))
-    rec = {"task": "0001", "rows": 3, "columns": ["a"], "sha256": "x", "cpu_s": 0.1}
+    rec = {"task": "0001", "spec": "s", "rows": 3, "columns": ["a"], "sha256": "x", "cpu_s": 0.1}
     folder.record(rec)
     with open(folder.log, "a") as fh:
         fh.write('{"task": "0002", "ro')                      # a crash mid-write
@@ -79,3 +80,37 @@ def test_a_torn_log_line_does_not_swallow_the_next_record(tmp_path):
     assert set(folder.records()) == {"0001", "0003"}
     with open(folder.log) as fh:
         assert json.loads(fh.read().splitlines()[-1])["task"] == "0003"
+
+
+def test_dash_and_foreign_table_suffixes_are_refused_before_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("rodnlp.cli.sweep", lambda *a, **k: pytest.fail("solved before checking"))
+    monkeypatch.chdir(tmp_path)
+    for out, msg in (("-", "prints its report on standard output"),
+                     ("x.parquet", "written as CSV text, not .parquet"),
+                     ("x.png", "written as CSV text, not .png")):
+        assert main(SWEEP + ["--out", out]) == 2
+        assert msg in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_reader_that_leaves_is_not_a_traceback(monkeypatch, capsys):
+    """`rodnlp solve ... | head`: the pipe closes before the report is printed."""
+    class Closed:
+        def write(self, s):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr("sys.stdout", Closed())
+    assert main(["solve", "--cauchy", "3", "--no-error-estimate"]) == 141
+
+
+def test_figures_do_not_depend_on_the_working_folder(tmp_path, monkeypatch, capsys):
+    """matplotlib opens a mathtext font it has no file for (\\mathcal's 'cal') as a path relative
+    to the working folder: a folder named `cal` there crashed every figure with R in a label."""
+    for name in ("cal", "rm", "it", "bf", "sf", "tt", "frak", "bb", "scr"):
+        (tmp_path / name).mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert main(SWEEP + ["--plot", "r.png"]) == 0
+    assert (tmp_path / "r.png").stat().st_size > 10_000

@@ -250,10 +250,11 @@ def test_five_digit_task_ids(tmp_path):
     tid, fields = study.tasks[-1]
     rec = run_task(tid, fields, study.kind, study.points, None, {}, str(out))
     assert rec["ok"]
-    folder.record(rec)
-    assert folder.check(tid, folder.records()[tid], len(study.points)) is None
+    folder.record(dict(rec, spec=folder.specs[tid]))
+    assert folder.check(tid, folder.records()[tid], len(study.points), folder.specs[tid]) is None
     df = collect(str(out))
     assert set(df.task) == {"10000"} and len(df) == 3
+    assert len(df.attrs["left_out"]) == 10000 and df.attrs["left_out"][0] == ("00000", "the part is missing")
 
 
 def test_write_failure_is_a_failed_task_not_a_traceback(tmp_path, monkeypatch):
@@ -311,3 +312,86 @@ def test_too_many_tasks_is_refused_at_once(tmp_path):
     eta = ", ".join(f"{0.1 + i:.1f}" for i in range(101))
     with pytest.raises(rodnlp.InputError, match=r"`grid`: 101000 tasks; a study has at most 100000"):
         load_study(_write(tmp_path, f"[grid]\nlam = [{lam}]\neta = [{eta}]\n[sweep]\ncauchy = [0.1, 10]\n"))
+
+
+def _finish_in_process(study, out):
+    """Run every task of ``study`` in this process and record it, as a run would (no cluster)."""
+    from rodnlp.io.study import _Folder, run_task
+    folder = _Folder(str(out))
+    folder.prepare(study)
+    for tid, t in study.tasks:
+        rec = run_task(tid, t, study.kind, study.points, study.columns, study.disc, str(out))
+        folder.record(dict(rec, spec=folder.specs[tid]))
+
+
+def test_a_folder_knows_which_study_made_each_part(tmp_path):
+    """Each part's record names the task that made it: with the manifest deleted, an edited
+    study (lam 0.3 -> 0.35) is refused instead of skipping the old parts; the same study resumes
+    with nothing to do; a comment added to the study file is the same study; a part copied in
+    from another study folder, record and all, is left out by collect with the reason."""
+    study = load_study(_write(tmp_path, TINY))
+    out = tmp_path / "o"
+    _finish_in_process(study, out)
+    whole = collect(str(out))
+    assert len(whole) == 6 and whole.attrs["left_out"] == []
+    (out / "manifest.json").unlink()
+    edited = load_study(_write(tmp_path, TINY.replace("0.3", "0.35"), "edited.toml"))
+    with pytest.raises(rodnlp.InputError, match="holds parts of a different study .*task 0000"):
+        run_study(edited, str(out), progress=False)
+    res = run_study(study, str(out), progress=False)          # the same study: nothing to run
+    assert res["skipped"] == 2 and res["done"] == 0
+    commented = load_study(_write(tmp_path, "# my note\n" + TINY, "commented.toml"))
+    assert run_study(commented, str(out), progress=False)["skipped"] == 2
+    with pytest.raises(rodnlp.InputError, match="holds results of a different study .*task 0000"):
+        run_study(edited, str(out), progress=False)           # with the manifest back: also refused
+    other = tmp_path / "other"
+    _finish_in_process(edited, other)
+    (out / "parts" / "task_0000.csv").write_bytes((other / "parts" / "task_0000.csv").read_bytes())
+    with open(out / "done.jsonl", "a") as fh:                 # its record too
+        fh.write((other / "done.jsonl").read_text().splitlines()[0] + "\n")
+    (out / "parts" / "task_0001.csv").unlink()                # and a deleted part
+    (out / "parts" / "task_0007.csv").write_bytes(b"x")       # and a stray one
+    got = collect(str(out))
+    assert len(got) == 0 and dict(got.attrs["left_out"]) == {
+        "0000": "it was made by a different task (its record names another scene or sweep)",
+        "0001": "the part is missing", "0007": "the part is no task of this study"}
+    assert (out / "parts" / "task_0007.csv").read_bytes() == b"x"   # collect never deletes
+
+
+def test_a_study_folder_is_never_mixed_with_other_files(tmp_path, capsys):
+    """collect refuses while a run holds the folder and refuses to write over the folder's own
+    files; a user's manifest.json is never replaced; wrong kinds of entries and a nested-JSON
+    log are clear errors."""
+    from rodnlp.cli import main
+    from rodnlp.io.study import _Folder
+    study = load_study(_write(tmp_path, TINY))
+    out = tmp_path / "o"
+    _finish_in_process(study, out)
+    log = (out / "done.jsonl").read_bytes()
+    for own, why in (("done.jsonl", "one of the study folder's own files"),
+                     ("parts/task_0000.csv", "one of the study folder's own files"),
+                     ("manifest.json", "tables are written as CSV text, not .json")):
+        assert main(["study", "collect", str(out), "--out", str(out / own)]) == 2
+        assert why in capsys.readouterr().err
+    assert (out / "done.jsonl").read_bytes() == log
+    holder = _Folder(str(out))
+    holder.lock()
+    try:
+        with pytest.raises(rodnlp.RodnlpError, match="being written by a `rodnlp study run`"):
+            collect(str(out))
+    finally:
+        holder.unlock()
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "manifest.json").write_text('{"my": "own file"}')
+    with pytest.raises(rodnlp.InputError, match="not a rodnlp study manifest .* left alone"):
+        run_study(study, str(mine), progress=False)
+    assert (mine / "manifest.json").read_text() == '{"my": "own file"}'
+    for name, make in (("parts", "file"), ("done.jsonl", "folder"), (".lock", "folder")):
+        bad = tmp_path / f"bad_{name.strip('.')}"
+        bad.mkdir()
+        (bad / name).mkdir() if make == "folder" else (bad / name).write_text("x")
+        with pytest.raises(rodnlp.InputError, match=f"{name}' should be a "):
+            run_study(study, str(bad), progress=False)
+    (out / "done.jsonl").write_bytes(b"[" * 100000 + b"\n" + log)          # nested JSON: skipped
+    assert len(collect(str(out))) == 6

@@ -31,7 +31,7 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
         c1, r1 = c[-1], R[-1]
         a.loglog(c[big], 1.3 * r1 * (c[big] / c1) ** (-1 / 3), "k:", lw=1, label="slope -1/3")
     a.set_xlabel("Cauchy number $C_Y$")
-    a.set_ylabel("reconfiguration number $\\mathcal{R}$")
+    a.set_ylabel("reconfiguration number \u211b")
     a.grid(True, which="both", alpha=0.3)
     a.legend()
     if "U" in df:
@@ -96,7 +96,7 @@ def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title:
     a.set_xlabel("Cauchy number $C_Y$")
     a.set_ylabel(scale[1])
     b.set_xlabel("Cauchy number $C_Y$")
-    b.set_ylabel("$\\mathcal{R}$")
+    b.set_ylabel("\u211b")
     for ax in (a, b):
         ax.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=8)

@@ -9,7 +9,8 @@ import os
 import numpy as np
 from ..lazy import pandas as pd
 
-from ..output import check_figure_target, check_file_target, check_folder_target
+from ..errors import InputError
+from ..output import check_figure_target, check_file_target, check_folder_target, check_table_target
 from ..model.scene import Specimen
 from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel
 from ..results import Equilibrium
@@ -17,7 +18,7 @@ from ..output import save_figure, write_json, write_table, write_text
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
-           "collect_report", "modes_report", "calibration_report", "check_file_target", "check_figure_target",
+           "collect_report", "modes_report", "calibration_report", "check_file_target", "check_table_target", "check_figure_target",
            "check_folder_target"]
 # the output targets are checked by rodnlp.output (re-exported here for the command line)
 
@@ -123,7 +124,7 @@ def _plot(df: pd.DataFrame, specimen: Specimen | None, path: str) -> None:
         if col in df and np.any(np.isfinite(df[col])) and np.nanmax(np.abs(df[col])) > 0:
             a.semilogx(c, df[col], label=x)
     a.set_xlabel("Cauchy number $C_Y$")
-    a.set_ylabel("elasticity of $\\mathcal{R}$, d ln R / d ln input")
+    a.set_ylabel("elasticity of \u211b, d ln R / d ln input")
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=8)
     b.semilogx(c, df["vogel"], "o-", ms=3, label="exact local $\\vartheta$")
@@ -240,11 +241,17 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
 
 def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     """Write the joined table of a study folder (default ``folder/study.csv``)."""
-    path = check_file_target(out or os.path.join(folder, "study.csv"), "--out")
+    path = check_table_target(out or os.path.join(folder, "study.csv"), "--out")
+    real, own = os.path.realpath(path), os.path.realpath(folder)
+    if real in {os.path.join(own, f) for f in ("manifest.json", "done.jsonl", ".lock")} or \
+            os.path.dirname(real) in {os.path.join(own, "parts"), os.path.join(own, "failed")}:
+        raise InputError(f"`--out` {path!r} is one of the study folder's own files; give another name "
+                         "(the default is DIR/study.csv).", argument="--out")
     write_table(path, df)
     fdir = os.path.join(folder, "failed")
     nf = len([f for f in os.listdir(fdir) if f.endswith(".json")]) if os.path.isdir(fdir) else 0
-    lines = [f"{df['task'].nunique() if len(df) else 0} tasks, {len(df)} rows joined into {path}"
+    joined = df['task'].nunique() if len(df) else 0
+    lines = [f"{joined} of {df.attrs.get('tasks', joined)} tasks, {len(df)} rows joined into {path}"
              + (f"; {nf} failed task(s) in {folder}/failed/" if nf else "")]
     for tid, why in df.attrs.get("left_out", []):
         lines.append(f"  left out task {tid}: {why} (run the study again to repair it)")

@@ -52,6 +52,16 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def task_spec(study: Study, fields: dict) -> str:
+    """What produces a task's part -- its scene, the sweep, the kept columns, the mesh -- as a
+    SHA-256 of canonical JSON.  Each finished part's record carries it, so a folder knows which
+    study made every part even when its manifest is lost, and a study file changed only in its
+    comments or layout is still the same study."""
+    what = {"fields": fields, "kind": study.kind, "points": [float(x) for x in study.points],
+            "columns": list(study.columns) if study.columns else None, "disc": study.disc}
+    return _sha256(json.dumps(what, sort_keys=True, default=str).encode())
+
+
 def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc: dict,
              outdir: str) -> dict:
     """Run one sweep and write its part atomically; return a small status record (with the
@@ -115,10 +125,24 @@ class _Folder:
         self.notes: list[str] = []
 
     # -- one run at a time -------------------------------------------------------
+    def check_layout(self) -> None:
+        """Refuse a folder whose study entries are of the wrong kind (``parts`` a file,
+        ``done.jsonl`` a folder, ...) before anything is read or written."""
+        for path, want_dir in ((self.parts, True), (self.failed, True), (self.manifest, False),
+                               (self.log, False), (os.path.join(self.dir, ".lock"), False)):
+            if os.path.lexists(path) and os.path.isdir(path) != want_dir:
+                raise InputError(f"{path!r} should be a {'folder' if want_dir else 'file'} in a study folder; "
+                                 "it was made by something else -- use another --out.", argument="out")
+
     def lock(self) -> None:
         import fcntl
+        self.check_layout()
         path = os.path.join(self.dir, ".lock")
-        fh = open(path, "a+")
+        try:
+            fh = open(path, "a+")
+        except OSError as e:
+            raise InputError(f"cannot use {self.dir!r} as a study folder: {e.strerror or e}.",
+                             argument="out") from None
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -133,6 +157,20 @@ class _Folder:
         fh.flush()
         self._lock = fh
 
+    def check_not_running(self) -> None:
+        """Raise when a run holds the folder's lock (what it has not finished is not there yet)."""
+        import fcntl
+        path = os.path.join(self.dir, ".lock")
+        if not os.path.isfile(path):
+            return
+        with open(path) as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                who = fh.read().strip() or "another process"
+                raise RodnlpError(f"{self.dir} is being written by a `rodnlp study run` ({who}); collect "
+                                  "it when the run has finished.") from None
+
     def unlock(self) -> None:
         if self._lock is not None:
             self._lock.close()
@@ -141,8 +179,12 @@ class _Folder:
     # -- layout ------------------------------------------------------------------
     def prepare(self, study: Study) -> None:
         """Create the layout, remove stale temporary files, check or (re)write the manifest."""
-        os.makedirs(self.parts, exist_ok=True)
-        os.makedirs(self.failed, exist_ok=True)
+        try:
+            os.makedirs(self.parts, exist_ok=True)
+            os.makedirs(self.failed, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"cannot use {self.dir!r} as a study folder: {e.strerror or e}.",
+                             argument="out") from None
         stale = [os.path.join(d, f) for d in (self.dir, self.parts, self.failed) for f in os.listdir(d)
                  if TEMP_MARK in f]                   # only rodnlp's own temporaries, never a user's file
         for f in stale:
@@ -150,23 +192,56 @@ class _Folder:
                 os.remove(f)
         if stale:
             self.notes.append(f"removed {len(stale)} stale temporary file(s) of an interrupted run")
-        want = {"format": 2, "name": study.name, "tasks": dict(study.tasks), "kind": study.kind,
-                "points": list(study.points), "columns": study.columns, "source": study.source}
-        if os.path.exists(self.manifest):
-            try:
-                with open(self.manifest) as fh:
-                    old = json.load(fh)
-                if not isinstance(old, dict):
-                    raise ValueError("not a JSON object")
-            except (OSError, ValueError) as e:
-                self.notes.append(f"the manifest was damaged ({e}); rewritten from the study file")
-                old = None
-            if old is not None and old.get("source") != study.source:
+        self.specs = specs = {tid: task_spec(study, t) for tid, t in study.tasks}
+        want = {"format": 3, "name": study.name, "tasks": dict(study.tasks), "specs": specs,
+                "kind": study.kind, "points": list(study.points), "columns": study.columns,
+                "source": study.source}
+        old = self._read_manifest()
+        if old is not None:
+            if old.get("format") == 3 and old.get("specs") != specs:
+                raise InputError(f"{self.dir} holds results of a different study ({self._differs(old, specs)}); "
+                                 "use another --out.", argument="out")
+            if old.get("format") == 2 and old.get("source") != study.source:
                 raise InputError(f"{self.dir} holds results of a different study file; use another "
                                  "--out.", argument="out")
-            if old is not None and old.get("format") == 2:
+            if old == want:
                 return
+        else:                                            # no manifest: the records tell who made the parts
+            foreign = [tid for tid, rec in self.records().items()
+                       if "spec" in rec and rec["spec"] != specs.get(tid)]
+            if foreign:
+                raise InputError(f"{self.dir} holds parts of a different study (task {foreign[0]} and "
+                                 f"{len(foreign) - 1} more were made by other scenes or sweeps) and its "
+                                 "manifest is gone; use another --out.", argument="out")
         write_bytes(self.manifest, json.dumps(want).encode())
+
+    def _read_manifest(self) -> dict | None:
+        """The folder's manifest, or None when there is none or it is damaged (noted).  A
+        manifest.json that is not a study's, in a folder that holds no study, is the user's:
+        refused, never replaced."""
+        if not os.path.lexists(self.manifest):
+            return None
+        try:
+            with open(self.manifest, "rb") as fh:
+                old = json.loads(fh.read(1 << 26))
+            if not isinstance(old, dict) or old.get("format") not in (2, 3):
+                raise ValueError("not a rodnlp study manifest")
+            return old
+        except (OSError, ValueError, RecursionError) as e:
+            if not os.path.isfile(self.log):
+                raise InputError(f"{self.manifest!r} is not a rodnlp study manifest ({e}) and the folder "
+                                 "holds no study; it is left alone -- use another --out.", argument="out") from None
+            self.notes.append(f"the manifest was damaged ({e}); rewritten from the study file "
+                              "(each part is checked against the task that made it)")
+            return None
+
+    @staticmethod
+    def _differs(old: dict, specs: dict) -> str:
+        olds = old.get("specs") or {}
+        changed = [t for t in specs if olds.get(t) != specs[t]]
+        if changed:
+            return f"task {changed[0]} and {len(changed) - 1} more differ"
+        return f"it had {len(olds)} tasks, this one {len(specs)}"
 
     # -- the log of finished parts ---------------------------------------------------
     def records(self) -> dict:
@@ -178,14 +253,14 @@ class _Folder:
             for line in fh:
                 try:
                     rec = json.loads(line)
-                except ValueError:
+                except (ValueError, RecursionError):
                     continue
                 if isinstance(rec, dict) and "task" in rec:
                     out[str(rec["task"])] = rec
         return out
 
     def record(self, rec: dict) -> None:
-        line = json.dumps({k: rec[k] for k in ("task", "rows", "columns", "sha256", "cpu_s")}) + "\n"
+        line = json.dumps({k: rec[k] for k in ("task", "spec", "rows", "columns", "sha256", "cpu_s")}) + "\n"
         try:
             if os.path.exists(self.log) and os.path.getsize(self.log):
                 with open(self.log, "rb") as fh:            # a torn last line (a crash mid-write)
@@ -200,11 +275,15 @@ class _Folder:
             raise RodnlpError(f"cannot record the finished task {rec['task']} in {self.log}: "
                               f"{e.strerror or e}; the part is kept and will be re-checked on resume.") from None
 
-    def check(self, tid: str, rec: dict | None, n_points: int) -> str | None:
-        """None if the part of task ``tid`` is whole and is what its record says; else why not."""
+    def check(self, tid: str, rec: dict | None, n_points: int, spec: str) -> str | None:
+        """None if the part of task ``tid`` is whole, is what its record says, and was made by
+        the task whose :func:`task_spec` is ``spec``; else why not."""
         path = os.path.join(self.parts, f"task_{tid}.csv")
         if rec is None:
-            return "no record of it finishing"
+            return "no record of it finishing" if os.path.exists(path) else "the part is missing"
+        if rec.get("spec") != spec:
+            return ("its record does not say what made it (an older rodnlp)" if "spec" not in rec
+                    else "it was made by a different task (its record names another scene or sweep)")
         try:
             with open(path, "rb") as fh:
                 data = fh.read()
@@ -268,6 +347,54 @@ def local_cluster(n_workers: int, **kwargs):
         return LocalCluster(n_workers=n_workers, **{**opts, **kwargs})
 
 
+def _run_tasks(client, folder: _Folder, study: Study, todo: list, outdir: str, summary: dict,
+               show: bool, t0: float) -> None:
+    """Submit ``todo`` to Dask and record each part as it finishes (into ``summary``)."""
+    from dask.distributed import as_completed
+    # Only the futures still running are held: a finished task's future is dropped at once,
+    # so a worker lost later does not make Dask recompute it (and rewrite a recorded part).
+    pending, task_of = {}, {}
+    for tid, t in todo:
+        f = client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,
+                          outdir, key=f"{study.name}-{tid}", pure=False)
+        pending[f.key], task_of[f.key] = f, tid
+    del f
+    n_sub = len(pending)
+    try:
+        for k, fut in enumerate(as_completed(list(pending.values())), 1):
+            pending.pop(fut.key, None)
+            try:
+                rec = fut.result()
+            except (OSError, TimeoutError, KeyboardInterrupt):
+                raise
+            except Exception as e:            # e.g. KilledWorker: the task took workers down with it
+                rec = {"task": task_of[fut.key], "ok": False, "message": f"{type(e).__name__}: {e}"}
+            fut.release()
+            del fut
+            if rec["ok"]:
+                rec["spec"] = folder.specs[rec["task"]]
+                folder.record(rec)
+                summary["done"] += 1
+            else:
+                summary["failed"] += 1
+                summary["failures"].append((rec["task"], rec["message"][:200]))
+            if show:
+                el = time.perf_counter() - t0
+                eta = el / k * (n_sub - k)
+                print(f"\r  {k}/{n_sub} tasks ({summary['failed']} failed), "
+                      f"{el:.0f} s, ETA {eta:.0f} s", end="", file=sys.stderr, flush=True)
+        if show:
+            print(file=sys.stderr)
+    except KeyboardInterrupt:
+        for f in pending.values():
+            f.cancel()
+        raise
+    except (OSError, TimeoutError) as e:     # CommClosedError is an OSError: the scheduler went away
+        raise RodnlpError(f"lost the Dask scheduler during the run ({type(e).__name__}: {e}); "
+                          f"{summary['done']} task(s) of this run finished and are kept; run again "
+                          "to resume.") from None
+
+
 def run_study(study: Study, outdir: str, *, scheduler: str | None = None, workers: int | None = None,
               progress: bool | None = None, client=None, connect_timeout: float = 10.0) -> dict:
     """Run every unfinished (or damaged) task of ``study`` on Dask, writing under ``outdir``.
@@ -279,7 +406,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
     with reasons, what was repaired, wall time).  Ctrl-C, or losing the scheduler, stops
     the run with one clear error; what finished is kept and a new run resumes.
     """
-    from dask.distributed import Client, as_completed
+    from dask.distributed import Client
     if scheduler is not None:
         scheduler = _check_scheduler(scheduler)
     if os.path.exists(outdir) and not os.path.isdir(outdir):
@@ -300,7 +427,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
         n = len(study.points)
         todo, repaired = [], []
         for tid, t in study.tasks:
-            why = folder.check(tid, records.get(tid), n)
+            why = folder.check(tid, records.get(tid), n, folder.specs[tid])
             if why is None:
                 continue
             if tid in records:
@@ -319,33 +446,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
                 cluster = local_cluster(nw)
             client = own = Client(cluster)
         show = sys.stderr.isatty() if progress is None else progress
-        futures = [client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,
-                                 os.path.abspath(outdir), key=f"{study.name}-{tid}", pure=False)
-                   for tid, t in todo]
-        try:
-            for k, fut in enumerate(as_completed(futures), 1):
-                rec = fut.result()
-                if rec["ok"]:
-                    folder.record(rec)
-                    summary["done"] += 1
-                else:
-                    summary["failed"] += 1
-                    summary["failures"].append((rec["task"], rec["message"][:200]))
-                if show:
-                    el = time.perf_counter() - t0
-                    eta = el / k * (len(futures) - k)
-                    print(f"\r  {k}/{len(futures)} tasks ({summary['failed']} failed), "
-                          f"{el:.0f} s, ETA {eta:.0f} s", end="", file=sys.stderr, flush=True)
-            if show:
-                print(file=sys.stderr)
-        except KeyboardInterrupt:
-            for f in futures:
-                f.cancel()
-            raise
-        except (OSError, TimeoutError) as e:     # CommClosedError is an OSError: the scheduler went away
-            raise RodnlpError(f"lost the Dask scheduler during the run ({type(e).__name__}: {e}); "
-                              f"{summary['done']} task(s) of this run finished and are kept; run again "
-                              "to resume.") from None
+        _run_tasks(client, folder, study, todo, os.path.abspath(outdir), summary, show, t0)
         summary["wall_s"] = time.perf_counter() - t0
         return summary
     finally:
@@ -361,33 +462,43 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
 def collect(outdir: str) -> pd.DataFrame:
     """All verified parts of a study folder as one table, ordered by task and point.
 
-    Each part is checked against its record (row count, columns, SHA-256); parts that fail,
-    and parts without a record, are left out and listed in ``attrs["left_out"]`` as
-    (task, reason) pairs (re-running the study repairs them).
+    Every task of the folder's manifest is accounted for: its part is checked against its record
+    (the task that made it, row count, columns, SHA-256); a task whose part is missing, damaged
+    or made by something else is left out, as is any part that is no task of this study, and
+    each is listed in ``attrs["left_out"]`` as (task, reason) pairs (re-running the study
+    repairs them).  A folder that a run is using is refused (its parts are still coming).
     """
     if not os.path.isdir(os.path.join(outdir, "parts")):
         raise InputError(f"{outdir!r} is not a study result folder (no parts/ inside).", argument="folder")
     folder = _Folder(outdir)
+    folder.check_layout()
+    folder.check_not_running()
     try:
-        with open(folder.manifest) as fh:
-            man = json.load(fh)
+        with open(folder.manifest, "rb") as fh:
+            man = json.loads(fh.read(1 << 26))
         n = len(man["points"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
+        specs = man.get("specs") if man.get("format") == 3 else None
+        tids = sorted(specs if specs is not None else man["tasks"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
         raise RodnlpError(f"the manifest of {outdir!r} is missing or damaged ({e}); run the study again "
                           "(`rodnlp study run FILE --out ...`) to rewrite it and check the parts.") from None
+    if specs is None:
+        raise RodnlpError(f"{outdir!r} was written by an older rodnlp whose records do not say which task "
+                          "made each part; run the study again to check and repair it.")
     records = folder.records()
     frames, left_out = [], []
-    for f in sorted(os.listdir(folder.parts)):
-        m = _PART.fullmatch(f)
-        if not m:
-            continue
-        tid = m.group(1)
-        why = folder.check(tid, records.get(tid), n)
+    for tid in tids:
+        why = folder.check(tid, records.get(tid), n, specs[tid])
         if why is not None:
             left_out.append((tid, why))
             continue
-        frames.append(pd.read_csv(os.path.join(folder.parts, f), dtype={"task": str}))
+        frames.append(pd.read_csv(os.path.join(folder.parts, f"task_{tid}.csv"), dtype={"task": str}))
+    for f in sorted(os.listdir(folder.parts)):
+        m = _PART.fullmatch(f)
+        if m and m.group(1) not in specs:
+            left_out.append((m.group(1), "the part is no task of this study"))
     df = (pd.concat(frames, ignore_index=True).sort_values(["task", "point"]).reset_index(drop=True)
           if frames else pd.DataFrame())
     df.attrs["left_out"] = left_out
+    df.attrs["tasks"] = len(tids)
     return df

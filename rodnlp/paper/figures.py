@@ -177,7 +177,7 @@ def fig9_10(res, out, data) -> None:
         _overlay(a, data, fid, "cauchy")
         a.set_yscale("log")
         a.set_xlabel(xlabel)
-        a.set_ylabel("reconfiguration number $\\mathcal{R}$")
+        a.set_ylabel("reconfiguration number \u211b")
         a.set_title(title)
         a.grid(alpha=0.3, which="both")
         _legend(a, loc="lower left")
