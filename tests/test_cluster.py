@@ -30,7 +30,7 @@ psi0 = [0, 30, 60, 85]
 cauchy = [0.3, 60]
 points = 6
 """
-COLS = ("cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist")
+COLS = ("cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag_N")
 
 
 def _start(args, log):
@@ -44,7 +44,7 @@ def _stop(procs):
             p.terminate()
     for p in procs:
         try:
-            p.wait(timeout=20)
+            p.wait(timeout=5)           # a worker whose peer was killed can take long to close
         except subprocess.TimeoutExpired:
             p.kill()
             p.wait()
@@ -100,12 +100,14 @@ def test_a_four_thread_worker_gives_the_one_process_answers(tmp_path, cluster):
     study = load_study(str(_write(tmp_path, STUDY)))
     res = run_study(study, str(tmp_path / "out"), scheduler=address, progress=False)
     assert res["done"] == 8 and res["failed"] == 0
+    done = [json.loads(line)["task"] for line in (tmp_path / "out" / "done.jsonl").read_text().splitlines()]
+    assert sorted(done) == [tid for tid, _ in study.tasks]
     df = collect(str(tmp_path / "out"))
     assert df.attrs["left_out"] == [] and len(df) == 48
     for tid, ref in _serial(study).items():
         part = df[df.task == tid].reset_index(drop=True)
         for col in COLS:
-            assert np.allclose(part[col], ref[col], rtol=0, atol=1e-12), (tid, col)
+            assert np.allclose(part[col], ref[col], rtol=0, atol=1e-15), (tid, col)   # CSV round trip
         assert part["stable"].tolist() == ref["stable"].tolist(), tid        # verdicts too
 
 

@@ -1,4 +1,5 @@
-"""Studies on Dask: same rows as serial sweeps, resume after a kill, failures, bad files."""
+"""Studies on Dask: resume after a kill, failures, damaged and foreign parts, bad files (the
+values against serial sweeps, on a real cluster: tests/test_cluster.py)."""
 
 import os
 import signal
@@ -7,7 +8,6 @@ import sys
 import textwrap
 import time
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -44,26 +44,6 @@ def cluster_client():
     cluster.close()
 
 
-def test_study_equals_serial_sweeps(tmp_path, cluster_client):
-    """2 specimens x 4 psi0 x 20 points on a LocalCluster: exactly the rows of serial sweeps."""
-    study = load_study(_write(tmp_path, SMALL))
-    assert len(study.tasks) == 8
-    res = run_study(study, str(tmp_path / "out"), client=cluster_client, progress=False)
-    assert res["done"] == 8 and res["failed"] == 0
-    import json
-    done = [json.loads(line)["task"] for line in (tmp_path / "out" / "done.jsonl").read_text().splitlines()]
-    assert sorted(done) == [tid for tid, _ in study.tasks]
-    df = collect(str(tmp_path / "out"))
-    assert len(df) == 160 and not df.duplicated(["task", "point"]).any()
-    pts = np.geomspace(0.1, 100, 20)
-    for tid, t in study.tasks:
-        serial = rodnlp.sweep(rodnlp.specimen(t["specimen"]), cauchy=pts, psi0=t["psi0"])
-        part = df[df.task == tid].reset_index(drop=True)
-        for col in ("cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag_N"):
-            assert np.array_equal(part[col].to_numpy(), serial[col].to_numpy()) or \
-                np.allclose(part[col], serial[col], rtol=0, atol=1e-15), (tid, col)
-
-
 def test_resume_after_kill(tmp_path, cluster_client):
     """Kill the study process after some parts exist; running again finishes the rest, and
     the joined table equals serial sweeps of every task (no duplicate or missing rows)."""
@@ -92,13 +72,8 @@ def test_resume_after_kill(tmp_path, cluster_client):
     res = run_study(study, str(out), client=cluster_client, progress=False)
     assert res["skipped"] == recorded and res["done"] == 12 - recorded
     a = collect(str(out))
-    assert len(a) == 12 * 8 and not a.duplicated(["task", "point"]).any()
-    pts = np.geomspace(0.1, 100, 8)
-    for tid, t in study.tasks:
-        serial = rodnlp.sweep(rodnlp.specimen(t["specimen"]), cauchy=pts, psi0=t["psi0"])
-        part = a[a.task == tid].reset_index(drop=True)
-        for col in ("cauchy", "R", "x_tip", "y_tip", "z_tip"):
-            assert np.allclose(part[col], serial[col], rtol=0, atol=1e-15), (tid, col)
+    assert len(a) == 12 * 8 and not a.duplicated(["task", "point"]).any() and a.attrs["left_out"] == []
+    # the values equal serial sweeps: tests/test_cluster.py
 
 
 def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
