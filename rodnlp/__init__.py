@@ -22,7 +22,7 @@ Public names::
                                               solver tuning, passed per call (``options=``)
     clear_caches                              forget every built solver
     RodnlpError, InputError, SolveError       errors; Stage, SolverStatus their statuses
-    AccuracyWarning, StabilityWarning         warnings
+    AccuracyWarning, StabilityWarning, ContinuationWarning   warnings
 
 The package is laid out as its data flows: ``rodnlp.model`` (scenes, equations, layout) ->
 ``rodnlp.numerics`` (collocation, Newton, one verified point) -> ``rodnlp.results`` ->
@@ -48,7 +48,7 @@ from .analysis.design import DesignResult, design
 from .analysis.forward import continue_in, solve, sweep
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
 from .analysis.stability import Modes, modes, stability
-from .errors import (AccuracyWarning, InputError, RodnlpError, SolveError, SolverStatus,
+from .errors import (AccuracyWarning, ContinuationWarning, InputError, RodnlpError, SolveError, SolverStatus,
                      StabilityWarning, Stage)
 from .model.equations import Variant
 from .model.scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
@@ -62,6 +62,7 @@ __version__ = "0.2.0"
 
 __all__ = [
     "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "CalibrationResult", "ContinuationOptions",
+    "ContinuationWarning",
     "DesignResult",
     "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
     "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "SolveError",

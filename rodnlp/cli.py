@@ -19,7 +19,7 @@ from .io.specimen_file import read_specimen
 from .numerics.collocation import Discretisation
 from .numerics.point import METHODS
 from .limits import MAX_GRID, MAX_POINTS
-from .errors import AccuracyWarning, InputError, RodnlpError, SolveError, StabilityWarning
+from .errors import AccuracyWarning, ContinuationWarning, InputError, RodnlpError, SolveError, StabilityWarning
 from .model.scene import SPECIMENS, Scene, graded_fields, specimen
 from .analysis.forward import solve, sweep
 from .analysis.sensitivity import sensitivities, sensitivity_sweep
@@ -470,9 +470,10 @@ def main(argv: list[str] | None = None) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             warnings.simplefilter("always", AccuracyWarning)
+            warnings.simplefilter("always", ContinuationWarning)
             code = cmds[args.command](args, ap)
         for w in caught:
-            if issubclass(w.category, (StabilityWarning, AccuracyWarning)):
+            if issubclass(w.category, (StabilityWarning, AccuracyWarning, ContinuationWarning)):
                 print(f"rodnlp: warning: {w.message}", file=sys.stderr)
             else:
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

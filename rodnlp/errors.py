@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from enum import Enum
 
-__all__ = ["RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus", "StrEnum",
+__all__ = ["ContinuationWarning", "RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus", "StrEnum",
            "AccuracyWarning", "StabilityWarning"]
 
 
@@ -132,6 +132,11 @@ class SolveError(RodnlpError, RuntimeError):
 
 class AccuracyWarning(UserWarning):
     """The error estimate exceeds the requested tolerance at the finest mesh allowed."""
+
+
+class ContinuationWarning(UserWarning):
+    """A continuation stopped before its target (``max_steps`` reached): the rows returned end
+    short of ``stop``."""
 
 
 class StabilityWarning(UserWarning):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 __all__ = ["MAX_POINTS", "MAX_STARTS", "MAX_GRID", "MAX_TASKS", "MAX_EXPRESSION_LENGTH",
            "MAX_EXPRESSION_DEPTH", "MAX_LITERAL", "MAX_EXPONENT", "MIN_ROOT_STIFFNESS",
-           "MAX_MODES"]
+           "MAX_MODES", "MAX_INPUT_BYTES"]
 
 MAX_POINTS = 100_000
 """Points of one sweep (C_Y or flow speed values), or of a branch."""
@@ -26,6 +26,9 @@ MAX_LITERAL = 1e12
 """Largest magnitude of a number written in an expression."""
 MAX_EXPONENT = 16.0
 """Largest constant exponent in an expression (``a ** 16``); larger ones overflow."""
+MAX_INPUT_BYTES = 64 * 2 ** 20
+"""Largest input file read (a study, design or specimen file, measurements): 64 MiB.  A path
+to an endless source (/dev/zero, a FIFO nobody closes) is refused, not read into memory."""
 MIN_ROOT_STIFFNESS = 1e-6
 """Smallest dimensionless root spring stiffness k_s L/(EI)_y (a softer root is no root)."""
 MAX_MODES = 200

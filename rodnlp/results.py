@@ -21,7 +21,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import InputError, StrEnum
+from .checks import arclengths
+from .errors import StrEnum
 from .lazy import pandas as pd
 from .model import equations as M
 from .model.scene import Dynamics, Scene
@@ -318,9 +319,10 @@ class Equilibrium:
 
         Parameters
         ----------
-        s : array_like or int, optional
-            Arclengths in [0, 1], or a number of equally spaced points.  Default:
-            every collocation point and mesh node.
+        s : array_like, float or int, optional
+            Arclengths in [0, 1]; a float is one arclength (``profile(0.5)``: the middle), an
+            int a number of equally spaced points (at least 2).  Default: every collocation
+            point and mesh node.
 
         Returns
         -------
@@ -330,13 +332,7 @@ class Equilibrium:
         rod).  States are the collocation polynomials; x, y, z are their exact integrals of e_z.
         """
         tr = self.transcription
-        if s is None:
-            s = tr.points()
-        elif np.isscalar(s):
-            s = np.linspace(0.0, 1.0, int(s))
-        s = np.asarray(s, dtype=float)
-        if s.ndim != 1 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > 1):
-            raise InputError("`s` must be a 1-D array of arclengths in [0, 1].", argument="s")
+        s = arclengths("s", s, default=tr.points() if s is None else None)
         X = tr.dense(self.w, s)
         q = M.physical(self.variant, X.T)
         cols = {"s": s}

@@ -13,7 +13,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "limits", "lazy", "options", "output"},
+    {"errors", "checks", "limits", "lazy", "options", "output"},
     {"model"},
     {"numerics"},
     {"results"},
@@ -26,7 +26,7 @@ LAYERS = [
 """From the bottom up: the top-level unit (a package or a module of ``rodnlp/``) a module
 belongs to may import only from its own unit or units of lower layers.
 
-* leaves: errors and statuses, documented limits, options, lazy imports, output targets and
+* leaves: errors and statuses, the argument checkers, documented limits, options, lazy imports, output targets and
   row writers;
 * model: scenes, specimens, the equations and their variants, the layout of states and
   parameters (no mesh, no solver);

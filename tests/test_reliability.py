@@ -128,7 +128,7 @@ def _design(**kw):
     (lambda: rodnlp.sweep(rodnlp.Scene(), cauchy=[1, 2], out=123), "out", "must be a file path"),
     (lambda: rodnlp.sweep(rodnlp.Scene(), cauchy=[1, 2], callback=5), "callback", "must be callable"),
     (lambda: rodnlp.sweep(rodnlp.Scene(), cauchy=np.ones(MAX_POINTS + 1)), "cauchy", "at most"),
-    (lambda: _design(weights=["a"]), "weights", "non-negative number"),
+    (lambda: _design(weights=["a"]), "weights", "must be a real number, got the string 'a'"),
     (lambda: _design(tol=-1), "tol", "IPOPT's tolerance"),
     (lambda: _design(tol="x"), "tol", "IPOPT's tolerance"),
     (lambda: _design(vary={"lam": (0.1, 0.5, 0.9)}), "vary", "must be a pair"),

@@ -17,10 +17,13 @@ points with kind, location and bracket).
 from __future__ import annotations
 
 import math
+import warnings
 import numpy as np
 from ..lazy import pandas as pd
 
-from ..errors import InputError, SolveError
+from ..checks import choice, flag, real, reals, whole
+from ..errors import ContinuationWarning, InputError, SolveError
+from ..limits import MAX_GRID, MAX_POINTS
 from ..model import equations as M
 from ..model.scene import Dynamics, Scene
 from ..numerics.collocation import Discretisation
@@ -37,7 +40,7 @@ __all__ = ["branch_points", "bifurcation_diagram", "arclength", "critical_map", 
 
 
 def _check_monotonic(cauchy) -> np.ndarray:
-    pts = np.asarray(cauchy, float)
+    pts = np.asarray(reals("cauchy", cauchy, lo=0.0, lo_open=True), float)
     if pts.ndim != 1 or pts.size < 2 or pts.min() <= 0 or not (
             np.all(np.diff(pts) > 0) or np.all(np.diff(pts) < 0)):
         raise InputError("`cauchy` must be monotonic positive values (at least two).",
@@ -90,6 +93,7 @@ def branch_points(scene: Scene, cauchy, *, disc: Discretisation | None = None,
     stability no branch point explains, e.g. flutter).
     """
     opts = check_options(options)
+    _check_scene(scene)
     pts = _check_monotonic(cauchy)
     first = solve(scene.replace(cauchy=float(pts[0])), disc=disc, error_estimate=False, tol=None,
                   full_model=full_model, follow="connected", check_stability=False, options=opts)
@@ -131,6 +135,10 @@ def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, point
     ``hi``; with ``stability`` every row says whether it is stable (and flutter points are
     located), as in :func:`branch_points`."""
     opts = check_options(options)
+    _check_scene(scene)
+    lo = real("lo", lo, lo=0.0, lo_open=True)
+    hi = real("hi", hi, lo=lo, lo_open=True, what="above lo")
+    points = whole("points", points, lo=2, hi=MAX_POINTS)
     prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc, stability=stability,
                          dynamics=dynamics, options=opts)
     out = [prim]
@@ -169,9 +177,22 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
     ``stability`` also stable, n_unstable, growth, as in :func:`branch_points`).
     """
     opts = check_options(options)
-    if param not in ARCLENGTH_PARAMS:
-        raise InputError(f"`param` must be one of {', '.join(ARCLENGTH_PARAMS)}, got {param!r}.",
-                         argument="param")
+    _check_scene(scene)
+    choice("param", param, ARCLENGTH_PARAMS)
+    start, stop = real("start", start), real("stop", stop)
+    for name, v in (("start", start), ("stop", stop)):
+        try:
+            scene.with_value(param, v)
+        except InputError as e:
+            raise InputError(f"`{name}`: {e}", argument=name) from None
+    if start == stop:
+        raise InputError(f"`start` and `stop` are both {start:g}: nothing to continue.", argument="stop")
+    ds_max = real("ds_max", ds_max, lo=0.0, hi=10.0, lo_open=True)
+    ds = real("ds", ds, lo=0.0, hi=ds_max, lo_open=True, what="at most ds_max")
+    if ds_first is not None:
+        ds_first = real("ds_first", ds_first, lo=0.0, hi=10.0, lo_open=True)
+    max_steps = whole("max_steps", max_steps, lo=1, hi=MAX_POINTS)
+    stability = flag("stability", stability)
     sc0 = scene.with_value(param, start)
     if start_w is None:
         eq0 = solve(sc0, disc=disc, error_estimate=False, tol=None, full_model=True, positions=False,
@@ -190,7 +211,18 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
         rows.append(point_row(pb, path.scene_at(pt.x), param, pt.w, pt.sign, pt.iterations, step))
         states.append(pt.w)
     br = Branch(param, pd.DataFrame(rows), tuple(path.special), tuple(states), pb)
+    if (path.last.x - path.x_of(stop)) * (path.x_of(stop) - path.x_of(start)) < 0:
+        warnings.warn(f"arclength stopped after max_steps = {max_steps} steps at {param} = "
+                      f"{rows[-1][param]:.6g}, short of stop = {stop:g}; raise max_steps or ds_max, or "
+                      f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning,
+                      stacklevel=2)
     return with_stability(br, scene, dynamics, options=opts) if stability else br
+
+
+def _check_scene(scene) -> Scene:
+    if not isinstance(scene, Scene):
+        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
+    return scene
 
 
 # ---------------------------------------------------------------------------
@@ -209,6 +241,13 @@ def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_
     no branch point exists up to ``cauchy_max``.  Columns lam, eta, cauchy_crit, how.
     """
     opts = check_options(options)
+    lams = reals("lams", lams, lo=0.0, hi=1.0, lo_open=True)
+    etas = reals("etas", etas, lo=0.0, hi=1e6, lo_open=True)
+    if len(lams) * len(etas) > MAX_GRID:
+        raise InputError(f"a critical map of {len(lams)} x {len(etas)} cells; at most {MAX_GRID}.", argument="lams")
+    cauchy_max = real("cauchy_max", cauchy_max, lo=0.1, hi=1e7, lo_open=True,
+                      what="the search starts at C_Y = 0.1")
+    Scene(cauchy=cauchy_max, psi0=psi0, weight=weight)        # psi0 and weight checked by name
     rows = []
     for lam in lams:
         prev = None          # (c*, problem, w at c*)

@@ -164,11 +164,13 @@ class Follower:
         from the interpolated states of the bracket (the branch is smooth between them)."""
         ends = [a, b]
         method = corrector_method(self.pb, self.path.method)
+        # in ln C_Y; linearly when the bracket starts at zero load (a sweep from C_Y = 0)
+        fwd, inv = (math.log, math.exp) if min(a.value, b.value) > 0 else (float, float)
 
         def probe(x: float):
             lo, hi = ends
-            c = math.exp(x)
-            t = (x - math.log(lo.value)) / (math.log(hi.value) - math.log(lo.value))
+            c = inv(x)
+            t = (x - fwd(lo.value)) / (fwd(hi.value) - fwd(lo.value))
             sc = self.base.replace(cauchy=c)
             w, _ = solve_from(self.pb, sc, lo.w + t * (hi.w - lo.w), method, options=self.options)
             st = self._stability(c, w)
@@ -176,12 +178,13 @@ class Follower:
             ends[0 if on_left else 1] = Checked(c, w, st)
             return on_left, st.margin
 
-        status, note = _locate(probe, math.log(a.value), math.log(b.value), a.stability, b.stability,
+        status, note = _locate(probe, fwd(a.value), fwd(b.value), a.stability, b.stability,
                                self.options.stability.locate_rtol, ends)
         lo, hi = sorted((ends[0].value, ends[1].value))
-        self.special.append(SpecialPoint(_change_kind(a.stability, b.stability), "cauchy", math.sqrt(lo * hi),
+        at, prec = (math.sqrt(lo * hi), math.log(hi / lo)) if lo > 0 else (0.5 * hi, math.inf)
+        self.special.append(SpecialPoint(_change_kind(a.stability, b.stability), "cauchy", at,
                                          lo, hi, branch=1 if self.branch else 0, status=status,
-                                         precision=math.log(hi / lo), note=note))
+                                         precision=prec, note=note))
 
     @property
     def changes(self) -> list[SpecialPoint]:
@@ -213,8 +216,9 @@ class Follower:
                     self.special.append(SpecialPoint(st.kind, "cauchy", bp.value, bp.lo, bp.hi,
                                                      branch=1 if self.branch else 0, status=bp.status,
                                                      precision=bp.precision, note=self._why))
-        far = (self.last_check is not None
-               and abs(math.log(value / self.last_check.value)) > self.options.stability.check_span)
+        last = None if self.last_check is None else self.last_check.value
+        far = last is not None and (abs(math.log(value / last)) > self.options.stability.check_span
+                                    if min(value, last) > 0 else value != last)   # from zero load: check once
         if not new and self.check_every and (self._since_check >= self.check_every or far):
             self.check(value, w)
         return w, stats

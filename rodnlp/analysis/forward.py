@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from ..checks import flag
 from ..errors import InputError, SolveError, StabilityWarning
 from ..lazy import pandas as pd
 from ..limits import MAX_POINTS
@@ -70,7 +71,7 @@ def ramp(pb: Problem, scene: Scene, method: str, refine: bool = True, *, side: i
 
 
 def _check_side(side) -> int:
-    if side not in (1, -1) or isinstance(side, bool):
+    if isinstance(side, bool) or not isinstance(side, (int, float, np.integer, np.floating)) or side not in (1, -1):
         raise InputError(f"`side` must be +1 or -1 (the branch taken past a pitchfork), got {side!r}.",
                          argument="side")
     return int(side)
@@ -167,8 +168,10 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
     opts = check_options(options)
+    full_model, positions = flag("full_model", full_model), flag("positions", positions)
     pb = _model(scene, disc, full_model, positions)
     method, tol, side, dyn = check_method(method), check_tol(tol), _check_side(side), check_dynamics(dynamics)
+    error_estimate, check_stability = flag("error_estimate", error_estimate), flag("check_stability", check_stability)
     if guess is not None and not isinstance(guess, Equilibrium):
         raise InputError(f"`guess` must be an Equilibrium, got {type(guess).__name__}.", argument="guess")
     if follow not in ("stable", "connected"):
@@ -378,6 +381,10 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     disc, method = check_disc(disc), check_method(method)
     spec, pts, base = _sweep_target(target, cauchy, speed, psi0)
     tol, side, dyn = check_tol(tol), _check_side(side), check_dynamics(dynamics, spec)
+    error_estimate, stability, omega_1 = (flag("error_estimate", error_estimate), flag("stability", stability),
+                                          flag("omega_1", omega_1))
+    if progress is not None:
+        flag("progress", progress)
     if out is not None and not isinstance(out, (str, os.PathLike)):
         raise InputError(f"`out` must be a file path (str or os.PathLike), got {type(out).__name__}.",
                          argument="out")
@@ -432,6 +439,7 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
     if param == "root_stiffness" and scene.rigid_root:
         raise InputError("continuing in `root_stiffness` needs a spring root to start from.", argument="param")
     disc, method, tol = check_disc(disc), check_method(method), check_tol(tol)
+    error_estimate = flag("error_estimate", error_estimate)
     base = scene.with_value(param, float(vals[0]))
     first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol, options=opts)
     pb, w = first.problem, first.w

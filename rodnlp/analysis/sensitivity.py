@@ -279,6 +279,8 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
+    if specimen is not None:
+        specimen.check_solved(eq.scene)
     pb, w = lift(eq, options=check_options(options))
     p = pb.params(eq.scene)
     Gp, yw, yp = (a.T.copy() for a in pb.derivatives(w, p))      # (n_w, n_p), (7, n_w), (7, n_p)

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from ..checks import arclengths
 from ..errors import InputError, SolveError, Stage
 from ..lazy import pandas as pd
 from ..model import equations as M
@@ -186,9 +187,9 @@ class Modes:
         """Mode shape of row ``mode``: centreline displacement (ux, uy, uz) and section rotation
         (theta_x, theta_y, theta_z, fixed frame) along s, real part, scaled to max |u| = 1
         (max |theta| = 1 for a pure torsion mode)."""
-        if not 0 <= mode < len(self.table):
+        if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 0 <= mode < len(self.table):
             raise InputError(f"`mode` must be in [0, {len(self.table) - 1}], got {mode!r}.", argument="mode")
-        s = np.linspace(0.0, 1.0, int(s)) if np.isscalar(s) else np.asarray(s, float)
+        s = arclengths("s", s)
         tr, L = self.problem.tr, self.problem.layout.state
         x = self.vectors[:, mode]
         # rotate the phase so that the largest displacement is real: the real part is then the
@@ -363,6 +364,8 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")
+    if specimen is not None:               # its units of time and dynamics: the same weight number
+        specimen.check_solved(eq.scene, fields=("weight",))
     opts = check_options(options, StabilityOptions)
     dyn = check_dynamics(dynamics, specimen)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),

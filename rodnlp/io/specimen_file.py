@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 
+from ..checks import input_text
 from ..errors import InputError
 from ..model.scene import Specimen
 from ..output import write_json
@@ -22,12 +23,10 @@ def read_specimen(path: str) -> Specimen:
     """The specimen of a file written by :func:`write_specimen`; InputError naming the file and
     what is wrong."""
     p = os.fspath(path)
+    text = input_text(p, "specimen", argument="specimen-file")
     try:
-        with open(p, encoding="utf-8-sig") as fh:
-            data = json.load(fh)
-    except OSError as e:
-        raise InputError(f"cannot read the specimen file {p!r}: {e.strerror}.", argument="specimen-file") from None
-    except ValueError as e:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as e:
         raise InputError(f"{p}: not a JSON specimen file ({e}).", argument="specimen-file") from None
     if not isinstance(data, dict) or "specimen" not in data:
         raise InputError(f"{p}: expected an object with a \"specimen\" table (as rodnlp calibrate writes).",

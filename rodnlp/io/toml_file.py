@@ -8,6 +8,7 @@ from __future__ import annotations
 import re
 import sys
 
+from ..checks import input_text
 from ..errors import InputError
 
 if sys.version_info >= (3, 11):
@@ -76,11 +77,7 @@ def line_after(text: str, start: int | None, key: str) -> int | None:
 def read_toml(path: str, what: str) -> tuple[str, dict]:
     """The text and the parsed tables of a TOML file, or an InputError naming the file
     (and, for syntax errors, tomllib's line and column)."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8", errors="replace")
-    except OSError as e:
-        raise InputError(f"cannot read the {what} file {path!r}: {e.strerror}.") from None
+    text = input_text(path, what, argument="file")
     try:
         return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -14,6 +14,7 @@ import math
 import re
 from dataclasses import dataclass
 
+from ..checks import real, reals
 from ..errors import InputError
 from ..limits import MIN_ROOT_STIFFNESS
 
@@ -24,37 +25,16 @@ G_ACCEL = 9.81
 
 
 def check_real(name: str, value: object) -> float:
-    """Return ``value`` as a float, or raise InputError naming ``name``."""
-    if isinstance(value, bool):
-        raise InputError(f"`{name}` must be a real number, got the boolean {value!r}.", argument=name)
-    if isinstance(value, (str, bytes)):
-        raise InputError(f"`{name}` must be a real number, got the string {value!r}.", argument=name)
-    try:
-        out = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(f"`{name}` must be a real number, got {value!r}.", argument=name) from None
-    if math.isnan(out):
-        raise InputError(f"`{name}` must be a number, got NaN.", argument=name)
-    return out
+    """Return ``value`` as a float (infinities allowed), or raise InputError naming ``name``."""
+    return real(name, value, finite=False)
 
 
 def check_range(name: str, value: object, *, lo: float | None = None, hi: float | None = None,
-           lo_open: bool = False, hi_open: bool = False, finite: bool = True,
-           what: str = "") -> float:
-    """Validate one real argument against an interval; return it as a float."""
-    v = check_real(name, value)
-    if finite and math.isinf(v):
-        raise InputError(f"`{name}` must be finite, got {v!r}.", argument=name)
-    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
-    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
-    if bad_lo or bad_hi:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        lo_s = "-inf" if lo is None else f"{lo:g}"
-        hi_s = "inf" if hi is None else f"{hi:g}"
-        extra = f" ({what})" if what else ""
-        raise InputError(f"`{name}` must lie in {left}{lo_s}, {hi_s}{right}{extra}, got {v!r}.", argument=name)
-    return v
+                lo_open: bool = False, hi_open: bool = False, finite: bool = True,
+                what: str = "") -> float:
+    """Validate one real argument against an interval; return it as a float
+    (:func:`rodnlp.checks.real`)."""
+    return real(name, value, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, finite=finite, what=what)
 
 
 @dataclass(frozen=True)
@@ -78,12 +58,8 @@ class Segments:
     values: tuple
 
     def __post_init__(self) -> None:
-        try:
-            br = tuple(float(b) for b in self.breaks)
-            vals = tuple(float(v) for v in self.values)
-        except (TypeError, ValueError):
-            raise InputError(f"Segments(breaks, values) needs two lists of numbers, got {self.breaks!r}, "
-                             f"{self.values!r}.", argument="breaks") from None
+        br = tuple(reals("breaks", self.breaks, nonempty=False))
+        vals = tuple(reals("values", self.values))
         if any(not (0.0 < b < 1.0) for b in br) or any(b >= c for b, c in zip(br, br[1:])):
             raise InputError(f"Segments: `breaks` must be increasing points inside (0, 1), got {list(br)}.",
                              argument="breaks")
@@ -203,6 +179,11 @@ class Scene:
 
     def replace(self, **changes: float) -> "Scene":
         """Return a copy with some fields changed (validated again)."""
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = [k for k in changes if k not in names]
+        if unknown:
+            raise InputError(f"`{unknown[0]}` is not a field of a Scene; the fields are {', '.join(names)} "
+                             "(and a graded rod's lam[i], eta[i]).", argument=unknown[0])
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, float]:
@@ -329,8 +310,9 @@ class Specimen:
         if not isinstance(self.name, str) or not self.name:
             raise InputError(f"`name` must be a non-empty string, got {self.name!r}.", argument='name')
         set_ = object.__setattr__
-        for fname in ("L", "d", "EI_y", "rho", "C_D", "g"):
+        for fname in ("L", "d", "EI_y", "rho", "C_D"):
             set_(self, fname, check_range(fname, getattr(self, fname), lo=0.0, lo_open=True))
+        set_(self, "g", check_range("g", self.g, lo=0.0, what="g = 0: no weight"))
         set_(self, "eta", _profile("eta", self.eta, dict(lo=0.0, lo_open=True)))
         set_(self, "lam", _profile("lam", self.lam, dict(lo=0.0, hi=1.0, lo_open=True,
                                                         what="(EI)_y/(EI)_x")))
@@ -480,6 +462,26 @@ class Specimen:
         ks = self.root_stiffness * self.L / self.EI_y
         return Scene(cauchy=cy, lam=self.lam, eta=self.eta, weight=self.weight,
                      psi0=psi0, root_stiffness=ks)
+
+    def check_solved(self, scene: "Scene", argument: str = "specimen",
+                     fields: tuple = ("lam", "eta", "weight", "root_stiffness")) -> None:
+        """Raise an InputError unless ``scene`` is one of this specimen's scenes in ``fields``
+        (default: its lam, eta, weight and root stiffness; the units of time and the weight
+        alone: ``("weight",)``): derivatives or frequencies of one rod converted with another
+        rod's units would be silently wrong."""
+        mine = self.scene(cauchy=scene.cauchy, psi0=scene.psi0)
+
+        def same(a, b) -> bool:
+            if isinstance(a, Segments) or isinstance(b, Segments):
+                return isinstance(a, Segments) and isinstance(b, Segments) and a.breaks == b.breaks and \
+                    all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(a.values, b.values))
+            return a == b or math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+
+        for f in fields:
+            if not same(getattr(mine, f), getattr(scene, f)):
+                raise InputError(f"`{argument}` {self.name} is not the rod that was solved: its {f} is "
+                                 f"{getattr(mine, f)}, the equilibrium's {getattr(scene, f)}; pass the "
+                                 "specimen whose scene was solved.", argument=argument)
 
     def drag(self, R: float, U: float) -> float:
         """Drag in N from the reconfiguration number ``R`` at speed ``U`` (Eq. 20)."""

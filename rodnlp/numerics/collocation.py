@@ -102,8 +102,15 @@ class Discretisation:
         return out
 
     def with_breaks(self, breaks: tuple) -> "Discretisation":
-        """The same settings with the mesh cut at ``breaks`` (a scene's :attr:`Scene.breaks`)."""
-        return self if tuple(breaks) == self.breaks else dataclasses.replace(self, breaks=tuple(breaks))
+        """The same settings with the mesh cut at ``breaks`` (a scene's :attr:`Scene.breaks`).
+        Breaks of the user's own that are not the scene's are refused, not dropped: the
+        segments of the mesh are the rod's segments."""
+        breaks = tuple(float(b) for b in breaks)
+        if self.breaks and self.breaks != breaks:
+            raise InputError(f"`disc.breaks` {list(self.breaks)} are not the rod's breaks {list(breaks)}: the "
+                             "mesh's breaks are set from a graded scene (rodnlp.Segments); leave them out.",
+                             argument="disc")
+        return self if breaks == self.breaks else dataclasses.replace(self, breaks=breaks)
 
     def segment_of(self) -> np.ndarray:
         """The segment (0 = at the root) of every mesh interval."""
@@ -116,8 +123,11 @@ class Discretisation:
         return 2 * self.degree
 
     def refined(self) -> "Discretisation":
-        """The discretisation used for the error estimate: one degree higher."""
-        return Discretisation(self.degree + 1, self.intervals, self.grading, self.breaks)
+        """The discretisation used for the error estimate: one degree higher (at the highest
+        degree, 9, twice the intervals: order 18, so the estimate still dominates the error)."""
+        if self.degree < 9:
+            return Discretisation(self.degree + 1, self.intervals, self.grading, self.breaks)
+        return Discretisation(9, min(2 * self.intervals, 4000), self.grading, self.breaks)
 
 
 def gauss_coefficients(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..checks import real
 from ..errors import AccuracyWarning, InputError, SolveError, SolverStatus, Stage
 from ..model import equations as M
 from ..model.layout import SCENE_PARAMS, parse_segment
@@ -82,12 +83,7 @@ def check_disc(disc) -> Discretisation:
 
 def check_tol(tol: float | None) -> float | None:
     """``tol`` as a float in [1e-13, 0.1], or None; else an InputError."""
-    if tol is None:
-        return None
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 1e-13 <= tol <= 1e-1:
-        raise InputError(f"`tol` must be a number in [1e-13, 0.1] or None, got {tol!r}.",
-                         argument="tol")
-    return float(tol)
+    return None if tol is None else real("tol", tol, lo=1e-13, hi=1e-1, what="or None")
 
 
 # ---------------------------------------------------------------------------

@@ -21,6 +21,7 @@ drag_N, torque_Nm, R or torsion_length; ``x``: the figure's abscissa (U in m/s f
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import sys
@@ -33,6 +34,7 @@ from ..lazy import pandas as pd
 from ..analysis.bifurcation import bifurcation_diagram
 from ..analysis.forward import sweep
 from ..analysis.sensitivity import equivalent
+from ..checks import input_text
 from ..errors import InputError, StabilityWarning
 from ..model.scene import Scene, specimen
 from .figures import B90_NAMES, PSI_ALL, RANGES, TABLE3_PAPER, fig5, fig6_8, fig9_10, fig11, fig12, table3
@@ -53,6 +55,8 @@ diagram only to C_Y = 150, U = 59 m/s) to check a data file fast."""
 DATA_COLUMNS = ("figure", "quantity", "specimen", "psi0", "x", "value", "uncertainty")
 FIGURE_QUANTITIES = {"6a": "x_tip_mm", "6b": "y_tip_mm", "6c": "z_tip_mm", "7": "drag_N",
                      "8": "torque_Nm", "9": "R", "10a": "R", "10b": "R", "12": "torsion_length"}
+LOG_Y_FIGURES = ("9", "10a", "10b")
+"""Figures whose measured value is drawn on a logarithmic axis."""
 FAST = dict(error_estimate=False, tol=None)   # the default mesh is within 1e-8 here (docs/numerics.md)
 
 
@@ -166,8 +170,9 @@ def _shapes_data(r3) -> pd.DataFrame:
 # ---------------------------------------------------------------------------
 def read_data(path: str) -> pd.DataFrame:
     """Read a measured-data CSV (module docstring); InputError naming the file, row and column."""
+    text = input_text(path, "data", argument="data")
     try:
-        df = pd.read_csv(path)
+        df = pd.read_csv(io.StringIO(text))
     except (OSError, ValueError, UnicodeDecodeError) as e:
         raise InputError(f"cannot read the data file {path!r}: {e}", argument="data") from None
     missing = [c for c in DATA_COLUMNS[:-1] if c not in df]
@@ -196,6 +201,11 @@ def read_data(path: str) -> pd.DataFrame:
                 raise InputError(f"{where}: `{c}` must be a finite number, got {r[c]!r}.", argument="data")
         if not 0 <= float(r.psi0) <= 90:
             raise InputError(f"{where}: `psi0` must lie in [0, 90], got {r.psi0!r}.", argument="data")
+        if not float(r.x) > 0:
+            raise InputError(f"{where}: `x` (the flow speed or C_Y) must be > 0, got {r.x!r}.", argument="data")
+        if r.figure in LOG_Y_FIGURES and not float(r.value) > 0:
+            raise InputError(f"{where}: figure {r.figure} has a logarithmic axis for {r.quantity}; `value` "
+                             f"must be > 0, got {r.value!r}.", argument="data")
     return df
 
 

@@ -9,11 +9,13 @@ noise (so all rows should then be of one quantity, or of comparable size).
 
 from __future__ import annotations
 
+import io
 import math
 import os
 
 import numpy as np
 
+from ...checks import input_text
 from ...errors import InputError
 from ...lazy import pandas as pd
 
@@ -51,8 +53,9 @@ def read_measurements(data, source: str | None = None) -> pd.DataFrame:
     and the column."""
     if isinstance(data, (str, os.PathLike)):
         source = source or os.fspath(data)
+        text = input_text(data, "measurements", argument="data")
         try:
-            df = pd.read_csv(data)
+            df = pd.read_csv(io.StringIO(text))
         except (OSError, ValueError, UnicodeDecodeError) as e:
             raise InputError(f"cannot read the measurements file {source!r}: {e}", argument="data") from None
     elif isinstance(data, pd.DataFrame):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ...checks import reals
 from ...errors import InputError
 from ...limits import MAX_STARTS
 from ...model.layout import parse_segment
@@ -62,6 +63,10 @@ def check_vary(vary) -> dict[str, tuple[float, float]]:
                          f"variables among {', '.join(DESIGN_VARIABLES)}.", argument='vary')
     out = {}
     for k, b in vary.items():
+        if not isinstance(k, str) or ("[" in k and parse_segment(k)[1] is None):
+            raise InputError(f"`vary`: {k!r} is not a design variable; write a name among "
+                             f"{', '.join(DESIGN_VARIABLES)}, or lam[i] / eta[i] for segment i of a graded rod.",
+                             argument="vary")
         if base_name(k) not in DESIGN_VARIABLES:
             raise InputError(f"`vary`: unknown design variable {k!r}; choose among "
                              f"{', '.join(DESIGN_VARIABLES)}.", argument='vary')
@@ -162,17 +167,15 @@ def check_weights(weights, K: int) -> list[float]:
     """The weights of a mean objective over K points, normalised to sum 1 (default equal)."""
     if weights is None:
         return [1.0 / K] * K
-    try:
-        ws = [float(w) for w in weights]
-    except (TypeError, ValueError):
-        ws = []
-    if len(ws) != K or any((not math.isfinite(w)) or w < 0 for w in ws) or sum(ws) <= 0:
-        raise InputError(f"`weights` must be a list of {K} non-negative number(s), one per operating "
-                         f"point, got {weights!r}.", argument="weights")
+    ws = reals("weights", weights, n=K, lo=0.0, what="one per operating point")
+    top = max(ws)
+    if top <= 0:
+        raise InputError(f"`weights` must not all be zero, got {weights!r}.", argument="weights")
+    ws = [w / top for w in ws]                  # scaled first: 1e308 + 1e308 must not overflow
     return [w / sum(ws) for w in ws]
 
 
-def operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
+def operating_scenes(scene: Scene, operating_points, specimen, vary=None) -> list[Scene]:
     """The scene of every operating point (overrides of the base scene; ``U`` with a specimen)."""
     if operating_points is None:
         return [scene]
@@ -183,6 +186,11 @@ def operating_scenes(scene: Scene, operating_points, specimen) -> list[Scene]:
         if not isinstance(op, dict):
             raise InputError(f"`operating_points[{i}]` must be a dict, got {op!r}.", argument='operating_points')
         op = dict(op)
+        clash = sorted(set(op) & set(vary or ()))
+        if clash:
+            raise InputError(f"`operating_points[{i}]` sets {clash[0]!r}, which `vary` makes a design "
+                             "variable: the design would override it. Drop one of the two.",
+                             argument="operating_points")
         if "U" in op:
             if specimen is None:
                 raise InputError(f"`operating_points[{i}]`: 'U' needs a specimen.", argument='operating_points')
@@ -250,6 +258,13 @@ def specify(scene, vary, *, operating_points, objective, constraints, specimen, 
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
     vary = check_vary(_segment_vary(vary, scene))
+    S = len(scene.breaks) + 1
+    for k in vary:
+        base, seg = parse_segment(k)
+        if seg is not None and (not scene.breaks or seg >= S):
+            raise InputError(f"`vary`: {k!r} names segment {seg} of {base}, but the rod has "
+                             f"{S} segment(s){' (a uniform rod: vary ' + repr(base) + ')' if S == 1 else ''}.",
+                             argument="vary")
     if isinstance(specimen, str):
         specimen = get_specimen(specimen)
     if specimen is not None and not isinstance(specimen, Specimen):
@@ -258,7 +273,7 @@ def specify(scene, vary, *, operating_points, objective, constraints, specimen, 
     if dynamics is not None and not isinstance(dynamics, Dynamics):
         raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
                          argument="dynamics")
-    ops = operating_scenes(scene, operating_points, specimen)
+    ops = operating_scenes(scene, operating_points, specimen, {base_name(k) for k in vary})
     if any(sc.breaks != scene.breaks for sc in ops):
         raise InputError("every operating point of a graded rod must keep the scene's breaks "
                          f"{list(scene.breaks)}.", argument="operating_points")
