@@ -45,6 +45,9 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if math.isnan(v):
         raise argparse.ArgumentTypeError("NaN is not allowed")
+    mantissa = text.strip().lower().split("e")[0]
+    if v == 0.0 and any(d in mantissa for d in "123456789"):
+        raise argparse.ArgumentTypeError(f"{text!r} is too small for a floating-point number (it would be 0)")
     return v
 
 

@@ -20,11 +20,11 @@ raises an :class:`~rodnlp.InputError` naming the field.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 
+from .checks import real, whole
 from .errors import InputError
 
 __all__ = ["NewtonOptions", "ContinuationOptions", "StabilityOptions", "IpoptOptions", "Options",
@@ -33,16 +33,16 @@ __all__ = ["NewtonOptions", "ContinuationOptions", "StabilityOptions", "IpoptOpt
 
 def _number(owner: str, name: str, value, *, lo: float, hi: float = math.inf, integer: bool = False,
             lo_open: bool = False) -> float | int:
-    what = "a whole number" if integer else "a number"
-    ok_type = isinstance(value, numbers.Integral) if integer else isinstance(value, numbers.Real)
-    if isinstance(value, bool) or not ok_type:
-        raise InputError(f"`{owner}.{name}` must be {what}, got {value!r}.", argument=name)
-    v = int(value) if integer else float(value)
-    bad = (v <= lo if lo_open else v < lo) or v > hi or (not integer and math.isnan(v))
-    if bad:
-        left = "(" if lo_open else "["
-        raise InputError(f"`{owner}.{name}` must lie in {left}{lo:g}, {hi:g}], got {value!r}.", argument=name)
-    return v
+    """One option's value (:func:`rodnlp.checks.real` / :func:`~rodnlp.checks.whole`); the error
+    names ``owner.name`` and its ``argument`` is ``name``."""
+    try:
+        if integer:
+            return whole(f"{owner}.{name}", value, lo=int(lo) + (1 if lo_open else 0),
+                         hi=None if math.isinf(hi) else int(hi))
+        return real(f"{owner}.{name}", value, lo=lo, hi=None if math.isinf(hi) else hi, lo_open=lo_open)
+    except InputError as e:
+        e.argument = name
+        raise
 
 
 class _Checked:

@@ -63,11 +63,12 @@ def test_solve_and_sweep_reject():
         rodnlp.solve(sc, tol=0.0)
     with pytest.raises(rodnlp.InputError, match="`guess`"):
         rodnlp.solve(sc, guess=np.zeros(3))
-    with pytest.raises(rodnlp.InputError, match="`cauchy`"):
+    with pytest.raises(rodnlp.InputError, match=r"`cauchy\[1\]` must be a number, got NaN") as e:
         rodnlp.sweep(sc, cauchy=[1.0, float("nan")])
+    assert e.value.argument == "cauchy"
     with pytest.raises(rodnlp.InputError, match="`cauchy`"):
         rodnlp.sweep(sc, cauchy=[])
-    with pytest.raises(rodnlp.InputError, match="`cauchy`"):
+    with pytest.raises(rodnlp.InputError, match=r"`cauchy\[0\]` must lie in \[0, inf\]"):
         rodnlp.sweep(sc, cauchy=[-1.0, 2.0])
     with pytest.raises(rodnlp.InputError, match="for a Specimen"):
         rodnlp.sweep(sc, speed=[1.0, 2.0])

@@ -95,6 +95,7 @@ def branch_points(scene: Scene, cauchy, *, disc: Discretisation | None = None,
     opts = check_options(options)
     _check_scene(scene)
     pts = _check_monotonic(cauchy)
+    stability = flag("stability", stability)
     first = solve(scene.replace(cauchy=float(pts[0])), disc=disc, error_estimate=False, tol=None,
                   full_model=full_model, follow="connected", check_stability=False, options=opts)
     path = Path(first.problem, scene, method="auto", refine=False, track_sign=True, options=opts)
@@ -139,6 +140,7 @@ def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, point
     lo = real("lo", lo, lo=0.0, lo_open=True)
     hi = real("hi", hi, lo=lo, lo_open=True, what="above lo")
     points = whole("points", points, lo=2, hi=MAX_POINTS)
+    stability = flag("stability", stability)
     prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc, stability=stability,
                          dynamics=dynamics, options=opts)
     out = [prim]
@@ -200,7 +202,14 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
         pb, w0 = lift(eq0, options=opts) if eq0.variant.positions else (eq0.problem, np.array(eq0.w))
     else:   # a point of a previous arclength run (3-D model with weight, same mesh)
         pb = get_problem(full_variant(M.variant_for(sc0), positions=True), disc or Discretisation())
-        w0, _ = solve_from(pb, sc0, np.asarray(start_w, float), "auto", options=opts)
+        try:
+            w = np.asarray(start_w, float)
+        except (TypeError, ValueError):
+            w = None
+        if w is None or w.shape != (pb.n_w,) or not np.all(np.isfinite(w)):
+            raise InputError(f"`start_w` must be a state of an earlier arclength run on the same mesh (a "
+                             f"vector of {pb.n_w} finite numbers, e.g. branch.states[-1]).", argument="start_w")
+        w0, _ = solve_from(pb, sc0, w, "auto", options=opts)
     path = Path(pb, scene, param, method="auto", refine=False, track_sign=True, options=opts)
     path.start(start, w0)
     p0 = path.last

@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
-from ..checks import flag
+from ..checks import flag, reals
 from ..errors import InputError, SolveError, StabilityWarning
 from ..lazy import pandas as pd
 from ..limits import MAX_POINTS
@@ -27,7 +27,7 @@ from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, Warm, check_disc, check_
                               lift, refine, solve_from, solve_verified, straight_guess, to_variant)
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
-from ..output import RowWriter, progress_bar
+from ..output import RowWriter, check_table_target, progress_bar
 from ..results import Branch, Equilibrium, SpecialKind
 from .continuation import Path
 from .follow import Follower
@@ -204,15 +204,11 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
 def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
     if values is None:
         raise InputError(f"`{name}` must be given: the points of the sweep.", argument=name)
-    try:
-        arr = np.asarray(list(np.atleast_1d(values)), dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"`{name}` must be a sequence of real numbers.", argument=name) from None
-    if arr.ndim != 1 or arr.size == 0:
-        raise InputError(f"`{name}` must be a non-empty 1-D sequence, got shape {arr.shape}.",
-                         argument=name)
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise InputError(f"`{name}` must hold finite values >= 0, got {arr.tolist()[:10]}.", argument=name)
+    if isinstance(values, np.ndarray) and values.ndim != 1:
+        raise InputError(f"`{name}` must be a 1-D sequence, got shape {values.shape}.", argument=name)
+    if isinstance(values, (list, tuple, np.ndarray)) and len(values) > MAX_POINTS:
+        raise InputError(f"`{name}` has {len(values)} points; a sweep has at most {MAX_POINTS}.", argument=name)
+    arr = np.asarray(reals(name, values, lo=0.0), dtype=float)
     if arr.size > MAX_POINTS:
         raise InputError(f"`{name}` has {arr.size} points; a sweep has at most {MAX_POINTS}.", argument=name)
     return arr
@@ -388,6 +384,8 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     if out is not None and not isinstance(out, (str, os.PathLike)):
         raise InputError(f"`out` must be a file path (str or os.PathLike), got {type(out).__name__}.",
                          argument="out")
+    if out is not None:
+        check_table_target(out, "out")
     if callback is not None and not callable(callback):
         raise InputError(f"`callback` must be callable (called with each Equilibrium), got "
                          f"{type(callback).__name__}.", argument="callback")

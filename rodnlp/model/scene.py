@@ -167,6 +167,9 @@ class Scene:
     def with_value(self, name: str, value: float) -> "Scene":
         """A copy with one parameter changed: a field, or one segment's value of a graded rod
         (``lam[1]``: lam on segment 1 of :attr:`breaks`)."""
+        if not isinstance(name, str):
+            raise InputError(f"a scene parameter's name must be a string like 'cauchy' or 'lam[1]', got "
+                             f"{name!r}.", argument="param")
         m = re.fullmatch(r"(lam|eta)\[(\d+)\]", name)
         if m is None:
             return self.replace(**{name: value})

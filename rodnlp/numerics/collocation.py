@@ -30,6 +30,7 @@ import numpy as np
 
 from ..model import equations as M
 from ..model.layout import LOCAL_PARAMS, Layout, ParamLayout
+from ..checks import real, reals, whole
 from ..errors import InputError
 
 __all__ = ["Discretisation", "Transcription", "OUTPUTS", "gauss_coefficients", "param_vector"]
@@ -62,16 +63,9 @@ class Discretisation:
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("degree", 1, 9), ("intervals", 1, 4000)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-                raise InputError(f"`{name}` must be an integer in [{lo}, {hi}], got {v!r}.", argument=name)
-            object.__setattr__(self, name, int(v))
-        g = self.grading
-        if isinstance(g, (bool, np.bool_)) or not isinstance(g, (int, float, np.integer, np.floating)) \
-                or not (1.0 <= float(g) <= 4.0):
-            raise InputError(f"`grading` must be a real number in [1, 4], got {g!r}.", argument='grading')
-        object.__setattr__(self, "grading", float(g))
-        br = tuple(float(b) for b in self.breaks)
+            object.__setattr__(self, name, whole(name, getattr(self, name), lo=lo, hi=hi))
+        object.__setattr__(self, "grading", real("grading", self.grading, lo=1.0, hi=4.0))
+        br = tuple(reals("breaks", self.breaks, nonempty=False))
         if any(not 0.0 < b < 1.0 for b in br) or any(b >= c for b, c in zip(br, br[1:])):
             raise InputError(f"`breaks` must be increasing points inside (0, 1), got {list(br)}.",
                              argument="breaks")

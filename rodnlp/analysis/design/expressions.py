@@ -50,6 +50,14 @@ def _constant(node: ast.AST) -> float | None:
     return None
 
 
+def _is_zero(node: ast.AST) -> bool:
+    """A constant denominator that is zero (``0``, ``1 - 1``, ``0/1``)."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div) and _is_zero(node.left) \
+            and _constant(node.right) not in (None, 0.0):
+        return True
+    return _constant(node) == 0.0
+
+
 def _parse(text: str, what: str) -> ast.AST:
     """ast.parse within the limits of :mod:`rodnlp.limits` (length, depth, literal sizes)."""
     if not isinstance(text, str):
@@ -71,6 +79,8 @@ def _parse(text: str, what: str) -> ast.AST:
                 not isinstance(node.value, bool) and not abs(node.value) <= MAX_LITERAL:
             raise InputError(f"{what} {_excerpt(text)}: the number {_excerpt(node.value, 20)} is larger "
                              f"than {MAX_LITERAL:g}.", argument="constraints")
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div) and _is_zero(node.right):
+            raise InputError(f"{what} {_excerpt(text)} divides by zero.", argument="constraints")
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
             e = node.right
             value = _constant(e)
@@ -94,6 +104,9 @@ def compile_expression(text: str, names: set[str], what: str = "constraint") -> 
     """
     tree = _parse(text, what)
     text = _excerpt(text)[1:-1]
+    if not any(isinstance(n, ast.Name) for n in ast.walk(tree)):
+        raise InputError(f"{what} {text!r} is a constant: it names no output or design variable, so it "
+                         "constrains nothing (or nothing can satisfy it).", argument="constraints")
 
     def build(node):
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and \

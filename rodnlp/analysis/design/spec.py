@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ...checks import reals
+from ...checks import reals, show
 from ...errors import InputError
 from ...limits import MAX_STARTS
 from ...model.layout import parse_segment
@@ -71,11 +71,9 @@ def check_vary(vary) -> dict[str, tuple[float, float]]:
             raise InputError(f"`vary`: unknown design variable {k!r}; choose among "
                              f"{', '.join(DESIGN_VARIABLES)}.", argument='vary')
         try:
-            if isinstance(b, (str, bytes)) or len(b) != 2 or any(isinstance(x, (bool, str, bytes)) for x in b):
-                raise TypeError
-            lo, hi = (float(b[0]), float(b[1]))
-        except (TypeError, ValueError, IndexError):
-            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper) of numbers, got {b!r}.",
+            lo, hi = reals(f"vary[{k!r}]", b, n=2)
+        except InputError:
+            raise InputError(f"`vary[{k!r}]` must be a pair (lower, upper) of numbers, got {show(b)}.",
                              argument='vary') from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise InputError(f"`vary[{k!r}]` must have finite lower < upper, got {b!r}.", argument='vary')
