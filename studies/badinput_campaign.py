@@ -69,7 +69,9 @@ def summarise(df: pd.DataFrame, out: str) -> str:
              f"{len(df)} cases (`python studies/badinput_campaign.py`; rodnlp/testing/badinput.py), each in its "
              "own process with a time limit, in a sandbox holding the user's own files.\n",
              "| outcome | cases |", "|---|---|"] + [f"| {k} | {v} |" for k, v in total.items()]
-    lines += ["", "Per group:", "", counts.to_markdown() if hasattr(counts, "to_markdown") else counts.to_string()]
+    lines += ["", "Per group:", "", "| group | " + " | ".join(counts.columns) + " |",
+              "|---|" + "---|" * len(counts.columns)]
+    lines += [f"| {g} | " + " | ".join(str(v) for v in row) + " |" for g, row in counts.iterrows()]
     bad = df[~df.outcome.isin(GOOD)]
     bad.to_csv(os.path.join(out, "problems.csv"), index=False)
     lines += ["", f"{len(bad)} case(s) did not end as they should: problems.csv."]

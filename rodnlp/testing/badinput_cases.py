@@ -313,11 +313,11 @@ STUDY_EDITS = [("lam = [0.3]", "lam = []"), ("lam = [0.3]", "lam = ['a']"), ("la
                ("lam = [0.3]", "lam = [0.3]\nspecimens = ['R3']"), ("points = 3", "points = 3\npoints = 4"),
                ("lam = [0.3]", "lam = [" + ", ".join(f"0.{i:03d}1" for i in range(1, 400)) + "]\neta = [" +
                 ", ".join(f"{1 + i / 1000:.4f}" for i in range(400)) + "]")]
-DESIGN = "[scene]\ncauchy = 30.0\npsi0 = 45.0\n[vary]\nlam = [0.05, 1.0]\n[design]\nconstraints = ['z_tip >= 0.7']\n"
+DESIGN = "[scene]\ncauchy = 30.0\npsi0 = 45.0\n[vary]\nlam = [0.05, 1.0]\n[design]\nconstraints = ['z_tip >= 0.3']\n"
 DESIGN_EDITS = [("lam = [0.05, 1.0]", "lam = [1.0, 0.05]"), ("lam = [0.05, 1.0]", "lam = 'x'"),
                 ("lam = [0.05, 1.0]", "foo = [0, 1]"), ("lam = [0.05, 1.0]", "'lam[x]' = [0.1, 1]"),
-                ("lam = [0.05, 1.0]", "'lam[5]' = [0.1, 1]"), ("['z_tip >= 0.7']", "['z_tip >> 0.7']"),
-                ("['z_tip >= 0.7']", "['0/0 >= 1']"), ("['z_tip >= 0.7']", "'z_tip >= 0.7'"),
+                ("lam = [0.05, 1.0]", "'lam[5]' = [0.1, 1]"), ("['z_tip >= 0.3']", "['z_tip >> 0.3']"),
+                ("['z_tip >= 0.3']", "['0/0 >= 1']"), ("['z_tip >= 0.3']", "'z_tip >= 0.3'"),
                 ("cauchy = 30.0", "cauchy = -1"), ("cauchy = 30.0", "cauchy = 'x'"), ("[scene]", "[scne]"),
                 ("[design]", "[design]\nstarts = 0"), ("[design]", "[design]\nweights = '11'"),
                 ("[design]", "[design]\nobjective = 'foo'"), ("psi0 = 45.0", "psi0 = 45.0\npsi0 = 46.0"),
