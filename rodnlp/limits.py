@@ -8,12 +8,15 @@ from __future__ import annotations
 
 __all__ = ["MAX_POINTS", "MAX_STARTS", "MAX_GRID", "MAX_TASKS", "MAX_EXPRESSION_LENGTH",
            "MAX_EXPRESSION_DEPTH", "MAX_LITERAL", "MAX_EXPONENT", "MIN_ROOT_STIFFNESS",
-           "MAX_MODES", "MAX_INPUT_BYTES"]
+           "MAX_MODES", "MAX_INPUT_BYTES", "MAX_OPERATING_POINTS"]
 
 MAX_POINTS = 100_000
 """Points of one sweep (C_Y or flow speed values), or of a branch."""
 MAX_STARTS = 1_000
 """Starts of one design."""
+MAX_OPERATING_POINTS = 100
+"""Operating points of one design (each is a copy of the rod in the NLP: 2000 of them built for
+minutes before the first iteration)."""
 MAX_GRID = 10_000
 """Cells of a critical map (lam values x eta values)."""
 MAX_TASKS = 100_000

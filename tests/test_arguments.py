@@ -137,3 +137,25 @@ def test_measured_data_off_a_log_axis_fail_before_work(tmp_path):
         p.write_text("figure,quantity,specimen,psi0,x,value,uncertainty\n" + row + "\n")
         with pytest.raises(rodnlp.InputError, match=msg):
             read_data(str(p))
+
+
+def test_design_expressions_fail_with_their_file_line_or_their_name(tmp_path):
+    from rodnlp.io.design_file import load_design_config
+    head = "[scene]\ncauchy = 30.0\npsi0 = 45.0\n[vary]\nlam = [0.05, 1.0]\n"
+    for cons, msg in (("['z_tip >= 0.3', 'foo >= 1']", "line 7: `design.constraints`: .*unknown name 'foo'"),
+                      ("['0/0 >= 1']", "line 7: .* divides by zero"), ("['2 >= 1']", "is a constant")):
+        p = tmp_path / "d.toml"
+        p.write_text(head + f"[design]\nconstraints = {cons}\n")
+        with pytest.raises(rodnlp.InputError, match=msg):
+            load_design_config(str(p))
+    p.write_text(head + "".join(f"[[operating_points]]\ncauchy = {1 + i / 100}\n" for i in range(101)))
+    with pytest.raises(rodnlp.InputError, match=r"line 206: 101 \[\[operating_points\]\]; a design has at most 100"):
+        load_design_config(str(p))
+
+
+def test_a_constraint_that_is_not_finite_is_named_not_called_infeasible():
+    sc = rodnlp.Scene(cauchy=30.0, psi0=45.0)
+    with pytest.raises(rodnlp.SolveError, match=r"constraint 'exp\(1000\*lam\) <= 1e300' evaluates to NaN or inf"):
+        design(sc, {"lam": (0.1, 1.0)}, constraints=["exp(1000*lam) <= 1e300"], method="reduced")
+    with pytest.raises(rodnlp.SolveError, match="Invalid_Number_Detected: .* evaluated to NaN or infinity"):
+        design(sc, {"lam": (0.1, 1.0)}, constraints=["1/(lam - lam) >= 1"], method="simultaneous")

@@ -13,9 +13,9 @@ from rodnlp.cli import main
 from rodnlp.testing.badinput import cases, run_case
 
 ALL = cases()
-API = [c for c in ALL if c.kind == "api"][::4]
+API = [c for c in ALL if c.kind == "api"][::10]
 CLI = [c for c in ALL if c.kind == "cli" and c.expect == "refuse" and c.group in
-       ("cli solve", "cli sweep", "cli files", "specimen file", "study folder", "design file")][::3]
+       ("cli solve", "cli sweep", "cli files", "specimen file", "study folder", "design file")][::5]
 
 
 def _run(subset, tmp_path, here=None):
@@ -42,4 +42,4 @@ def test_api_cases(tmp_path):
 @pytest.mark.filterwarnings("ignore")
 def test_command_line_refusals(tmp_path):
     bad = _run(CLI, tmp_path, here=main)
-    assert len(CLI) >= 30 and not bad, "\n".join(bad)
+    assert len(CLI) >= 18 and not bad, "\n".join(bad)

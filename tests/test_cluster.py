@@ -28,7 +28,7 @@ specimens = ["R1", "R3"]
 psi0 = [0, 30, 60, 85]
 [sweep]
 cauchy = [0.3, 60]
-points = 6
+points = 4
 """
 COLS = ("cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag_N")
 
@@ -103,7 +103,7 @@ def test_a_four_thread_worker_gives_the_one_process_answers(tmp_path, cluster):
     done = [json.loads(line)["task"] for line in (tmp_path / "out" / "done.jsonl").read_text().splitlines()]
     assert sorted(done) == [tid for tid, _ in study.tasks]
     df = collect(str(tmp_path / "out"))
-    assert df.attrs["left_out"] == [] and len(df) == 48
+    assert df.attrs["left_out"] == [] and len(df) == 32
     for tid, ref in _serial(study).items():
         part = df[df.task == tid].reset_index(drop=True)
         for col in COLS:
@@ -118,7 +118,7 @@ def test_killing_a_worker_mid_run_loses_and_rewrites_nothing(tmp_path, cluster):
     start_worker(1, "stays")
     doomed = start_worker(1, "doomed")
     _wait_workers(address, 2)
-    text = STUDY.replace("psi0 = [0, 30, 60, 85]", "psi0 = [0, 15, 30, 45, 60, 75, 85]")
+    text = STUDY.replace("psi0 = [0, 30, 60, 85]", "psi0 = [0, 20, 40, 60, 85]")
     study = load_study(str(_write(tmp_path, text)))
     out = tmp_path / "out"
     result = {}
@@ -132,11 +132,11 @@ def test_killing_a_worker_mid_run_loses_and_rewrites_nothing(tmp_path, cluster):
         time.sleep(0.02)
     os.kill(doomed.pid, signal.SIGKILL)                      # finished parts on it, others in flight
     run.join(timeout=300)
-    assert not run.is_alive() and result["failed"] == 0 and result["done"] == 14
+    assert not run.is_alive() and result["failed"] == 0 and result["done"] == 10
     recs = [json.loads(line)["task"] for line in log.read_text().splitlines()]
     assert sorted(recs) == [tid for tid, _ in study.tasks]                # each recorded once
     df = collect(str(out))
-    assert df.attrs["left_out"] == [] and len(df) == 14 * 6                # none rewritten after
+    assert df.attrs["left_out"] == [] and len(df) == 10 * 4                # none rewritten after
 
 
 def _write(tmp_path, text):

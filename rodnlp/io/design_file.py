@@ -35,8 +35,9 @@ from __future__ import annotations
 
 from ..numerics.collocation import Discretisation
 from ..analysis.design.spec import (check_design_method, check_design_tol, check_starts, check_vary, check_weights,
-                     operating_scenes, parse_objective)
+                     check_constraints, operating_scenes, parse_objective)
 from ..errors import InputError
+from ..limits import MAX_OPERATING_POINTS
 from ..analysis.design.expressions import parse_constraint
 from ..model.scene import Scene, graded_fields, specimen
 from .toml_file import at, line_after, nth_header, read_toml, toml_error
@@ -101,6 +102,10 @@ def _operating_points(path: str, text: str, cfg: dict, scene, spec):
         return None
     if not isinstance(ops, list) or not all(isinstance(o, dict) for o in ops):
         raise toml_error(path, text, None, "operating_points", "use [[operating_points]] tables.")
+    if len(ops) > MAX_OPERATING_POINTS:
+        raise InputError(f"{path}, line {nth_header(text, 'operating_points', MAX_OPERATING_POINTS)}: "
+                         f"{len(ops)} [[operating_points]]; a design has at most {MAX_OPERATING_POINTS}.",
+                         argument="operating_points")
     for i, o in enumerate(ops):
         line = nth_header(text, "operating_points", i)
         for key in o:
@@ -113,7 +118,7 @@ def _operating_points(path: str, text: str, cfg: dict, scene, spec):
     return ops
 
 
-def _design_table(path: str, text: str, cfg: dict, spec, n_points: int) -> dict:
+def _design_table(path: str, text: str, cfg: dict, spec, n_points: int, vary: dict) -> dict:
     d = cfg.get("design", {})
     if not isinstance(d, dict):
         raise toml_error(path, text, None, "design", "must be a table.")
@@ -139,7 +144,8 @@ def _design_table(path: str, text: str, cfg: dict, spec, n_points: int) -> dict:
         words = c.split()
         grading = len(words) == 2 and words[0] in ("lam", "eta") and words[1] in ("increasing", "decreasing")
         if c.strip() != "stable" and not grading:
-            at(path, text, "design", "constraints", lambda c=c: parse_constraint(c))
+            at(path, text, "design", "constraints",
+               lambda c=c: check_constraints([parse_constraint(c)], vary, spec is not None))
     if "weights" in d:
         at(path, text, "design", "weights", lambda: check_weights(d["weights"], n_points))
     out = dict(d)
@@ -175,7 +181,7 @@ def load_design_config(path: str) -> dict:
     ops = _operating_points(path, text, cfg, scene, spec)
     if ops is not None:
         out["operating_points"] = ops
-    out.update(_design_table(path, text, cfg, spec, len(ops) if ops is not None else 1))
+    out.update(_design_table(path, text, cfg, spec, len(ops) if ops is not None else 1, out["vary"]))
     disc = _discretisation_table(path, text, cfg)
     if disc is not None:
         out["disc"] = disc

@@ -200,7 +200,7 @@ def _design_cases() -> list:
     for v in ("{'lam[x]': (0.1, 1)}", "{'lam[5]': (0.1, 1)}", "{'lam': [(0.1, 1)]}"):
         out.append(_api("design", d + f"result = design({GR}, {v})", "refuse"))
     cons = ("'z_tip >= 0.5'", "['z_tip >> 0.5']", "['foo >= 1']", "['z_tip >= nan']", "['0/0 >= 1']",
-            "['z_tip >= 1e400']", "['__import__(\"os\") >= 1']", "['z_tip' * 1000 + ' >= 1']",
+            "['z_tip >= 1e400']", "['1/(lam - lam) >= 1']", "['exp(1000*lam) <= 1e300']", "['__import__(\"os\") >= 1']", "['z_tip' * 1000 + ' >= 1']",
             "['(' * 100 + 'z_tip' + ')' * 100 + ' >= 1']", "['z_tip ** 100 >= 1']", "['lam increasing']",
             "[5]", "['z_tip >= ']", "['z_tip == 0.5 >= 1']", "['x_tip[0] >= 1']", "['1 >= 2']")
     for c in cons:
@@ -321,7 +321,10 @@ DESIGN_EDITS = [("lam = [0.05, 1.0]", "lam = [1.0, 0.05]"), ("lam = [0.05, 1.0]"
                 ("cauchy = 30.0", "cauchy = -1"), ("cauchy = 30.0", "cauchy = 'x'"), ("[scene]", "[scne]"),
                 ("[design]", "[design]\nstarts = 0"), ("[design]", "[design]\nweights = '11'"),
                 ("[design]", "[design]\nobjective = 'foo'"), ("psi0 = 45.0", "psi0 = 45.0\npsi0 = 46.0"),
-                ("[vary]", "[vary"), ("[design]", "[design]\nmethod = 'x'")]
+                ("[vary]", "[vary"), ("[design]", "[design]\nmethod = 'x'"),
+                ("['z_tip >= 0.3']", "['z_tip >= 0.3', 'foo >= 1']"), ("['z_tip >= 0.3']", "['2 >= 1']"),
+                ("[design]", "".join(f"[[operating_points]]\ncauchy = {1 + i / 100}\n" for i in range(2000))
+                 + "[design]")]
 
 
 def _file_cases() -> list:

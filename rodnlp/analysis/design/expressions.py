@@ -104,9 +104,6 @@ def compile_expression(text: str, names: set[str], what: str = "constraint") -> 
     """
     tree = _parse(text, what)
     text = _excerpt(text)[1:-1]
-    if not any(isinstance(n, ast.Name) for n in ast.walk(tree)):
-        raise InputError(f"{what} {text!r} is a constant: it names no output or design variable, so it "
-                         "constrains nothing (or nothing can satisfy it).", argument="constraints")
 
     def build(node):
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and \
@@ -140,7 +137,11 @@ def compile_expression(text: str, names: set[str], what: str = "constraint") -> 
         raise InputError(f"{what} {text!r}: only numbers, names, + - * / **, and "
                          "abs/sqrt/log/exp are allowed.", argument="constraints")
 
-    return build(tree.body)
+    f = build(tree.body)
+    if not any(isinstance(n, ast.Name) for n in ast.walk(tree)):
+        raise InputError(f"{what} {text!r} is a constant: it names no output or design variable, so it "
+                         "constrains nothing (or nothing can satisfy it).", argument="constraints")
+    return f
 
 
 def names_used(text: str) -> tuple[set[str], set[int]]:

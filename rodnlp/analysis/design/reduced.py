@@ -93,6 +93,18 @@ class _Evaluation:
                          f"{design_values(xd, spec.names, spec.vary)} even in 16 steps from the last one; "
                          "try method='simultaneous'.", stage=Stage.NEWTON)
 
+    def _not_finite(self, f, g, df, dg, xd) -> str:
+        """Which constraint (or the objective) is not a finite number at the design xd."""
+        spec = self.spec
+        bad = [j for j in range(g.size) if not (np.isfinite(g[j]) and np.all(np.isfinite(dg[j])))]
+        labels = self.red.rows.labels(list(spec.constraints))
+        named = [labels[self.red.ineq[j]] for j in bad if labels[self.red.ineq[j]] is not None]
+        what = (f"constraint {named[0][0]!r}" + (f" at point {named[0][1]}" if named[0][1] is not None else "")
+                if named else "the objective")
+        return (f"{what} evaluates to NaN or infinity (or its derivative does) at the design "
+                f"{design_values(xd, spec.names, spec.vary)}; write it so that it stays finite over the "
+                "bounds of `vary` (a log of a negative number, a division by zero, an overflowing exp).")
+
     def __call__(self, z: np.ndarray):
         """(f, g, df/dz, dg/dz, full x) at z = design (and t)."""
         key = z.tobytes()
@@ -105,6 +117,8 @@ class _Evaluation:
         out = self.red.fun(xs, self.P)
         f, g = float(out[0].ravel()[0]), out[1].ravel().copy()
         df, dg = out[2].ravel().copy(), out[3].T.reshape(g.size, xs.size).copy()
+        if not (np.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(df)) and np.all(np.isfinite(dg))):
+            raise SolveError(self._not_finite(f, g, df, dg, xd), stage=Stage.NEWTON)
         jf, jg = np.zeros(z.size), np.zeros((g.size, z.size))
         jf[:nd], jg[:, :nd] = df[:nd], dg[:, :nd]
         if z.size > nd:                               # the epigraph variable t

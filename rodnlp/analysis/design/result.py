@@ -145,6 +145,12 @@ def infeasible_message(results: list[StartResult], tags: list, lbg: np.ndarray, 
                 "`vary` and the operating points.")
     parts = []
     for r in ran:
+        nonfinite = [tag for j, tag in enumerate(tags) if tag is not None and not np.isfinite(r.g[j])]
+        if "Invalid_Number" in str(r.status) or nonfinite:
+            what = (f"constraint {nonfinite[0][0]!r}" if nonfinite else "a constraint or the objective")
+            parts.append(f"{r.status}: {what} evaluated to NaN or infinity; write it so that it stays finite "
+                         "over the bounds of `vary`")
+            continue
         worst, wv = None, 0.0
         for j, tag in enumerate(tags):
             if tag is None:

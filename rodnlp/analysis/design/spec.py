@@ -17,16 +17,16 @@ import numpy as np
 
 from ...checks import reals, show
 from ...errors import InputError
-from ...limits import MAX_STARTS
+from ...limits import MAX_OPERATING_POINTS, MAX_STARTS
 from ...model.layout import parse_segment
 from ...model.scene import Dynamics, Scene, Segments, Specimen
 from ...model.scene import specimen as get_specimen
-from .expressions import Constraint, names_used, parse_constraint
+from .expressions import Constraint, compile_expression, names_used, parse_constraint
 
 __all__ = ["DESIGN_VARIABLES", "DESIGN_METHODS", "OBJECTIVE_OUTPUTS", "STABLE_OMEGA", "DesignSpec", "specify",
            "check_vary", "check_weights", "check_starts", "check_design_tol", "check_design_method",
            "operating_scenes", "parse_objective", "base_name", "scale", "unscale", "design_values", "with_design",
-           "starts", "LOG_VARS"]
+           "starts", "LOG_VARS", "constraint_names", "check_constraints"]
 
 DESIGN_VARIABLES = ("lam", "eta", "psi0", "root_stiffness")
 DESIGN_METHODS = ("auto", "reduced", "simultaneous")
@@ -130,6 +130,24 @@ def _constraint_list(constraints) -> list:
                          argument="constraints") from None
 
 
+def constraint_names(vary_names, with_specimen: bool, stab: bool) -> set[str]:
+    """The names a constraint may use: the design variables, the outputs (drag with a specimen),
+    omega_1 with a stability constraint, and fibre."""
+    from ...numerics.collocation import OUTPUTS
+    return ({base_name(k) for k in vary_names} | (set(OBJECTIVE_OUTPUTS) if with_specimen else set(OUTPUTS))
+            | ({"omega_1"} if stab else set()) | {"fibre"})
+
+
+def check_constraints(cons, vary_names, with_specimen: bool) -> None:
+    """Compile every constraint's left side against :func:`constraint_names` now, so that an
+    unknown name or a constant expression is an error before anything is built."""
+    stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
+    allowed = constraint_names(vary_names, with_specimen, stab)
+    for c in cons:
+        if c.lhs.strip() != "omega_1":
+            compile_expression(c.lhs, allowed, "constraint")
+
+
 def check_design_method(method, stab: bool) -> str:
     """The method a design runs with (``auto`` resolved; ``stab``: the problem has a
     stability constraint), else an InputError."""
@@ -179,6 +197,9 @@ def operating_scenes(scene: Scene, operating_points, specimen, vary=None) -> lis
         return [scene]
     if not isinstance(operating_points, (list, tuple)) or not operating_points:
         raise InputError("`operating_points` must be a non-empty list of dicts.", argument='operating_points')
+    if len(operating_points) > MAX_OPERATING_POINTS:
+        raise InputError(f"{len(operating_points)} operating points; a design has at most {MAX_OPERATING_POINTS} "
+                         "(each is a copy of the rod in the optimisation).", argument="operating_points")
     out = []
     for i, op in enumerate(operating_points):
         if not isinstance(op, dict):
@@ -280,6 +301,7 @@ def specify(scene, vary, *, operating_points, objective, constraints, specimen, 
     cons = [Constraint("stable", "omega_1", ">=", STABLE_OMEGA) if isinstance(c, str) and c.strip() == "stable"
             else parse_constraint(c) for c in _monotone(_constraint_list(constraints), scene)]
     stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
+    check_constraints(cons, vary, specimen is not None)
     method = check_design_method(method, stab)
     own = dynamics or (specimen.dynamics() if specimen is not None else Dynamics())
     edges = (0.0,) + scene.breaks + (1.0,)
