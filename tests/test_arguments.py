@@ -159,3 +159,13 @@ def test_a_constraint_that_is_not_finite_is_named_not_called_infeasible():
         design(sc, {"lam": (0.1, 1.0)}, constraints=["exp(1000*lam) <= 1e300"], method="reduced")
     with pytest.raises(rodnlp.SolveError, match="Invalid_Number_Detected: .* evaluated to NaN or infinity"):
         design(sc, {"lam": (0.1, 1.0)}, constraints=["1/(lam - lam) >= 1"], method="simultaneous")
+
+
+def test_a_one_interval_mesh_has_a_stability_verdict_and_says_how_many_modes_it_has():
+    """ARPACK needs k + 1 < ncv <= n: 200 modes asked of a 1-interval mesh raised a ValueError."""
+    eq = rodnlp.solve(SC, disc=rodnlp.Discretisation(5, 1), error_estimate=False)
+    ref = rodnlp.modes(rodnlp.solve(SC), n=1).table.omega.iloc[0]
+    with pytest.warns(rodnlp.AccuracyWarning, match="modes returned of the 200 asked for"):
+        m = rodnlp.modes(eq, n=200)
+    assert 6 <= len(m.table) < 200 and eq.stable
+    assert m.table.omega.iloc[0] == pytest.approx(ref, rel=2e-3)      # the lowest mode, even so coarse

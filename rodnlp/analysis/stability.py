@@ -40,13 +40,14 @@ unstable); the parity check catches it and reports it as ``quasi-static torsion`
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..checks import arclengths
-from ..errors import InputError, SolveError, Stage
+from ..errors import AccuracyWarning, InputError, SolveError, Stage
 from ..lazy import pandas as pd
 from ..model import equations as M
 from ..model.scene import Dynamics, Scene, Segments, Specimen
@@ -281,7 +282,8 @@ def _eigs(lin: _Linear, n_modes: int, seed: int = 7):
     try:
         # tol 1e-11 (relative) and a 30-vector basis: half the cost of machine precision
         # with 20 vectors, the same stability verdicts and growth rates to 1e-9
-        ev, V = spla.eigs(L, k=k, which="LM", v0=v0, ncv=min(size - 1, max(2 * k + 1, 30)),
+        # ARPACK needs k + 1 < ncv <= size (a coarse mesh asked for many modes: k = size - 2)
+        ev, V = spla.eigs(L, k=k, which="LM", v0=v0, ncv=min(size, max(2 * k + 1, 30)),
                           tol=1e-11, maxiter=5000)
     except spla.ArpackNoConvergence as e:
         raise SolveError(f"the eigenvalue solve (ARPACK) did not converge ({e}); try fewer modes "
@@ -370,6 +372,10 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     dyn = check_dynamics(dynamics, specimen)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
                                   specimen.time_unit if specimen is not None else None, opts)
+    if len(rows) < n:
+        warnings.warn(f"{len(rows)} modes returned of the {n} asked for: the mesh of {eq.problem.disc.intervals} "
+                      "interval(s) resolves no more; solve on more intervals for higher modes.",
+                      AccuracyWarning, stacklevel=2)
     return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
 
 
