@@ -362,6 +362,8 @@ def test_a_study_folder_is_never_mixed_with_other_files(tmp_path, capsys):
     with pytest.raises(rodnlp.InputError, match="not a rodnlp study manifest .* left alone"):
         run_study(study, str(mine), progress=False)
     assert (mine / "manifest.json").read_text() == '{"my": "own file"}'
+    with pytest.raises(rodnlp.InputError, match="cannot create the folder"):      # --out under a file
+        run_study(study, str(mine / "manifest.json" / "sub"), progress=False)
     for name, make in (("parts", "file"), ("done.jsonl", "folder"), (".lock", "folder")):
         bad = tmp_path / f"bad_{name.strip('.')}"
         bad.mkdir()

@@ -40,6 +40,8 @@ __all__ = ["branch_points", "bifurcation_diagram", "arclength", "critical_map", 
 
 
 def _check_monotonic(cauchy) -> np.ndarray:
+    if isinstance(cauchy, (list, tuple, np.ndarray)) and len(cauchy) > MAX_POINTS:
+        raise InputError(f"`cauchy` has {len(cauchy)} points; a branch has at most {MAX_POINTS}.", argument="cauchy")
     pts = np.asarray(reals("cauchy", cauchy, lo=0.0, lo_open=True), float)
     if pts.ndim != 1 or pts.size < 2 or pts.min() <= 0 or not (
             np.all(np.diff(pts) > 0) or np.all(np.diff(pts) < 0)):

@@ -35,7 +35,7 @@ from ..errors import InputError, RodnlpError
 from ..lazy import pandas as pd
 from ..model.scene import specimen
 from ..numerics.collocation import Discretisation
-from ..output import TEMP_MARK, write_bytes
+from ..output import TEMP_MARK, check_folder_target, write_bytes
 from .study_file import Study, task_scene
 
 __all__ = ["run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN"]
@@ -418,7 +418,7 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
         except (OSError, TimeoutError) as e:
             raise RodnlpError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Nothing was "
                               "written; start the scheduler or drop --scheduler for a local cluster.") from None
-    os.makedirs(outdir, exist_ok=True)
+    check_folder_target(outdir, "out")           # created; a path under a file is an InputError
     folder = _Folder(outdir)
     folder.lock()
     try:
