@@ -130,7 +130,7 @@ def _design(**kw):
     (lambda: rodnlp.sweep(rodnlp.Scene(), cauchy=np.ones(MAX_POINTS + 1)), "cauchy", "at most"),
     (lambda: _design(weights=["a"]), "weights", "must be a real number, got the string 'a'"),
     (lambda: _design(tol=-1), "tol", "IPOPT's tolerance"),
-    (lambda: _design(tol="x"), "tol", "IPOPT's tolerance"),
+    (lambda: _design(tol="x"), "tol", "must be a real number, got the string 'x'"),
     (lambda: _design(vary={"lam": (0.1, 0.5, 0.9)}), "vary", "must be a pair"),
     (lambda: _design(starts=True), "starts", "whole number"),
     (lambda: _design(starts=MAX_STARTS + 1), "starts", f"[1, {MAX_STARTS}]"),

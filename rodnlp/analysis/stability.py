@@ -46,7 +46,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from ..checks import arclengths
+from ..checks import arclengths, whole
+from ..limits import MAX_MODES
 from ..errors import AccuracyWarning, InputError, SolveError, Stage
 from ..lazy import pandas as pd
 from ..model import equations as M
@@ -361,8 +362,7 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     """
     if not isinstance(eq, Equilibrium):
         raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.", argument="eq")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 200:
-        raise InputError(f"`n` must be a whole number in [1, 200], got {n!r}.", argument="n")
+    n = whole("n", n, lo=1, hi=MAX_MODES)
     if specimen is not None and not isinstance(specimen, Specimen):
         raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
                          argument="specimen")

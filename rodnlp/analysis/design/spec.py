@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ...checks import reals, show
+from ...checks import real, reals, show, whole
 from ...errors import InputError
 from ...limits import MAX_OPERATING_POINTS, MAX_STARTS
 from ...model.layout import parse_segment
@@ -165,18 +165,12 @@ def check_design_method(method, stab: bool) -> str:
 
 def check_starts(starts) -> int:
     """``starts`` as an int in [1, MAX_STARTS], else an InputError."""
-    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or not 1 <= starts <= MAX_STARTS:
-        raise InputError(f"`starts` must be a whole number in [1, {MAX_STARTS}], got {starts!r}.",
-                         argument="starts")
-    return int(starts)
+    return whole("starts", starts, lo=1, hi=MAX_STARTS)
 
 
 def check_design_tol(tol) -> float:
     """IPOPT's tolerance ``tol`` in [1e-14, 0.01], else an InputError."""
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (1e-14 <= tol <= 1e-2):
-        raise InputError(f"`tol` must be a number in [1e-14, 0.01] (IPOPT's tolerance), got {tol!r}.",
-                         argument="tol")
-    return float(tol)
+    return real("tol", tol, lo=1e-14, hi=1e-2, what="IPOPT's tolerance")
 
 
 def check_weights(weights, K: int) -> list[float]:
