@@ -69,3 +69,27 @@ def test_options_are_checked_and_reach_the_solver():
     with pytest.raises(rodnlp.SolveError, match="max_iteration_reached") as e:
         rodnlp.solve(SCENES[0].replace(cauchy=0.5), method="newton", options=tight)
     assert e.value.iterate is not None and e.value.iterate.shape == (rodnlp.solve(SCENES[0]).w.size,)
+
+
+def test_blas_is_limited_inside_rodnlp_calls_and_restored_after(monkeypatch):
+    """A library user's BLAS threads are one inside rodnlp's calls (the stability checks' small
+    operations only spin with more) and theirs again after; a user's explicit choice is kept."""
+    from threadpoolctl import ThreadpoolController
+    ctl = ThreadpoolController()
+    if not ctl.select(user_api="blas").lib_controllers:
+        pytest.fail("threadpoolctl finds no BLAS to control")
+    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "RODNLP_BLAS_THREADS"):
+        monkeypatch.delenv(k, raising=False)
+
+    def threads():
+        return {c.num_threads for c in ThreadpoolController().select(user_api="blas").lib_controllers}
+
+    seen = []
+    with ctl.limit(limits=2, user_api="blas"):
+        assert threads() == {2}
+        rodnlp.sweep(SCENES[0], cauchy=[1.0, 2.0], callback=lambda eq: seen.append(threads()))
+        assert seen == [{1}, {1}] and threads() == {2}
+        monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")           # the user chose: left alone
+        seen.clear()
+        rodnlp.sweep(SCENES[0], cauchy=[1.0, 2.0], callback=lambda eq: seen.append(threads()))
+        assert seen == [{2}, {2}]

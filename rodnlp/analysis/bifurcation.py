@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import warnings
 import numpy as np
+from ..numerics.blas import blas_limited
 from ..lazy import pandas as pd
 
 from ..checks import choice, flag, real, reals, whole
@@ -82,6 +83,7 @@ def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = Non
     return Branch(branch.param, t, special, branch.states, branch.problem)
 
 
+@blas_limited
 def branch_points(scene: Scene, cauchy, *, disc: Discretisation | None = None,
                   full_model: bool = False, stability: bool = True,
                   dynamics: Dynamics | None = None, options: Options | None = None) -> Branch:
@@ -130,6 +132,7 @@ def follow_switched(pb, scene: Scene, bp: SpecialPoint, direction: int, cauchy_t
     return with_stability(br, scene, dynamics, branch, options) if stability else br
 
 
+@blas_limited
 def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, points: int = 80, *,
                         disc: Discretisation | None = None, stability: bool = True,
                         dynamics: Dynamics | None = None, options: Options | None = None) -> BifurcationDiagram:
@@ -161,6 +164,7 @@ def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, point
 ARCLENGTH_PARAMS = ("cauchy", "lam", "eta", "weight", "psi0")
 
 
+@blas_limited
 def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float = 0.05,
               ds_max: float = 0.5, max_steps: int = 2000, disc: Discretisation | None = None,
               start_w: np.ndarray | None = None, ds_first: float | None = None,
@@ -239,6 +243,7 @@ def _check_scene(scene) -> Scene:
 # ---------------------------------------------------------------------------
 # Critical maps: the first branch point tracked over (lam, eta)
 # ---------------------------------------------------------------------------
+@blas_limited
 def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_max: float = 1000.0,
                  disc: Discretisation | None = None, options: Options | None = None) -> pd.DataFrame:
     """The critical Cauchy number (first branch point of the primary branch) over a grid.

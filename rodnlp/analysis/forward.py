@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from ..numerics.blas import blas_limited
 from ..checks import flag, reals
 from ..errors import InputError, SolveError, StabilityWarning
 from ..lazy import pandas as pd
@@ -103,6 +104,7 @@ def _model(scene: Scene, disc, full_model: bool, positions: bool) -> Problem:
     return get_problem(M.variant_for(scene, full=full_model, positions=positions), disc)
 
 
+@blas_limited
 def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "auto",
           guess: Equilibrium | None = None, error_estimate: bool = True,
           tol: float | None = DEFAULT_TOL, full_model: bool = False,
@@ -314,6 +316,7 @@ class _Sweep:
         return df
 
 
+@blas_limited
 def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
           speed: Iterable[float] | None = None, psi0: float | None = None,
           disc: Discretisation | None = None, method: str = "auto", error_estimate: bool = True,
@@ -410,6 +413,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     return run.table()
 
 
+@blas_limited
 def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None = None,
                 method: str = "auto", error_estimate: bool = True, tol: float | None = DEFAULT_TOL,
                 options: Options | None = None) -> Branch:

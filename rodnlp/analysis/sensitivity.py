@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from ..numerics.blas import blas_limited
 from ..lazy import pandas as pd
 
 from ..errors import InputError
@@ -238,6 +239,7 @@ def _chain_rule(eq: Equilibrium, jac: np.ndarray, sp: Specimen) -> tuple[pd.Data
     return pd.DataFrame(rows, index=inputs).T, values, phys
 
 
+@blas_limited
 def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
                   options: Options | None = None) -> Sensitivity:
     """Exact derivatives of every output of ``eq`` with respect to every input.
@@ -317,6 +319,7 @@ def _sweep_row(s: Sensitivity) -> dict:
     return row
 
 
+@blas_limited
 def sensitivity_sweep(target, cauchy=None, *, speed=None, psi0=None, **kwargs) -> pd.DataFrame:
     """A sweep (:func:`rodnlp.sweep`, same arguments) with the sensitivities of every point.
 

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from ..numerics.blas import blas_limited
 from ..checks import arclengths, whole
 from ..limits import MAX_MODES
 from ..errors import AccuracyWarning, InputError, SolveError, Stage
@@ -331,6 +332,7 @@ def _shares(lin: _Linear, x: np.ndarray, scene: Scene) -> np.ndarray:
     return np.array(out).reshape(-1, 3)
 
 
+@blas_limited
 def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
           specimen: Specimen | None = None, options: StabilityOptions | None = None) -> Modes:
     """The lowest modes of vibration of the rod about an equilibrium, and its stability.
@@ -456,6 +458,7 @@ def _stability(rows: list[dict], hidden: bool, dyn: Dynamics, gtol: float) -> St
     return Stability(False, len(unstable), kind, float(worst["growth"]), worst, omega_1, dyn, gtol)
 
 
+@blas_limited
 def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
               specimen: Specimen | None = None, options: StabilityOptions | None = None) -> Stability:
     """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes)."""

@@ -19,6 +19,7 @@ import warnings
 import numpy as np
 from scipy import optimize, stats
 
+from ...numerics.blas import blas_limited
 from ...errors import InputError, SolveError, StabilityWarning, Stage
 from ...lazy import pandas as pd
 from ...model.scene import Specimen
@@ -236,6 +237,7 @@ def _estimates(specimen: Specimen, fit: tuple, x: np.ndarray, var: np.ndarray, q
     return pd.DataFrame(est)
 
 
+@blas_limited
 def calibrate(specimen, data, fit=("EI_x", "GJ", "C_D"), *, bounds: dict | None = None, level: float = 0.95,
               loss: str = "linear", profile: bool = False, disc=None, options: Options | None = None,
               progress: bool | None = None) -> CalibrationResult:

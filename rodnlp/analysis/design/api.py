@@ -14,6 +14,7 @@ import warnings
 
 import numpy as np
 
+from ...numerics.blas import blas_limited
 from ...errors import SolveError, Stage, StabilityWarning
 from ...model.scene import Dynamics, Scene, Specimen
 from ...numerics.collocation import Discretisation
@@ -56,6 +57,7 @@ def _run_starts(spec, pb, disc, n_starts, seed, tol, opts):
     return results, rows, lbg, ubg
 
 
+@blas_limited
 def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = None,
            objective: str = "R", constraints: list[str] | tuple = (),
            specimen: Specimen | None = None, disc: Discretisation | None = None,

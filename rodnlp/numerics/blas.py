@@ -1,0 +1,80 @@
+"""BLAS threads inside rodnlp's calls.
+
+The matrices rodnlp factorises and the eigenvalue problems it solves are small (a few thousand
+unknowns, banded); a second OpenBLAS thread only spins.  With OpenBLAS's default (one thread per
+core) a sweep with its stability checks cost 11.5 ms of CPU per point on this project's 2-core
+machine against 5.6 with one thread (studies/bench_blas_threads.py).  The ``rodnlp`` command sets
+one thread before numpy loads; a program that imports rodnlp gets the same inside every public
+call through :func:`blas_limited`, and its own BLAS use outside rodnlp's calls is left alone:
+
+* ``RODNLP_BLAS_THREADS=N`` in the environment: N threads inside rodnlp's calls;
+* else, if the user set ``OPENBLAS_NUM_THREADS`` or ``OMP_NUM_THREADS``: their choice, untouched;
+* else one thread inside rodnlp's calls.
+
+The limit is process-wide (OpenBLAS has one thread count), taken by the first call that enters
+and restored when the last one leaves, so threads calling rodnlp at once do not undo each
+other's limit.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import threading
+
+__all__ = ["blas_limited", "wanted_threads"]
+
+_lock = threading.Lock()
+_depth = 0
+_limiter = None
+_controller = None
+
+
+def wanted_threads() -> int | None:
+    """BLAS threads inside rodnlp's calls (module docstring); None: leave BLAS alone."""
+    n = os.environ.get("RODNLP_BLAS_THREADS", "").strip()
+    if n.isdigit() and int(n) > 0:
+        return int(n)
+    if any(os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")):
+        return None
+    return 1
+
+
+def _enter() -> None:
+    global _depth, _limiter, _controller
+    with _lock:
+        _depth += 1
+        if _depth > 1:
+            return
+        n = wanted_threads()
+        if n is None:
+            return
+        try:
+            if _controller is None:
+                import scipy.linalg  # noqa: F401  (scipy's own OpenBLAS is loaded before it is looked for)
+                from threadpoolctl import ThreadpoolController
+                _controller = ThreadpoolController()
+            _limiter = _controller.limit(limits=n, user_api="blas")
+        except Exception:                       # no threadpoolctl, or a BLAS it cannot drive
+            _limiter = None
+
+
+def _leave() -> None:
+    global _depth, _limiter
+    with _lock:
+        _depth -= 1
+        if _depth == 0 and _limiter is not None:
+            _limiter.restore_original_limits()
+            _limiter = None
+
+
+def blas_limited(fn):
+    """Run ``fn`` with :func:`wanted_threads` BLAS threads (nested calls cost nothing)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        _enter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            _leave()
+    return wrapper
