@@ -229,3 +229,16 @@ def test_sparse_sweep_does_not_step_over_a_flutter_window():
     assert flutter.value == pytest.approx(126.829, rel=1e-5)     # as in the bifurcation diagram
     assert df.attrs["special"][2].value == pytest.approx(526.192, rel=1e-5)
     assert all(s.status == "located" for s in df.attrs["special"])
+
+
+def test_continue_in_gives_every_row_its_verdict_and_locates_the_flutter():
+    """Natural continuation in C_Y at psi0 = 0 with R3's weight, undamped: stable at 480,
+    flutter at 500, and the onset located between them at 492.176 (three independent codes
+    written from the equations: 492.176)."""
+    W = rodnlp.specimen("R3").weight
+    br = rodnlp.continue_in(rodnlp.Scene(cauchy=480.0, lam=0.21, eta=1.2, weight=W, psi0=0.0), "cauchy",
+                            [480.0, 500.0])
+    assert br.table.stable.tolist() == [True, False] and br.table.growth.iloc[1] > 0.1
+    fl = [s for s in br.special if s.kind == "flutter"]
+    assert len(fl) == 1 and fl[0].value == pytest.approx(492.176, abs=2e-3)
+    assert "stable" not in rodnlp.continue_in(rodnlp.Scene(cauchy=1.0), "lam", [0.5, 0.6], stability=False).table

@@ -33,7 +33,7 @@ from ..numerics.problem import get_problem
 from ..options import DEFAULT, Options, check_options
 from ..results import BifurcationDiagram, Branch, SpecialPoint
 from .continuation import Path, PathPoint
-from .follow import side_direction, stability_along
+from .follow import side_direction, with_stability
 from .forward import solve
 from .switching import locate_branch_point, point_row, switch_branch
 
@@ -64,23 +64,6 @@ def _follow(path: Path, pts, branch: int = 0) -> Branch:
         states.append(w)
     special = tuple(s.replace(branch=branch) for s in path.special)
     return Branch(path.param, pd.DataFrame(rows), special, tuple(states), pb)
-
-
-def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = None,
-                   branch_id: int = 0, options: Options = DEFAULT) -> Branch:
-    """The branch with columns ``stable``, ``n_unstable``, ``growth`` (an eigenvalue solve of the
-    linearised dynamics at every row) and, among its special points, the changes of stability
-    no branch point explains (flutter), located by a bracketed secant /
-    extrapolation search on the margin of the least stable mode (numerics.bracket_change)."""
-    values = branch.table[branch.param].to_numpy()
-    sts, found = stability_along(branch.problem, scene, branch.param, values, branch.states,
-                                 dynamics=dynamics, known=branch.special, options=options)
-    t = branch.table.copy()
-    t["stable"] = [st.stable for st in sts]
-    t["n_unstable"] = [st.n_unstable for st in sts]
-    t["growth"] = [st.growth for st in sts]
-    special = branch.special + tuple(f.replace(branch=branch_id) for f in found)
-    return Branch(branch.param, t, special, branch.states, branch.problem)
 
 
 @blas_limited

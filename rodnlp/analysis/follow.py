@@ -34,12 +34,12 @@ from ..numerics.point import coordinate, corrector_method, parameter, resample, 
 from ..numerics.problem import Problem
 from ..numerics.search import bracket_change
 from ..options import DEFAULT, Options
-from ..results import BranchInfo, PointStatus, SpecialKind, SpecialPoint, Stability
+from ..results import Branch, BranchInfo, PointStatus, SpecialKind, SpecialPoint, Stability
 from .continuation import Path
 from .stability import stability_at
 from .switching import null_vector, switch_branch
 
-__all__ = ["Checked", "Follower", "side_direction", "stability_along"]
+__all__ = ["Checked", "Follower", "side_direction", "stability_along", "with_stability"]
 
 
 @dataclass(frozen=True)
@@ -287,3 +287,22 @@ def stability_along(pb: Problem, base: Scene, param: str, values, states, *,
         found.append(SpecialPoint(_change_kind(a, b), param, 0.5 * (lo + hi), lo, hi, status=status,
                                   precision=abs(ends[1][0] - ends[0][0]), note=note))
     return sts, found
+
+
+def with_stability(branch: Branch, scene: Scene, dynamics: Dynamics | None = None,
+                   branch_id: int = 0, options: Options = DEFAULT, values=None) -> Branch:
+    """The branch with columns ``stable``, ``n_unstable``, ``growth`` (an eigenvalue solve of the
+    linearised dynamics at every row) and, among its special points, the changes of stability
+    no branch point explains (flutter), located by a bracketed secant /
+    extrapolation search on the margin of the least stable mode (numerics.bracket_change).
+    ``values``: the parameter's value at every row (default: the table's ``param`` column; a
+    segment's value ``lam[1]`` has none)."""
+    values = branch.table[branch.param].to_numpy() if values is None else np.asarray(values, float)
+    sts, found = stability_along(branch.problem, scene, branch.param, values, branch.states,
+                                 dynamics=dynamics, known=branch.special, options=options)
+    t = branch.table.copy()
+    t["stable"] = [st.stable for st in sts]
+    t["n_unstable"] = [st.n_unstable for st in sts]
+    t["growth"] = [st.growth for st in sts]
+    special = branch.special + tuple(f.replace(branch=branch_id) for f in found)
+    return Branch(branch.param, t, special, branch.states, branch.problem)

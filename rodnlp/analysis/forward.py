@@ -31,7 +31,7 @@ from ..options import DEFAULT, Options, check_options
 from ..output import RowWriter, check_table_target, progress_bar
 from ..results import Branch, Equilibrium, SpecialKind
 from .continuation import Path
-from .follow import Follower
+from .follow import with_stability, Follower
 from .stability import check_dynamics, stability_at
 
 __all__ = ["solve", "sweep", "continue_in", "ramp", "finish"]
@@ -416,6 +416,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
 @blas_limited
 def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None = None,
                 method: str = "auto", error_estimate: bool = True, tol: float | None = DEFAULT_TOL,
+                stability: bool = True, dynamics: Dynamics | None = None,
                 options: Options | None = None) -> Branch:
     """Natural-parameter continuation in any scene parameter, one row per value.
 
@@ -423,7 +424,10 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
     psi0, root_stiffness, or lam[i] / eta[i] of a graded rod), e.g. psi0 from 0 to 90 at fixed
     C_Y.  The 3-D model with weight terms is used when the path leaves what the first scene's
     reduced model can represent.  Returns a :class:`rodnlp.Branch` (``.table``: one row per
-    value, the columns of a sweep row; ``.states``; ``.special``: branch points crossed).
+    value, the columns of a sweep row and, with ``stability``, ``stable``, ``n_unstable`` and
+    ``growth`` from an eigenvalue solve at every row under ``dynamics`` (default: undamped, no
+    rotary inertia); ``.states``; ``.special``: branch points crossed and changes of stability
+    located between rows).
     """
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
@@ -441,7 +445,8 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
     if param == "root_stiffness" and scene.rigid_root:
         raise InputError("continuing in `root_stiffness` needs a spring root to start from.", argument="param")
     disc, method, tol = check_disc(disc), check_method(method), check_tol(tol)
-    error_estimate = flag("error_estimate", error_estimate)
+    error_estimate, stability = flag("error_estimate", error_estimate), flag("stability", stability)
+    dyn = check_dynamics(dynamics)
     base = scene.with_value(param, float(vals[0]))
     first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol, options=opts)
     pb, w = first.problem, first.w
@@ -449,7 +454,7 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
         pb, w = lift(first, options=opts)
     path = Path(pb, base, param, method=method, refine=tol is not None, options=opts)
     path.start(float(vals[0]), w)
-    rows, states, warm = [], [], Warm()
+    rows, states, problems, warm = [], [], [], Warm()
     for i, v in enumerate(vals):
         sc = base.with_value(param, float(v))
         w, stats = (path.last.w, first.stats) if i == 0 else path.natural_to(float(v))
@@ -458,6 +463,18 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
         path.rebase(eq.problem, eq.w)
         rows.append(eq.row())
         states.append(np.array(eq.w))
+        problems.append(eq.problem)
     table = pd.DataFrame(rows)
     table.attrs["halvings"] = path.halvings
-    return Branch(param, table, tuple(path.special), tuple(states), path.pb)
+    br = Branch(param, table, tuple(path.special), tuple(states), path.pb)
+    if not stability:
+        return br
+    if all(pb_ is path.pb for pb_ in problems):      # one mesh: changes between rows are located too
+        out = with_stability(br, base, dyn, options=opts, values=vals)
+        out.table.attrs.update(table.attrs)
+        return out
+    sts = [stability_at(pb_, base.with_value(param, float(v)), w_, dyn, opts.stability)
+           for pb_, v, w_ in zip(problems, vals, states)]      # the mesh was refined on the way
+    for col, key in (("stable", "stable"), ("n_unstable", "n_unstable"), ("growth", "growth")):
+        table[col] = [getattr(st, key) for st in sts]
+    return br
