@@ -9,9 +9,12 @@ plain words the messages use.
 
 from __future__ import annotations
 
+import inspect
+import os
+import warnings
 from enum import Enum
 
-__all__ = ["ContinuationWarning", "RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus", "StrEnum",
+__all__ = ["warn", "ContinuationWarning", "RodnlpError", "InputError", "SolveError", "Stage", "SolverStatus", "StrEnum",
            "AccuracyWarning", "StabilityWarning"]
 
 
@@ -142,3 +145,15 @@ class ContinuationWarning(UserWarning):
 class StabilityWarning(UserWarning):
     """The equilibrium returned is unstable (the message names the branch point and the
     stable alternative, where there is one)."""
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def warn(message: str, category: type[Warning]) -> None:
+    """Issue a warning attributed to the first caller outside the rodnlp package (the user's
+    line, however deep inside rodnlp it was raised)."""
+    level, f = 2, inspect.currentframe().f_back
+    while f is not None and os.path.abspath(f.f_code.co_filename).startswith(_PACKAGE_DIR):
+        f, level = f.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)

@@ -131,9 +131,12 @@ class StabilityOptions(_Checked):
     locate_rtol: float = 1e-6
     """Changes of stability between two checks are located to this width in the
     continuation coordinate (ln C_Y for a sweep)."""
-    check_every: int = 16
-    """Along a sweep, check every this many points besides the first, those after a branch
-    point, the last, and those past ``check_span`` (0: only those)."""
+    check_every: int = 1
+    """Along a sweep, check every this many points (1, the default: every row carries the
+    verdict computed at it).  Larger values check fewer rows besides the first, those after a
+    branch point, the last and those past ``check_span``, and the rows between copy the last
+    verdict (``stability_checked`` False): faster, but a window narrower than the spacing can
+    be stepped over."""
     check_span: float = 1.0
     """Along a sweep, also check the first point past which ln C_Y moved by more than this
     since the last check (a factor e), so a window of instability wider than that cannot be

@@ -143,7 +143,11 @@ class Stability:
     dynamics : Dynamics or None
         The dynamics that gave the verdict.
     growth_tol : float
-        The threshold the verdict used (:class:`rodnlp.StabilityOptions`).
+        The threshold the verdict used (:class:`rodnlp.StabilityOptions`; a hundredth of it in
+        the small-damping limit).
+    marginal : bool
+        Undamped dynamics only: stable undamped, but unstable under any small damping (the
+        destabilisation paradox; ``kind`` is then ``"marginal"``).
     """
 
     stable: bool
@@ -154,6 +158,18 @@ class Stability:
     omega_1: float
     dynamics: Dynamics | None = None
     growth_tol: float = 1e-7
+    marginal: bool = False
+
+    @property
+    def verdict(self) -> str:
+        """The verdict in words, with the dynamics that gave it."""
+        by = f" ({self.dynamics.label})" if self.dynamics is not None else ""
+        if self.marginal:
+            return ("marginal: stable undamped, but any small damping makes it flutter (the "
+                    "destabilisation paradox)" + by)
+        if self.stable:
+            return "stable" + by
+        return f"UNSTABLE: {self.kind}, {self.n_unstable} mode(s), largest growth {self.growth:.4g}" + by
 
     @property
     def margin(self) -> float:
@@ -376,6 +392,8 @@ class Equilibrium:
         lines.append(f"  solved by {st.method} in {st.iterations} iterations, "
                      f"residual {st.residual:.1e}, frame orthonormal to "
                      f"{st.orthonormality:.1e}, {1e3 * st.cpu_s:.1f} ms CPU")
+        if self.stability is not None:
+            lines.append(f"  {self.stability.verdict}")
         return "\n".join(lines)
 
     def __repr__(self) -> str:

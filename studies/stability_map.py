@@ -1,13 +1,15 @@
 """Where does R3's equilibrium lose stability?  Sweeps over C_Y 0.1-1000 for psi0 = 0-90,
-undamped (Dynamics(): no rotary inertia, quasi-static torsion) and with the specimen's own
-dynamics (solid circular section, mass number 0.028), each following the stable branch.
+undamped (no rotary inertia, quasi-static torsion, mass number 0), in the small-damping limit
+(``Dynamics()``, the default of a plain Scene: no rotary inertia, a vanishing damping) and with
+the specimen's own dynamics (solid circular section, mass number 0.028), each following the
+stable branch, every row checked.
 
 Writes ``onsets.csv`` (every special point: branch points, flutter, restabilisation),
 ``sweeps.csv`` (every row) and ``stability.png`` to ``--out``.
 
     python studies/stability_map.py [--out studies/results/stability] [--points 60]
 
-About 2 minutes of CPU.
+About 6 minutes of CPU.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ def run(outdir: str, points: int) -> pd.DataFrame:
     r3 = rodnlp.specimen("R3")
     cs = np.geomspace(0.1, 1000.0, points)
     rows, special = [], []
-    for label, dyn in (("undamped, j = 0", rodnlp.Dynamics()), ("R3's own (damped, rotary inertia)", r3.dynamics())):
+    for label, dyn in (("undamped, j = 0", rodnlp.Dynamics(mass_number=0.0)),
+                       ("small-damping limit, j = 0", rodnlp.Dynamics()),
+                       ("R3's own (damped, rotary inertia)", r3.dynamics())):
         for psi in PSI:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", rodnlp.StabilityWarning)
@@ -52,7 +56,7 @@ def run(outdir: str, points: int) -> pd.DataFrame:
 
 def _plot(df: pd.DataFrame, sp: pd.DataFrame, path: str) -> None:
     from rodnlp.io.plots import plt
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8), sharey=True)
     for a, (label, g) in zip(ax, df.groupby("dynamics", sort=False)):
         for k, (psi, h) in enumerate(g.groupby("psi0")):
             c, R, st = h.cauchy.to_numpy(), h.R.to_numpy(), h.stable.to_numpy(bool)
@@ -67,7 +71,7 @@ def _plot(df: pd.DataFrame, sp: pd.DataFrame, path: str) -> None:
         a.set_title(f"R3, {label}: thick = stable", fontsize=9)
         a.set_xlabel("Cauchy number $C_Y$")
         a.grid(True, which="both", alpha=0.3)
-    ax[0].set_ylabel("$\\mathcal{R}$")
+    ax[0].set_ylabel("reconfiguration number R")
     ax[0].plot([], [], "r^", label="flutter")
     ax[0].plot([], [], "ko", label="branch point")
     ax[0].plot([], [], "gv", label="restabilised")

@@ -107,7 +107,7 @@ def test_sweeps_from_and_down_to_zero_load():
     """C_Y = 0 is the unloaded straight rod (a ZeroDivisionError before)."""
     up = rodnlp.sweep(SC, cauchy=[0.0, 5.0, 10.0])
     down = rodnlp.sweep(SC, cauchy=[10.0, 5.0, 0.0])
-    assert up.R.iloc[0] == 1.0 and abs(up.x_tip.iloc[0]) < 1e-12 and up.z_tip.iloc[0] == pytest.approx(1.0)
+    assert up.R.iloc[0] == pytest.approx(1.0, abs=2e-16) and abs(up.x_tip.iloc[0]) < 1e-12 and up.z_tip.iloc[0] == pytest.approx(1.0)
     assert abs(down.x_tip.iloc[-1]) < 1e-12 and up.stable.all() and down.stable.all()
     np.testing.assert_allclose(up.R.iloc[1:].to_numpy(), down.R.iloc[:2].to_numpy()[::-1], rtol=0, atol=1e-10)
     r3 = rodnlp.sweep(rodnlp.specimen("R3"), speed=[0.0, 30.0], psi0=45.0)

@@ -13,7 +13,7 @@ from conftest import R3
 
 @pytest.fixture(scope="module")
 def r3_90():
-    d = bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80)
+    d = bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80, dynamics=rodnlp.Dynamics(mass_number=0.0))
     return d.table, d.special_table
 
 
@@ -57,9 +57,10 @@ def test_switching_gives_two_mirror_branches(r3_90):
 @pytest.mark.parametrize("scene", [dict(psi0=0.0, **R3), dict(psi0=90.0, lam=1.0, eta=1.2, weight=3.716)])
 def test_no_branch_point_when_planar(scene):
     """psi0 = 0 or lam = 1, solved with the full 3-D model: det J never changes sign."""
-    br = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True)
+    br = branch_points(rodnlp.Scene(**scene), np.geomspace(0.1, 1000.0, 40), full_model=True,
+                       dynamics=rodnlp.Dynamics(mass_number=0.0))
     assert [sp for sp in br.special if sp.kind == "branch point"] == []
-    # the only loss of stability is a flutter at C_Y = 492.16 (the stability map's value), the
+    # the only loss of stability is a flutter at C_Y = 492.16 undamped (the stability map's value), the
     # same for both: the isotropic rod at psi0 = 90 is the psi0 = 0 problem
     (fl,) = br.special
     assert fl.kind == "flutter" and fl.value == pytest.approx(492.160, rel=1e-5)

@@ -9,23 +9,29 @@ import rodnlp
 from conftest import R3
 
 
-@pytest.mark.parametrize("psi0, flutter", [(85.0, 135.986), (89.0, 130.657), (89.9, 129.159)])
-def test_imperfect_bifurcation_sweeps(psi0, flutter):
+@pytest.mark.parametrize("psi0, changes", [(85.0, [135.986]), (89.0, [130.6575, 685.5217, 911.4536]),
+                                            (89.9, [129.1588, 600.9469, 775.9392])])
+def test_imperfect_bifurcation_sweeps(psi0, changes):
     """R3 near psi0 = 90 goes through the sharp region (scipy's solve_bvp exceeds its node
     limit near C_Y = 32-40 at psi0 = 89, studies/speed_vs_error.py) without failing and
     without jumping branch: y_tip keeps its sign and tends to the psi0 = 90 asymmetric
     branch's 0.0886 (measured 0.1085, 0.0936, 0.0891 at C_Y = 1000).  The branch is stable
     until it flutters (undamped, no rotary inertia; regression values measured with the
-    default mesh, located to 1e-6 in ln C_Y): every row before is stable, every row after not."""
+    default mesh, located to 1e-6 in ln C_Y); at psi0 = 89 and 89.9 it restabilises and
+    flutters again, as the psi0 = 90 side branch does (592.5, 764.0): every row's verdict is
+    its own, so those windows are on their rows (before issue 20 they were stepped over)."""
     with pytest.warns(rodnlp.StabilityWarning, match="flutter"):
-        df = rodnlp.sweep(rodnlp.Scene(psi0=psi0, **R3), cauchy=np.geomspace(0.1, 1000.0, 80))
+        df = rodnlp.sweep(rodnlp.Scene(psi0=psi0, **R3), cauchy=np.geomspace(0.1, 1000.0, 80),
+                          dynamics=rodnlp.Dynamics(mass_number=0.0))
     assert np.all(df.y_tip > 0)
     assert df.y_tip.iloc[-1] == pytest.approx(0.0886, abs=0.025)
     assert df.filter(like="err_").to_numpy().max() < 1e-8
     sp = pd.DataFrame([s.as_row() for s in df.attrs["special"]])
-    assert list(sp.kind) == ["flutter"] and sp.cauchy[0] == pytest.approx(flutter, rel=1e-5)
-    assert sp.lo[0] <= sp.cauchy[0] <= sp.hi[0] and sp.hi[0] / sp.lo[0] - 1 < 2e-6
-    assert (df.stable == (df.cauchy < sp.cauchy[0])).all()
+    kinds = ["flutter", "restabilised", "flutter"][:len(changes)]
+    assert list(sp.kind) == kinds and sp.cauchy.tolist() == pytest.approx(changes, rel=1e-5)
+    assert (sp.lo <= sp.cauchy).all() and (sp.cauchy <= sp.hi).all() and (sp.hi / sp.lo - 1 < 2e-6).all()
+    inside = np.searchsorted(sp.cauchy.to_numpy(), df.cauchy.to_numpy()) % 2 == 0   # before an odd change
+    assert (df.stable == inside).all() and df.stability_checked.all()
     assert (df.branch == "connected").all()
 
 

@@ -13,6 +13,8 @@ from rodnlp.analysis.stability import modes, stability
 
 from conftest import R3
 
+UNDAMPED = rodnlp.Dynamics(mass_number=0.0)
+
 
 def _beam_roots(n):
     """(beta_k L)^2 of the clamped-free beam: roots of cos b cosh b = -1, to machine precision."""
@@ -38,7 +40,7 @@ def test_unloaded_rod_closed_forms():
     mode) and 1e-13 (torsion), so 1e-8 leaves room."""
     lam, eta, jz = 0.5, 2.0, 0.01
     eq = rodnlp.solve(rodnlp.Scene(cauchy=0.0, lam=lam, eta=eta))
-    t = modes(eq, n=10, dynamics=rodnlp.Dynamics(j_z=jz)).table
+    t = modes(eq, n=10, dynamics=rodnlp.Dynamics(j_z=jz, mass_number=0.0)).table
     beam = _beam_roots(3)
     by = t[t.kind == "bending about e_y"].omega.to_numpy()[:3]
     bx = t[t.kind == "bending about e_x"].omega.to_numpy()[:3]
@@ -88,7 +90,7 @@ def _hanging_frequencies(W, n):
 def test_heavy_hanging_rod(W):
     """No flow, own weight (tension W (1 - s)): the in-plane frequencies against shooting."""
     eq = rodnlp.solve(rodnlp.Scene(cauchy=0.0, lam=0.5, eta=1.0, weight=W))
-    t = modes(eq, n=8).table
+    t = modes(eq, n=8, dynamics=UNDAMPED).table
     ours = t[t.kind == "bending about e_y"].omega.to_numpy()[:3]
     assert ours == pytest.approx(_hanging_frequencies(W, 3), rel=1e-8)
     assert ours[0] > _beam_roots(1)[0]                      # tension stiffens
@@ -142,7 +144,7 @@ def test_damping_moves_every_stable_eigenvalue_left():
     m = modes(eq, n=6, specimen=r3)
     assert m.stability.stable
     assert (m.table.growth < -1e-3).all() and (m.table.damping_ratio > 0).all()
-    und = modes(eq, n=6, dynamics=rodnlp.Dynamics(*[getattr(r3.dynamics(), k) for k in ("j_x", "j_y", "j_z")]))
+    und = modes(eq, n=6, dynamics=r3.dynamics().with_mass_number(0.0))
     assert (und.table.growth.abs() < 1e-9 * und.table.omega).all()
     assert (m.table.frequency_hz > 0).all()
     T = math.sqrt(r3.mass / r3.L * r3.L ** 4 / r3.EI_y)
@@ -237,8 +239,69 @@ def test_continue_in_gives_every_row_its_verdict_and_locates_the_flutter():
     written from the equations: 492.176)."""
     W = rodnlp.specimen("R3").weight
     br = rodnlp.continue_in(rodnlp.Scene(cauchy=480.0, lam=0.21, eta=1.2, weight=W, psi0=0.0), "cauchy",
-                            [480.0, 500.0])
+                            [480.0, 500.0], dynamics=UNDAMPED)
     assert br.table.stable.tolist() == [True, False] and br.table.growth.iloc[1] > 0.1
     fl = [s for s in br.special if s.kind == "flutter"]
     assert len(fl) == 1 and fl[0].value == pytest.approx(492.176, abs=2e-3)
     assert "stable" not in rodnlp.continue_in(rodnlp.Scene(cauchy=1.0), "lam", [0.5, 0.6], stability=False).table
+
+
+def test_destabilisation_paradox_onsets():
+    """psi0 = 0, R3's weight, j = 0: the onset of flutter tends to 481.4156 as the damping tends
+    to zero (481.416 by the independent codes; the growth vanishes at 481.41559), is 492.176
+    undamped, 493.630 with R3's damping alone (M_a = 0.0281437), 467.101 with its rotary inertia
+    alone (j_y = 2.4964e-4) and 470.316 with both.  The default (a plain Scene) is the limit:
+    unstable at 485, where the undamped verdict is stable but marked marginal."""
+    W = rodnlp.specimen("R3").weight
+    sc = rodnlp.Scene(cauchy=470.0, lam=0.21, eta=1.2, weight=W, psi0=0.0)
+    r3 = rodnlp.specimen("R3").dynamics()
+    onsets = {}
+    for name, dyn, pts in (("limit", None, [478.0, 485.0]), ("damping", rodnlp.Dynamics(mass_number=r3.mass_number),
+                                                              [490.0, 497.0]),
+                           ("rotary", r3.with_mass_number(0.0), [460.0, 475.0]), ("both", r3, [465.0, 475.0])):
+        br = rodnlp.continue_in(sc.replace(cauchy=pts[0]), "cauchy", pts, dynamics=dyn, error_estimate=False)
+        fl = [s for s in br.special if s.kind == "flutter"]
+        assert br.table.stable.tolist() == [True, False] and len(fl) == 1, name
+        onsets[name] = fl[0].value
+    assert onsets["limit"] == pytest.approx(481.4157, abs=1e-4)     # the threshold's shift: 1e-4
+    assert onsets["damping"] == pytest.approx(493.6302, abs=2e-3)
+    assert onsets["rotary"] == pytest.approx(467.1014, abs=2e-3)
+    assert onsets["both"] == pytest.approx(470.3160, abs=2e-3)
+    eq = rodnlp.solve(sc.replace(cauchy=485.0), check_stability=False)
+    st = stability(eq)
+    assert not st.stable and st.kind == "flutter" and st.dynamics == rodnlp.Dynamics()
+    und = stability(eq, dynamics=UNDAMPED)
+    assert und.stable and und.marginal and und.kind == "marginal" and "marginal" in und.verdict
+    assert "small-damping limit" in st.verdict
+    below = stability(rodnlp.solve(sc.replace(cauchy=478.0), check_stability=False), dynamics=UNDAMPED)
+    assert below.stable and not below.marginal and below.kind == "stable"
+
+
+def test_one_dynamics_rule_same_verdict_at_every_entry_point(capsys):
+    """R3 at 56.3 m/s, psi0 = 85: every entry point uses R3's own dynamics (a specimen's scenes
+    carry them) and says so.  Before, `solve`, `continue_in`, `branch` and a scene passed to
+    `rodnlp.solve` used the undamped default and called it stable, `modes` and `sweep` said
+    flutter (growth 0.0366, measured 0.03657)."""
+    from rodnlp.analysis.bifurcation import branch_points
+    from rodnlp.cli import main
+    r3 = rodnlp.specimen("R3")
+    sc = r3.scene(U=56.3, psi0=85.0)
+    assert sc.dynamics == r3.dynamics()
+    with pytest.warns(rodnlp.StabilityWarning, match="flutter"):
+        eq = rodnlp.solve(sc)
+    growths = {"solve": eq.stability.growth, "stability": stability(eq).growth,
+               "modes": modes(eq).stability.growth, "specimen": stability(eq, specimen=r3).growth}
+    row = rodnlp.continue_in(sc, "psi0", [85.0]).table.iloc[0]
+    growths["continue_in"] = row.growth
+    br = branch_points(sc, [sc.cauchy * 0.999, sc.cauchy]).table.iloc[-1]
+    growths["branch_points"] = br.growth
+    with pytest.warns(rodnlp.StabilityWarning):
+        sw = rodnlp.sweep(r3, speed=[56.0, 56.3], psi0=85.0).iloc[-1]
+    growths["sweep"] = sw.growth
+    assert not row.stable and not br.stable and not sw.stable and not eq.stability.stable
+    assert all(g == pytest.approx(0.03657, rel=1e-3) for g in growths.values()), growths
+    assert sw.dynamics == r3.dynamics().label and "mass number M_a = 0.02814" in eq.stability.verdict
+    assert main(["solve", "--specimen", "R3", "--speed", "56.3", "--psi0", "85"]) == 0
+    cap = capsys.readouterr()
+    assert "UNSTABLE: flutter" in cap.out and "mass number M_a = 0.02814" in cap.out
+    assert "warning: the equilibrium at C_Y = 135.162 (U = 56.3 m/s) is unstable" in cap.err

@@ -17,13 +17,12 @@ points with kind, location and bracket).
 from __future__ import annotations
 
 import math
-import warnings
 import numpy as np
 from ..numerics.blas import blas_limited
 from ..lazy import pandas as pd
 
 from ..checks import choice, flag, real, reals, whole
-from ..errors import ContinuationWarning, InputError, SolveError
+from ..errors import warn, ContinuationWarning, InputError, SolveError
 from ..limits import MAX_GRID, MAX_POINTS
 from ..model import equations as M
 from ..model.scene import Dynamics, Scene
@@ -210,10 +209,9 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
         states.append(pt.w)
     br = Branch(param, pd.DataFrame(rows), tuple(path.special), tuple(states), pb)
     if (path.last.x - path.x_of(stop)) * (path.x_of(stop) - path.x_of(start)) < 0:
-        warnings.warn(f"arclength stopped after max_steps = {max_steps} steps at {param} = "
+        warn(f"arclength stopped after max_steps = {max_steps} steps at {param} = "
                       f"{rows[-1][param]:.6g}, short of stop = {stop:g}; raise max_steps or ds_max, or "
-                      f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning,
-                      stacklevel=2)
+                      f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning)
     return with_stability(br, scene, dynamics, options=opts) if stability else br
 
 

@@ -36,7 +36,7 @@ from ..numerics.search import bracket_change
 from ..options import DEFAULT, Options
 from ..results import Branch, BranchInfo, PointStatus, SpecialKind, SpecialPoint, Stability
 from .continuation import Path
-from .stability import stability_at
+from .stability import check_dynamics, stability_at
 from .switching import null_vector, switch_branch
 
 __all__ = ["Checked", "Follower", "side_direction", "stability_along", "with_stability"]
@@ -119,7 +119,7 @@ class Follower:
         self.options = options
         self.path = Path(pb, base, method=method, refine=refine, track_sign=pb.variant.spatial,
                          options=options)
-        self.base, self.side, self.dynamics = base, side, dynamics or Dynamics()
+        self.base, self.side, self.dynamics = base, side, check_dynamics(dynamics, scene=base)
         self.check_every = options.stability.check_every if check_every is None else check_every
         self.switch = switch
         self.branch: BranchInfo | None = None
@@ -256,7 +256,7 @@ def stability_along(pb: Problem, base: Scene, param: str, values, states, *,
     """The stability of every point of a branch (values of ``param``, states on ``pb``), and the
     changes of stability between neighbours that no known special point explains (flutter,
     say), located in the continuation coordinate to ``options.stability.locate_rtol``."""
-    dyn = dynamics or Dynamics()
+    dyn = check_dynamics(dynamics, scene=base)
     method = corrector_method(pb, "auto")
     sts = [stability_at(pb, base.with_value(param, float(v)), np.asarray(w), dyn, options.stability)
            for v, w in zip(values, states)]
@@ -281,8 +281,10 @@ def stability_along(pb: Problem, base: Scene, param: str, values, states, *,
             ends[0 if on_left else 1] = (x, w)
             return on_left, st.margin
 
+        # to locate_rtol in the coordinate: absolute in ln C_Y (ln eta, ...), relative otherwise
+        logc = coordinate(param, 2.0) != 2.0
         status, note = _locate(probe, ends[0][0], ends[1][0], a, b,
-                               options.stability.locate_rtol * max(1.0, abs(ends[0][0])), ends)
+                               options.stability.locate_rtol * (1.0 if logc else max(1.0, abs(ends[0][0]))), ends)
         lo, hi = sorted(parameter(param, x) for x, _ in ends)
         found.append(SpecialPoint(_change_kind(a, b), param, 0.5 * (lo + hi), lo, hi, status=status,
                                   precision=abs(ends[1][0] - ends[0][0]), note=note))

@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
 
 from ..numerics.blas import blas_limited
 from ..checks import flag, reals
-from ..errors import InputError, SolveError, StabilityWarning
+from ..errors import warn, InputError, SolveError, StabilityWarning
 from ..lazy import pandas as pd
 from ..limits import MAX_POINTS
 from ..model import equations as M
@@ -84,18 +83,18 @@ def _with_stability(eq: Equilibrium, dynamics: Dynamics, options: Options, conte
         st = stability_at(eq.problem, eq.scene, np.asarray(eq.w), dynamics, options.stability)
     except (SolveError, np.linalg.LinAlgError) as e:
         # the equilibrium itself is verified; only its stability is unknown
-        warnings.warn(f"the stability of the equilibrium at C_Y = {eq.scene.cauchy:g} could not be "
-                      f"determined ({e}); eq.stability is None.", StabilityWarning, stacklevel=3)
+        warn(f"the stability of the equilibrium at {eq.scene.where()} could not be "
+                      f"determined ({e}); eq.stability is None.", StabilityWarning)
         return eq
     eq = eq.replace(stability=st)
     if not st.stable:
         hint = {"flutter": "no stable equilibrium is near: the rod would oscillate (flutter)",
                 "quasi-static torsion": "the twist of the section is unstable (with j_z = 0 its "
                                         "growth rate is infinite; give Dynamics(j_z=...) to resolve it)"}
-        warnings.warn(f"the equilibrium at C_Y = {eq.scene.cauchy:g} is unstable ({st.kind}, "
+        warn(f"the equilibrium at {eq.scene.where()} is unstable ({st.kind}, "
                       f"{st.n_unstable} unstable mode(s), growth {st.growth:.3g}); "
                       + (context or hint.get(st.kind, "a real rod would leave it")) + ".",
-                      StabilityWarning, stacklevel=3)
+                      StabilityWarning)
     return eq
 
 
@@ -172,7 +171,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     opts = check_options(options)
     full_model, positions = flag("full_model", full_model), flag("positions", positions)
     pb = _model(scene, disc, full_model, positions)
-    method, tol, side, dyn = check_method(method), check_tol(tol), _check_side(side), check_dynamics(dynamics)
+    method, tol, side, dyn = check_method(method), check_tol(tol), _check_side(side), check_dynamics(dynamics, scene=scene)
     error_estimate, check_stability = flag("error_estimate", error_estimate), flag("check_stability", check_stability)
     if guess is not None and not isinstance(guess, Equilibrium):
         raise InputError(f"`guess` must be an Equilibrium, got {type(guess).__name__}.", argument="guess")
@@ -283,7 +282,11 @@ class _Sweep:
             eq = eq.replace(stability=fol.last_check.stability)
         row = eq.row()
         if self.stability:
+            st = fol.last_check.stability
             row["stable"] = fol.stable
+            row["n_unstable"], row["growth"] = (st.n_unstable, st.growth) if checked else (None, math.nan)
+            row["stability_checked"] = checked
+            row["dynamics"] = fol.dynamics.label
             row["branch"] = fol.branch.label if fol.branch else "connected"
             if self.omega_1:
                 row["omega_1"] = fol.last_check.stability.omega_1
@@ -308,11 +311,23 @@ class _Sweep:
         df.attrs["special"] = tuple(sp.replace(w=None) for sp in fol.special)
         df.attrs["stability_checks"] = fol.checks
         if self.stability and not df["stable"].all():
-            first_bad = df.loc[~df["stable"].astype(bool), "cauchy"].iloc[0]
+            base = fol.base
+            bad = ~df["stable"].astype(bool).to_numpy()
+            runs, i = [], 0
+            while i < len(bad):                      # the runs of consecutive unstable rows
+                if bad[i]:
+                    j = i
+                    while j + 1 < len(bad) and bad[j + 1]:
+                        j += 1
+                    a, b = df.cauchy.iloc[i], df.cauchy.iloc[j]
+                    runs.append(base.where(a) if i == j else f"{base.where(a)} to {base.where(b)}")
+                    i = j + 1
+                else:
+                    i += 1
             lost = [c for c in fol.changes if c.kind != SpecialKind.RESTABILISED]
-            where = f" (lost at C_Y = {lost[0].value:.6g}: {lost[0].kind})" if lost else ""
-            warnings.warn(f"the sweep's equilibria are unstable from C_Y = {first_bad:g}{where}: see the "
-                          "`stable` column; no stable branch continues there.", StabilityWarning, stacklevel=3)
+            where = f" (first lost at {base.where(lost[0].value)}: {lost[0].kind})" if lost else ""
+            warn(f"the sweep's equilibria are unstable at {'; '.join(runs)}{where}: see the `stable` "
+                 "column; no stable branch continues there.", StabilityWarning)
         return df
 
 
@@ -379,7 +394,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     opts = check_options(options)
     disc, method = check_disc(disc), check_method(method)
     spec, pts, base = _sweep_target(target, cauchy, speed, psi0)
-    tol, side, dyn = check_tol(tol), _check_side(side), check_dynamics(dynamics, spec)
+    tol, side, dyn = check_tol(tol), _check_side(side), check_dynamics(dynamics, spec, base)
     error_estimate, stability, omega_1 = (flag("error_estimate", error_estimate), flag("stability", stability),
                                           flag("omega_1", omega_1))
     if progress is not None:
@@ -446,9 +461,10 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
         raise InputError("continuing in `root_stiffness` needs a spring root to start from.", argument="param")
     disc, method, tol = check_disc(disc), check_method(method), check_tol(tol)
     error_estimate, stability = flag("error_estimate", error_estimate), flag("stability", stability)
-    dyn = check_dynamics(dynamics)
+    dyn = check_dynamics(dynamics, scene=scene)
     base = scene.with_value(param, float(vals[0]))
-    first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol, options=opts)
+    first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol, check_stability=False,
+                  options=opts)
     pb, w = first.problem, first.w
     if param.split("[")[0] in ("lam", "psi0", "weight") and first.variant != full_variant(first.variant):
         pb, w = lift(first, options=opts)

@@ -39,8 +39,8 @@ unstable); the parity check catches it and reports it as ``quasi-static torsion`
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,7 +49,7 @@ import scipy.sparse.linalg as spla
 from ..numerics.blas import blas_limited
 from ..checks import arclengths, whole
 from ..limits import MAX_MODES
-from ..errors import AccuracyWarning, InputError, SolveError, Stage
+from ..errors import warn, AccuracyWarning, InputError, SolveError, Stage
 from ..lazy import pandas as pd
 from ..model import equations as M
 from ..model.scene import Dynamics, Scene, Segments, Specimen
@@ -64,6 +64,16 @@ MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
 """Kinds of mode, by the share of elastic energy: (1/lam) dkappa_x^2 (bending about e_x),
 dkappa_y^2 (about e_y), (1/eta) dtau^2 (torsion); ``coupled`` when no share reaches 3/4."""
 _DEFAULTS = StabilityOptions()
+LIMIT_DAMPING = 3e-3
+"""The fluid damping sqrt(C_Y M_a) that stands for the small-damping limit: the eigenvalues
+move from the undamped ones by O(3e-3) at first order.  At psi0 = 0 with R3's weight the
+growth of the flutter mode vanishes at C_Y = 481.41559 (481.41568 with a damping of 1e-2,
+481.41559 with 1e-3 and 3e-4: converged), and the verdict with :data:`LIMIT_TOL_FACTOR`
+changes at 481.4157; a real damping, M_a = 1e-6 (sqrt(C_Y M_a) = 0.022), gives 481.432."""
+LIMIT_TOL_FACTOR = 1e-3
+"""In the small-damping limit an eigenvalue is unstable above growth_tol LIMIT_TOL_FACTOR
+max(1, |sigma|) (1e-10 by default: the growth of a paradox mode is first order in the
+damping, ARPACK's error ~1e-11 |sigma|)."""
 
 
 # ---------------------------------------------------------------------------
@@ -122,7 +132,7 @@ def _linearise(src: Problem, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> 
         Mb[:, :, 3, 6:9] = -lam * dyn.j_x * ey
         Mb[:, :, 4, 6:9] = dyn.j_y * ex
         Mb[:, :, 5, 3:6] = eta * dyn.j_z * ey
-    damp = math.sqrt(scene.cauchy * dyn.mass_number)
+    damp = LIMIT_DAMPING if dyn.damping_limit else math.sqrt(scene.cauchy * dyn.mass_number)
     if damp > 0:
         n0 = np.zeros_like(ez)
         n0[..., 0] = 1.0
@@ -231,10 +241,14 @@ class Modes:
 # ---------------------------------------------------------------------------
 # The eigenvalue solve
 # ---------------------------------------------------------------------------
-def check_dynamics(dynamics, specimen=None) -> Dynamics:
-    """The dynamics to use: ``dynamics`` if it is a Dynamics, the specimen's own if None and a
-    specimen is given, else the default (undamped, no rotary inertia); InputError otherwise."""
+def check_dynamics(dynamics, specimen=None, scene: Scene | None = None) -> Dynamics:
+    """The dynamics to use (the one rule of every entry point): ``dynamics`` if it is a
+    Dynamics; if None the scene's own (a specimen's scenes carry the specimen's), else the
+    specimen's, else the default ``Dynamics()`` (no rotary inertia, the small-damping limit);
+    InputError otherwise."""
     if dynamics is None:
+        if scene is not None and scene.dynamics is not None:
+            return scene.dynamics
         return specimen.dynamics() if specimen is not None else Dynamics()
     if not isinstance(dynamics, Dynamics):
         raise InputError(f"`dynamics` must be a rodnlp.Dynamics, got {type(dynamics).__name__}.",
@@ -343,9 +357,9 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     n : int
         Number of modes (one per conjugate pair; a real eigenvalue is one mode), >= 1.
     dynamics : Dynamics, optional
-        Rotary inertia and mass number.  Default: for a specimen its solid circular
-        section and M_a = rho C_D d L / (2 mu); otherwise ``Dynamics()`` (no rotary inertia,
-        quasi-static torsion, undamped).
+        Rotary inertia and mass number.  Default: the scene's own (a specimen's scenes carry its
+        solid circular section and M_a = rho C_D d L / (2 mu)); otherwise ``Dynamics()`` (no
+        rotary inertia, quasi-static torsion, the small-damping limit).
     specimen : Specimen, optional
         Adds ``frequency_hz`` (omega / (2 pi T), T = sqrt(mu L^4 / (EI)_y)).
     options : StabilityOptions, optional
@@ -371,22 +385,24 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     if specimen is not None:               # its units of time and dynamics: the same weight number
         specimen.check_solved(eq.scene, fields=("weight",))
     opts = check_options(options, StabilityOptions)
-    dyn = check_dynamics(dynamics, specimen)
+    dyn = check_dynamics(dynamics, specimen, eq.scene)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
                                   specimen.time_unit if specimen is not None else None, opts)
     if len(rows) < n:
-        warnings.warn(f"{len(rows)} modes returned of the {n} asked for: the mesh of {eq.problem.disc.intervals} "
+        warn(f"{len(rows)} modes returned of the {n} asked for: the mesh of {eq.problem.disc.intervals} "
                       "interval(s) resolves no more; solve on more intervals for higher modes.",
-                      AccuracyWarning, stacklevel=2)
+                      AccuracyWarning)
     return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
 
 
 def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
-           opts: StabilityOptions = _DEFAULTS):
-    """The modes computation on a raw solution (see :func:`modes`)."""
+           opts: StabilityOptions = _DEFAULTS, vectors: bool = True, marginal: bool = True):
+    """The modes computation on a raw solution (see :func:`modes`); ``vectors=False`` (a
+    verdict only) skips the mode shapes and energy shares (``kind`` "unclassified");
+    ``marginal=False`` skips the small-damping check of a stable undamped verdict."""
     lin = _linearise(src, scene, w, dyn)
     ref = _reference_sign(lin.pb)
-    gtol = opts.growth_tol
+    gtol = opts.growth_tol * (LIMIT_TOL_FACTOR if dyn.damping_limit else 1.0)
     k = n
     for _ in range(3):
         sig, q = _eigs(lin, k)
@@ -401,26 +417,37 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
     extra = [i for i in order[n:] if _unstable(sig[i:i + 1], gtol)[0]]
     order = np.concatenate([order[:n], np.array(extra, int)]).astype(int)
     sig, q = sig[order], q[:, order]
-    x = _full_vectors(lin, sig, q)
-    shares = _shares(lin, x, scene)
+    if vectors:
+        x = _full_vectors(lin, sig, q)
+        shares = _shares(lin, x, scene)
+    else:
+        x, shares = None, np.full((sig.size, 3), np.nan)
     rows = []
     for i, (s, sh) in enumerate(zip(sig, shares)):
-        kind = MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled"
+        kind = ("unclassified" if not vectors else
+                MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled")
         r = dict(mode=i, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
                  omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
-                 kind=kind, share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]),
-                 unstable=bool(_unstable(np.array([s]), gtol)[0]))
+                 kind=kind, unstable=bool(_unstable(np.array([s]), gtol)[0]))
+        if vectors:
+            r.update(share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]))
         if T is not None:
             r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
         rows.append(r)
     st = _stability(rows, hidden, dyn, gtol)
+    if st.stable and dyn.undamped and marginal:
+        # neutrally stable undamped: is it stable under a small damping too? (else marginal)
+        lim = _modes(src, scene, w, dyn.with_mass_number(None), n, None, opts, vectors=False)[2]
+        if not lim.stable:
+            st = dataclasses.replace(st, kind="marginal", marginal=True)
     return rows, sig, st, x, lin.pb            # rows, not a DataFrame: checks need no pandas
 
 
 def stability_at(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics | None = None,
                  options: StabilityOptions = _DEFAULTS) -> Stability:
     """:func:`stability` of a raw solution w of ``scene`` on ``pb`` (for continuation)."""
-    return _modes(pb, scene, w, dynamics or Dynamics(), options.modes, None, options)[2]
+    return _modes(pb, scene, w, check_dynamics(dynamics, scene=scene), options.modes, None, options,
+                  vectors=False)[2]
 
 
 def _unstable(sig: np.ndarray, gtol: float) -> np.ndarray:
@@ -468,7 +495,7 @@ def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
 def lowest_mode(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics):
     """(omega^2, real eigenvector x on ``pb``) of the lowest undamped mode at (w, scene): the
     start of the eigenpair a design tracks.  ``pb`` is the 3-D model with positions."""
-    _, sig, st, x, _ = _modes(pb, scene, w, Dynamics(dynamics.j_x, dynamics.j_y, dynamics.j_z), 4, None)
+    _, sig, st, x, _ = _modes(pb, scene, w, dynamics.with_mass_number(0.0), 4, None, marginal=False)
     # the lowest in omega^2 = -sigma^2 among the modes whose sigma^2 is real (a divergence,
     # omega^2 < 0, comes first); a flutter pair has complex sigma^2 and cannot be tracked
     om2 = -(sig ** 2)

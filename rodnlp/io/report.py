@@ -148,10 +148,6 @@ def _num(v) -> str:
 def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
     """The printed summary of one equilibrium (SI figures too for a specimen)."""
     text = eq.summary()
-    st = eq.stability
-    if st is not None:
-        text += ("\n  stable (lowest modes of the linearised dynamics)" if st.stable else
-                 f"\n  UNSTABLE: {st.kind}, growth {st.growth:.4g}")
     if eq.branch:
         text += (f"\n  on the side {eq.branch.side:+d} branch past the branch point at C_Y = "
                  f"{eq.branch.branch_point:.6g}; its mirror image (side {-eq.branch.side:+d}) "
@@ -270,13 +266,12 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
     st = m.stability
     cols = ["mode", "omega", "growth", "damping_ratio", "kind"] + \
         (["frequency_hz"] if "frequency_hz" in m.table else [])
-    verdict = ("STABLE" if st.stable else f"UNSTABLE: {st.kind}, {st.n_unstable} mode(s), "
-               f"largest growth {st.growth:.4g}")
     d = m.dynamics
+    ma = "the small-damping limit" if d.mass_number is None else f"{d.mass_number:.4g}"
     lines = [f"rodnlp modes at C_Y = {m.eq.scene.cauchy:.6g} ({title})",
              f"  dynamics: j = ({d.j_x:.3g}, {d.j_y:.3g}, {d.j_z:.3g}) mu L^2, mass number M_a = "
-             f"{d.mass_number:.4g}; omega in units sqrt((EI)_y / (mu L^4))",
-             f"  {verdict}", "",
+             f"{ma}; omega in units sqrt((EI)_y / (mu L^4))",
+             f"  {st.verdict}", "",
              m.table[cols].to_string(index=False, float_format=_FMT), "",
              f"written modes.csv, shapes.csv, modes.png to {outdir}"]
     return "\n".join(lines)

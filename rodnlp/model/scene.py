@@ -115,9 +115,19 @@ class Scene:
     """Angle of incidence of the soft direction e_x(0) to the flow at the root, degrees, in [0, 90]."""
     root_stiffness: float = math.inf
     """Dimensionless root spring stiffness k_s L / (EI)_y (Eq. 3), > 0; infinity is a rigid clamp."""
+    dynamics: "Dynamics | None" = None
+    """The rod's inertia and damping, which every stability verdict on this scene uses (a
+    specimen's scenes carry its own, :meth:`Specimen.dynamics`); None: ``Dynamics()``, no rotary
+    inertia and the small-damping limit.  It does not change the equilibrium."""
+    specimen: "Specimen | None" = dataclasses.field(default=None, compare=False, repr=False)
+    """The specimen whose scene this is (set by :meth:`Specimen.scene`): messages then give
+    the flow speed beside C_Y.  Not compared, not part of the loading."""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.dynamics is not None and not isinstance(self.dynamics, Dynamics):
+            raise InputError(f"`dynamics` must be a rodnlp.Dynamics or None, got {type(self.dynamics).__name__}.",
+                             argument="dynamics")
         set_(self, "cauchy", check_range("cauchy", self.cauchy, lo=0.0, hi=1e7,
                                     what="the Cauchy number C_Y"))
         set_(self, "lam", _profile("lam", self.lam, dict(lo=0.0, hi=1.0, lo_open=True,
@@ -190,8 +200,29 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, float]:
-        """The six fields as a plain dict (a graded rod's lam / eta stay Segments)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        """The six loading fields as a plain dict (a graded rod's lam / eta stay Segments; not
+        the dynamics)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.name not in ("dynamics", "specimen")}
+
+    def where(self, cauchy: float | None = None) -> str:
+        """``C_Y = ...`` at this scene's (or the given) Cauchy number, and the flow speed for a
+        specimen's scene whose rod was not changed since."""
+        c = self.cauchy if cauchy is None else float(cauchy)
+        text = f"C_Y = {c:.6g}"
+        sp = self.specimen
+        if sp is not None:
+            try:
+                sp.check_solved(self)
+            except InputError:
+                return text
+            text += f" (U = {sp.speed(c):.4g} m/s)"
+        return text
+
+    @property
+    def stability_dynamics(self) -> "Dynamics":
+        """The dynamics a verdict on this scene uses: :attr:`dynamics`, or the default ``Dynamics()``."""
+        return self.dynamics if self.dynamics is not None else Dynamics()
 
 
 def graded_fields(fields: dict, breaks, spell=lambda k: f"`{k}`") -> dict:
@@ -238,11 +269,19 @@ class Dynamics:
 
     Lengths in L, time in T = sqrt(mu L^4 / (EI)_y), mu the mass per unit length.
 
+    ``mass_number=None`` (the default) asks for the **small-damping limit**: the verdict of the
+    rod under a fluid damping that tends to zero, which is what a real rod in a real fluid
+    shows.  It differs from the undamped verdict (``mass_number=0``) where the drag, a
+    non-conservative load, makes the undamped rod only neutrally stable: there any damping,
+    however small, makes it flutter (the destabilisation paradox; ``docs/guide.md``).
+
     Examples
     --------
     >>> import rodnlp
-    >>> rodnlp.Dynamics()          # Euler-Bernoulli bending, quasi-static torsion, undamped
-    Dynamics(j_x=0.0, j_y=0.0, j_z=0.0, mass_number=0.0)
+    >>> rodnlp.Dynamics()          # Euler-Bernoulli bending, quasi-static torsion, small damping
+    Dynamics(j_x=0.0, j_y=0.0, j_z=0.0, mass_number=None)
+    >>> rodnlp.Dynamics().label
+    'small-damping limit, no rotary inertia'
     >>> round(rodnlp.specimen("R3").dynamics().mass_number, 4)
     0.0281
     """
@@ -253,16 +292,18 @@ class Dynamics:
     """Same about e_y."""
     j_z: float = 0.0
     """Polar mass moment of inertia per unit length, units mu L^2 (0: quasi-static torsion)."""
-    mass_number: float = 0.0
+    mass_number: float | None = None
     """M_a = rho C_D d L / (2 mu), fluid to structure mass per unit length: the fluid
-    damping of the dynamics is sqrt(C_Y M_a) (0: undamped)."""
+    damping of the dynamics is sqrt(C_Y M_a) (0: undamped; None: the limit M_a -> 0+)."""
 
     def __post_init__(self) -> None:
         for name in ("j_x", "j_y", "j_z", "mass_number"):
+            if name == "mass_number" and self.mass_number is None:
+                continue
             object.__setattr__(self, name, check_range(name, getattr(self, name), lo=0.0, hi=1e3))
 
     @classmethod
-    def circle(cls, d_over_L: float, mass_number: float = 0.0) -> "Dynamics":
+    def circle(cls, d_over_L: float, mass_number: float | None = None) -> "Dynamics":
         """A solid circular section of diameter d: j_x = j_y = (d/L)^2 / 16, j_z = (d/L)^2 / 8."""
         r = check_range("d_over_L", d_over_L, lo=0.0, hi=1.0, lo_open=True)
         return cls(r * r / 16.0, r * r / 16.0, r * r / 8.0, mass_number)
@@ -271,6 +312,29 @@ class Dynamics:
     def rotary(self) -> bool:
         """True when any rotary inertia is given."""
         return self.j_x > 0 or self.j_y > 0 or self.j_z > 0
+
+    @property
+    def damping_limit(self) -> bool:
+        """True for the small-damping limit (``mass_number=None``)."""
+        return self.mass_number is None
+
+    @property
+    def undamped(self) -> bool:
+        """True for the undamped rod (``mass_number=0``)."""
+        return self.mass_number == 0.0
+
+    @property
+    def label(self) -> str:
+        """What gave a verdict, in words (printed beside it in summaries, tables and reports)."""
+        damp = ("small-damping limit" if self.mass_number is None else
+                "undamped" if self.mass_number == 0.0 else f"mass number M_a = {self.mass_number:.4g}")
+        if not self.rotary:
+            return f"{damp}, no rotary inertia"
+        return f"{damp}, rotary inertia j = ({self.j_x:.3g}, {self.j_y:.3g}, {self.j_z:.3g})"
+
+    def with_mass_number(self, mass_number: float | None) -> "Dynamics":
+        """A copy with another mass number (None: the small-damping limit)."""
+        return Dynamics(self.j_x, self.j_y, self.j_z, mass_number)
 
 
 @dataclass(frozen=True)
@@ -464,7 +528,7 @@ class Specimen:
         cy = self.cauchy(U) if U is not None else check_range("cauchy", cauchy, lo=0.0)
         ks = self.root_stiffness * self.L / self.EI_y
         return Scene(cauchy=cy, lam=self.lam, eta=self.eta, weight=self.weight,
-                     psi0=psi0, root_stiffness=ks)
+                     psi0=psi0, root_stiffness=ks, dynamics=self.dynamics(), specimen=self)
 
     def check_solved(self, scene: "Scene", argument: str = "specimen",
                      fields: tuple = ("lam", "eta", "weight", "root_stiffness")) -> None:

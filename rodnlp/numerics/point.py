@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..checks import real
-from ..errors import AccuracyWarning, InputError, SolveError, SolverStatus, Stage
+from ..errors import warn, AccuracyWarning, InputError, SolveError, SolverStatus, Stage
 from ..model import equations as M
 from ..model.layout import SCENE_PARAMS, parse_segment
 from ..model.scene import Scene
@@ -296,10 +295,10 @@ def refine(pb: Problem, scene: Scene, w: np.ndarray, stats: SolveStats, *, metho
             break
         nxt = finer(pb, options)
         if nxt is None:
-            warnings.warn(f"at C_Y = {scene.cauchy:g} the estimated relative error "
+            warn(f"at C_Y = {scene.cauchy:g} the estimated relative error "
                           f"{relative_error(values, err):.1e} exceeds tol = {tol:g} even with "
                           f"{pb.disc.intervals} intervals; raise the degree or loosen tol.",
-                          AccuracyWarning, stacklevel=4)
+                          AccuracyWarning)
             break
         sign = stats.det_sign
         pb, w, stats = solve_verified(nxt, scene, resample(pb, w, nxt), method, options=options)

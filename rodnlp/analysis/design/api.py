@@ -10,12 +10,11 @@ its re-verified equilibria, their stability and the multipliers (:mod:`.result`)
 from __future__ import annotations
 
 import time
-import warnings
 
 import numpy as np
 
 from ...numerics.blas import blas_limited
-from ...errors import SolveError, Stage, StabilityWarning
+from ...errors import SolveError, Stage, StabilityWarning, warn
 from ...model.scene import Dynamics, Scene, Specimen
 from ...numerics.collocation import Discretisation
 from ...numerics.point import check_disc
@@ -145,8 +144,8 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
                        bound_table(best, spec.names, spec.vary, dsol), stats)
     unstable = [i for i, e in enumerate(eqs) if e.stable is False]
     if unstable:
-        warnings.warn(f"the optimal design's equilibria at operating point(s) {unstable} are unstable "
+        warn(f"the optimal design's equilibria at operating point(s) {unstable} are unstable "
                       f"({', '.join(str(eqs[i].stability.kind) for i in unstable)}); add the "
                       "constraint 'stable' (or 'omega_1 >= margin') to require stability.",
-                      StabilityWarning, stacklevel=2)
+                      StabilityWarning)
     return res

@@ -297,7 +297,7 @@ def specify(scene, vary, *, operating_points, objective, constraints, specimen, 
     stab = any("omega_1" in names_used(c.lhs)[0] for c in cons)
     check_constraints(cons, vary, specimen is not None)
     method = check_design_method(method, stab)
-    own = dynamics or (specimen.dynamics() if specimen is not None else Dynamics())
+    own = dynamics or scene.dynamics or (specimen.dynamics() if specimen is not None else Dynamics())
     edges = (0.0,) + scene.breaks + (1.0,)
     return DesignSpec(scene, vary, tuple(vary), tuple(ops), tuple(wts), kind, out_name, tuple(cons), stab, method,
                       specimen, own if stab else None, own, tuple(b - a for a, b in zip(edges, edges[1:])))
