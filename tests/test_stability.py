@@ -305,3 +305,22 @@ def test_one_dynamics_rule_same_verdict_at_every_entry_point(capsys):
     cap = capsys.readouterr()
     assert "UNSTABLE: flutter" in cap.out and "mass number M_a = 0.02814" in cap.out
     assert "warning: the equilibrium at C_Y = 135.162 (U = 56.3 m/s) is unstable" in cap.err
+
+
+def test_every_sweep_row_has_its_own_verdict():
+    """The issue's sweep, R3 at psi0 = 90 over 60 points (a factor 1.17 apart): the side branch
+    flutters at 126.83, restabilises at 526.19 and flutters again at 907.38 (R3's dynamics; the
+    independent codes: 126.8290, 526.192, 907.383).  The rows at C_Y 535.57-855.47 lie in the
+    stable window and are stable; with checks every 16 rows they copied "unstable".  Every row
+    was checked at its own point, and every change between two rows is located."""
+    r3 = rodnlp.specimen("R3")
+    with pytest.warns(rodnlp.StabilityWarning, match=r"U = 54.54 m/s"):
+        df = rodnlp.sweep(r3, cauchy=np.geomspace(0.1, 1000, 60), psi0=90.0, error_estimate=False, tol=None)
+    assert df.stability_checked.all() and (df.dynamics == r3.dynamics().label).all()
+    win = df[(df.cauchy > 530) & (df.cauchy < 900)]
+    assert win.cauchy.round(2).tolist() == [535.57, 626.05, 731.82, 855.47] and win.stable.all()
+    sp = [s for s in df.attrs["special"] if s.kind != "branch point"]
+    assert [s.kind for s in sp] == ["flutter", "restabilised", "flutter"]
+    assert [s.value for s in sp] == pytest.approx([126.8290, 526.192, 907.383], rel=2e-6)
+    changes = np.flatnonzero(np.diff(df.stable.to_numpy(int)))
+    assert len(changes) == 3 and all(df.cauchy[i] < s.value < df.cauchy[i + 1] for i, s in zip(changes, sp))

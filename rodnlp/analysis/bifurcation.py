@@ -202,6 +202,7 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
     path.start(start, w0)
     p0 = path.last
     pts = path.arclength_to(stop, ds=ds, ds_max=ds_max, max_steps=max_steps, first_step=ds_first)
+    _land(path, p0, pts, path.x_of(stop))
     rows, states = [], []
     for k, pt in enumerate([p0] + pts):
         step = 0.0 if k == 0 else pt.step
@@ -213,6 +214,23 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
                       f"{rows[-1][param]:.6g}, short of stop = {stop:g}; raise max_steps or ds_max, or "
                       f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning)
     return with_stability(br, scene, dynamics, options=opts) if stability else br
+
+
+def _land(path: Path, p0: PathPoint, pts: list, xs: float) -> None:
+    """Replace the last point, past the stop, by the solution at the stop itself (solved from
+    the interpolation of the last two points, which bracket it); kept as is if that fails."""
+    if not pts:
+        return
+    prev, last = (pts[-2] if len(pts) > 1 else p0), pts[-1]
+    if not (last.x - xs) * (prev.x - xs) < 0:
+        return
+    t = (xs - prev.x) / (last.x - prev.x)
+    try:
+        w, st = solve_from(path.pb, path.scene_at(xs), prev.w + t * (last.w - prev.w), "auto",
+                           options=path.options)
+    except SolveError:
+        return
+    pts[-1] = PathPoint(xs, w, path.sign_at(w, xs), st.iterations, last.step)
 
 
 def _check_scene(scene) -> Scene:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SolveError, Stage
+from ..errors import InputError, SolveError, Stage
 from ..model.scene import Scene
 from ..numerics.point import coordinate, corrector_method, finer, g_and_dparam, parameter, resample, solve_from
 from ..numerics.problem import Problem
@@ -322,6 +322,9 @@ class _AdaptiveControl:
         self.passed = (pt.x - self.x_stop) * self.direction >= 0
         it = pt.iterations
         self.h = min(self.ds_max, self.h * 1.5) if it <= 3 else (self.h * 0.7 if it > 6 else self.h)
+        ratio = stats.get("correction", 0.0) if isinstance(stats, dict) else 0.0
+        if ratio > 0.1:         # aim at corrections of a tenth of the step: the secant stays on the branch
+            self.h = min(self.h, max(self.ds / 64, pt.step * max(0.5, 0.1 / ratio)))
 
 
 class Natural:
@@ -383,25 +386,68 @@ class Arclength:
         norm = math.sqrt(np.dot(sec_w, sec_w) / path.pb.n_w + sec_x ** 2)
         return sec_w / norm, sec_x / norm
 
+    def exact_tangent(self, path: Path, t) -> tuple[np.ndarray, float] | None:
+        """The tangent of the branch at the last point, (dw/dx, 1) from J dw = -G_x dx, scaled
+        and oriented as the secant ``t``; None where J is singular (a fold)."""
+        b = path.hist[-1]
+        try:
+            g, dg, p = g_and_dparam(path.pb, path.base, path.param, b.x, b.w)
+            dw = path.pb.newton.factorise(b.w, p, -dg[:, None]).first_solution(-dg[:, None])[:, 0]
+        except (np.linalg.LinAlgError, InputError):
+            return None
+        tw = dw / self.w_scale
+        norm = math.sqrt(np.dot(tw, tw) / path.pb.n_w + 1.0)
+        sgn = 1.0 if np.dot(tw, t[0]) / path.pb.n_w + t[1] >= 0 else -1.0
+        return sgn * tw / norm, sgn / norm
+
     def step(self, path: Path, h: float):
         a, b = path.hist[-2], path.hist[-1]
         t = self.tangent(path)
-        u_pred = (b.w + h * t[0] * self.w_scale, b.x + h * t[1])
-        got = self.correct(path, u_pred, t)
-        if got is None:
+        got, ratio = None, math.inf
+        for k in range(2):          # the secant, then (if the corrector left the branch) the exact tangent
+            if k == 1:
+                t = self.exact_tangent(path, t)
+                if t is None:
+                    break
+            u_pred = (b.w + h * t[0] * self.w_scale, b.x + h * t[1])
+            got = self.correct(path, u_pred, t)
+            if got is not None:
+                ratio = self.correction(path, b, u_pred, got[0], got[1], h)
+                if ratio <= self.MAX_CORRECTION:
+                    break
+        if got is None or ratio > self.MAX_CORRECTION:
             return None
         w, x, it = got
         pt = PathPoint(x, w, path.sign_at(w, x), it, h)
         turned = np.sign(x - b.x) != np.sign(b.x - a.x)
         if turned:
             self.pending = None
-            path.special.append(locate_fold(path, self, b, t, h))
+            back = b.step if math.isfinite(b.step) else 0.0
+            path.special.append(locate_fold(path, self, b, t, h, back))
         elif self.pending is not None:
             path.special.append(self.pending)
             self.pending = None
         if path.track_sign and pt.sign != b.sign and not turned:
             self.pending = locate_branch_point(path, b, pt, bracket_on_failure=True)
-        return pt, {"iterations": it}
+        return pt, {"iterations": it, "correction": ratio}
+
+    MAX_CORRECTION = 0.5
+    """A corrected point further from the prediction than this fraction of the step (scaled
+    RMS over the state), or further in any one unknown than the predicted change of the
+    largest, is refused and the step halved: on a smooth branch the correction is O(h^2)
+    (measured at most 0.2 h and 0.5 of the largest change); a corrector that converged much
+    further has left the branch (a fuzz scene at psi0 = 88 jumped from root twist -0.5 to
+    +4.4 in one step of 0.3, the correction 4x the step, and ended on the wrong branch)."""
+
+    def correction(self, path: Path, b, u_pred, w, x, h: float) -> float:
+        """The size of the correction relative to the step: the larger of its scaled RMS over
+        h and half its largest entry over the largest predicted change (refused above
+        MAX_CORRECTION; the step control aims at a fifth of it)."""
+        n = path.pb.n_w
+        d = (w - u_pred[0]) / self.w_scale
+        step = (u_pred[0] - b.w) / self.w_scale
+        rms = math.sqrt(np.dot(d, d) / n + (x - u_pred[1]) ** 2)
+        return max(rms / h, 0.5 * np.max(np.abs(d)) / max(np.max(np.abs(step)), 1e-3))
 
     def correct(self, path: Path, u_pred, t, max_iter: int = 12):
         """Newton on G = 0 and <t, u - u_pred> = 0 (bordered); u = (w, x).  Returns
@@ -411,7 +457,10 @@ class Arclength:
         tw, tx = t
         cn = pb.newton
         for it in range(1, max_iter + 1):
-            g, dg, p = g_and_dparam(pb, path.base, path.param, x, w)
+            try:
+                g, dg, p = g_and_dparam(pb, path.base, path.param, x, w)
+            except InputError:          # the corrector left the parameter's range: a failed step
+                return None
             rhs = np.stack([-g, -dg], axis=1)
             ab = cn.factorise(w, p, rhs).first_solution(rhs)
             a, bb = ab[:, 0], ab[:, 1]

@@ -65,9 +65,11 @@ def locate_branch_point(path, a, b, *, bracket_on_failure: bool = False) -> Spec
                         w, status=status, precision=abs(hi - lo), note=note)
 
 
-def locate_fold(path, strategy, base, t, h: float) -> SpecialPoint:
-    """Fold between ``base`` and one arclength step h further along the tangent t: the
-    parameter's extremum, by golden section on the corrector's parameter along the step."""
+def locate_fold(path, strategy, base, t, h: float, h_back: float = 0.0) -> SpecialPoint:
+    """Fold near ``base``, between ``h_back`` before it and one arclength step h after it along
+    the tangent t (the parameter turned between the previous point and the next): the
+    parameter's extremum, by golden section on the corrector's parameter along the step.
+    (Searching after ``base`` only returned ``base`` itself where the extremum came before it.)"""
     tw, tx = t
 
     def at(s: float) -> float:
@@ -75,7 +77,7 @@ def locate_fold(path, strategy, base, t, h: float) -> SpecialPoint:
         return got[1] if got is not None else math.nan
 
     tol = 1e-9 * h
-    s_star = golden_section(at, 0.0, h, tol=tol, maximise=tx > 0)
+    s_star = golden_section(at, -h_back, h, tol=tol, maximise=tx > 0)
     xf = at(s_star)
     v = path.value_of(xf)
     ok = math.isfinite(xf)

@@ -71,6 +71,25 @@ def _mark_special(ax, res, ycol: str, xkind: str = "U", scale: float = 1.0) -> N
         kinds.add(r.kind)
 
 
+def _mark_points(ax, g, specials, xcol: str, ycol: str) -> None:
+    """Mark a sweep's own special points (flutter, restabilisation, branch points) on its curve
+    ``g`` (rows with ``cauchy``, ``xcol``, ``ycol``), interpolated in ln C_Y."""
+    g = g.sort_values("cauchy")
+    if len(g) < 2:
+        return
+    lc = np.log(g.cauchy.to_numpy(float))
+    have = {ln.get_label() for ln in ax.get_lines()}
+    for sp in specials:
+        kind = str(getattr(sp.kind, "value", sp.kind))
+        if kind not in SPECIAL_STYLE or not lc[0] <= math.log(sp.value) <= lc[-1]:
+            continue
+        x = float(np.interp(math.log(sp.value), lc, g[xcol].to_numpy(float)))
+        y = float(np.interp(math.log(sp.value), lc, g[ycol].to_numpy(float)))
+        ax.plot([x], [y], ls="none", ms=7, mew=1.4, label=None if kind in have else kind, zorder=5,
+                **SPECIAL_STYLE[kind])
+        have.add(kind)
+
+
 def _legend(ax, **kw):
     ax.legend(fontsize=7, frameon=True, framealpha=0.85, **kw)
 
@@ -102,6 +121,7 @@ def fig6_8(res, out, data) -> None:
         for i, psi in enumerate((0, 30, 45, 60)):
             g = df[df.psi0 == psi]
             _line(a, g.U, g[f"{k}_tip_mm"], g.stable, f"psi0 = {psi}", STYLES[i])
+            _mark_points(a, g, res.get("sweep_special", {}).get(("speed", psi), ()), "U", f"{k}_tip_mm")
         for j, (lab, g) in enumerate(_b90_curves(b90u)):
             if k != "y" and j == 2:
                 continue                  # the mirrors have the same X and Z
@@ -125,6 +145,7 @@ def fig6_8(res, out, data) -> None:
         for i, psi in enumerate(PSI_ALL[:-1]):
             g = df[df.psi0 == psi]
             _line(a, g.U, g[col], g.stable, f"psi0 = {psi}", STYLES[i])
+            _mark_points(a, g, res.get("sweep_special", {}).get(("speed", psi), ()), "U", col)
         for j, (labb, g) in enumerate(_b90_curves(b90u)):
             if col == "drag_N" and j == 2:
                 continue                  # the mirrors have the same drag
@@ -166,6 +187,7 @@ def fig9_10(res, out, data) -> None:
         for psi in psis:
             g = allc[(allc.curve == f"psi0 = {psi:g}")]
             _line(a, g[x], g.R, g.stable, f"psi0 = {psi:g}", STYLES[k], log=True)
+            _mark_points(a, g, res.get("sweep_special", {}).get(("collapse", psi), ()), x, "R")
             k += 1
         for lab in ("psi0 = 90, symmetric", "psi0 = 90, side +1"):
             g = allc[allc.curve == lab]

@@ -102,6 +102,7 @@ def _compute(out: str, grid: dict) -> dict:
             frames = []
             for psi in PSI_ALL[:-1]:
                 df = sweep(r3, speed=np.linspace(5.0, 65.0, grid["speeds"]), psi0=float(psi), **FAST)
+                res.setdefault("sweep_special", {})[("speed", psi)] = df.attrs["special"]
                 frames.append(df)
             res["speed"] = pd.concat(frames, ignore_index=True)
         elif key == "collapse":
@@ -109,6 +110,7 @@ def _compute(out: str, grid: dict) -> dict:
             frames = []
             for psi in (0.0, 45.0):
                 df = sweep(r3, cauchy=cs, psi0=psi, **FAST)
+                res.setdefault("sweep_special", {})[("collapse", psi)] = df.attrs["special"]
                 frames.append(df)
             df = pd.concat(frames, ignore_index=True)
             res["collapse"] = df
