@@ -54,13 +54,32 @@ def plot_sweep(df: pd.DataFrame, path: str | os.PathLike, title: str | None = No
     plt.close(fig)
 
 
-def segments(x, y, stable):
-    """Split a curve into runs of equal stability: [(x, y, stable), ...] (runs overlap by a point)."""
-    out, start = [], 0
+def segments(x, y, stable, changes=()):
+    """Split a curve into runs of equal stability: [(x, y, stable), ...].  Runs meet at the
+    located change of stability between two rows when ``changes`` (abscissae) has one there,
+    the curve interpolated to it; otherwise they overlap by a point."""
+    import numpy as np
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    changes = np.sort(np.asarray(changes, float))
+    out, start, head = [], 0, None
     for i in range(1, len(x) + 1):
         if i == len(x) or stable[i] != stable[start]:
-            end = min(i + 1, len(x))
-            out.append((x[start:end], y[start:end], bool(stable[start])))
+            xs, ys = x[start:i], y[start:i]
+            if head is not None:
+                xs, ys = np.concatenate([[head[0]], xs]), np.concatenate([[head[1]], ys])
+            head = None
+            if i < len(x):
+                lo, hi = sorted((x[i - 1], x[i]))
+                c = changes[(changes > lo) & (changes < hi)]
+                if c.size:
+                    t = (c[0] - x[i - 1]) / (x[i] - x[i - 1])
+                    head = (c[0], y[i - 1] + t * (y[i] - y[i - 1]))
+                else:
+                    head = (x[i], y[i])
+                xs, ys = np.concatenate([xs, [head[0]]]), np.concatenate([ys, [head[1]]])
+                if not c.size:
+                    head = None
+            out.append((xs, ys, bool(stable[start])))
             start = i
     return out
 
@@ -77,10 +96,13 @@ def plot_bifurcation(branches: pd.DataFrame, special: pd.DataFrame, path, title:
         c = g.cauchy.to_numpy()
         st = g.stable.to_numpy(bool) if "stable" in g else np.ones(len(g), bool)
         colour = f"C{int(k)}"
-        for j, (xs, ys, ok) in enumerate(segments(c, g.y_tip.to_numpy() * scale[0], st)):
+        own = special[(special.branch == k) & special.kind.isin(["flutter", "restabilised", "divergence"])] \
+            if len(special) else special
+        ch = own.cauchy.to_numpy(float) if len(own) else ()
+        for j, (xs, ys, ok) in enumerate(segments(c, g.y_tip.to_numpy() * scale[0], st, ch)):
             a.semilogx(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1,
                        label=names.get(int(k), f"branch {k}") if j == 0 else None)
-        for xs, ys, ok in segments(c, g.R.to_numpy(), st):
+        for xs, ys, ok in segments(c, g.R.to_numpy(), st, ch):
             b.loglog(xs, ys, "-" if ok else "--", color=colour, lw=1.6 if ok else 1.1)
     marks = {"branch point": ("ko", "branch point"), "flutter": ("r^", "flutter"),
              "restabilised": ("gv", "restabilised"), "fold": ("ks", "fold")}

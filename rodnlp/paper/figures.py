@@ -37,9 +37,10 @@ def _save(fig, out: str, name: str) -> None:
     plt.close(fig)
 
 
-def _line(ax, x, y, stable, label, style, log=False):
-    """A model curve: solid where stable, dashed where not (same colour), one legend entry."""
-    for j, (xs, ys, ok) in enumerate(segments(np.asarray(x), np.asarray(y), np.asarray(stable, bool))):
+def _line(ax, x, y, stable, label, style, log=False, changes=()):
+    """A model curve: solid where stable, dashed where not (same colour), one legend entry;
+    the parts meet at the located changes of stability (abscissae ``changes``)."""
+    for j, (xs, ys, ok) in enumerate(segments(np.asarray(x), np.asarray(y), np.asarray(stable, bool), changes)):
         ax.plot(xs, ys, ls=style["ls"] if ok else (0, (4, 3)), color=style["color"],
                 lw=1.6 if ok else 1.0, label=label if j == 0 else None)
     if log:
@@ -55,7 +56,7 @@ def _mark_special(ax, res, ycol: str, xkind: str = "U", scale: float = 1.0) -> N
     curve they lie on; ``xkind`` is the abscissa (U, or C_Y divided by ``scale``)."""
     sp, b90 = res["special"], res["b90"]
     xmax = 65.5 if xkind == "U" else math.inf
-    seen, kinds = set(), set()
+    seen, kinds = set(), {ln.get_label() for ln in ax.get_lines()}
     for r in sp.itertuples():
         x = r.U if xkind == "U" else r.cauchy / scale
         if x > xmax:
@@ -69,6 +70,17 @@ def _mark_special(ax, res, ycol: str, xkind: str = "U", scale: float = 1.0) -> N
         ax.plot([x], [y], ls="none", ms=7, mew=1.4, label=None if r.kind in kinds else r.kind,
                 zorder=5, **SPECIAL_STYLE[r.kind])
         kinds.add(r.kind)
+
+
+def _curve(ax, g, specials, xcol: str, ycol: str, label: str, style, log: bool = False) -> None:
+    """A sweep's curve (:func:`_line`), split at and marked with its own special points."""
+    g = g.sort_values("cauchy")
+    lc = np.log(g.cauchy.to_numpy(float))
+    ch = [float(np.interp(math.log(sp.value), lc, g[xcol].to_numpy(float))) for sp in specials
+          if str(getattr(sp.kind, "value", sp.kind)) in ("flutter", "restabilised", "divergence")
+          and len(g) > 1 and lc[0] <= math.log(sp.value) <= lc[-1]]
+    _line(ax, g[xcol], g[ycol], g.stable, label, style, log=log, changes=ch)
+    _mark_points(ax, g, specials, xcol, ycol)
 
 
 def _mark_points(ax, g, specials, xcol: str, ycol: str) -> None:
@@ -119,9 +131,8 @@ def fig6_8(res, out, data) -> None:
     fig, ax = plt.subplots(1, 3, figsize=(15, 5.4))
     for a, k, name in zip(ax, ("x", "y", "z"), ("6a", "6b", "6c")):
         for i, psi in enumerate((0, 30, 45, 60)):
-            g = df[df.psi0 == psi]
-            _line(a, g.U, g[f"{k}_tip_mm"], g.stable, f"psi0 = {psi}", STYLES[i])
-            _mark_points(a, g, res.get("sweep_special", {}).get(("speed", psi), ()), "U", f"{k}_tip_mm")
+            _curve(a, df[df.psi0 == psi], res.get("sweep_special", {}).get(("speed", psi), ()), "U",
+                   f"{k}_tip_mm", f"psi0 = {psi}", STYLES[i])
         for j, (lab, g) in enumerate(_b90_curves(b90u)):
             if k != "y" and j == 2:
                 continue                  # the mirrors have the same X and Z
@@ -143,9 +154,8 @@ def fig6_8(res, out, data) -> None:
                                    ("torque_Nm", "fig8_torque", "root torque M_Z (N m)", "8")):
         fig, a = plt.subplots(figsize=(7.5, 5.2))
         for i, psi in enumerate(PSI_ALL[:-1]):
-            g = df[df.psi0 == psi]
-            _line(a, g.U, g[col], g.stable, f"psi0 = {psi}", STYLES[i])
-            _mark_points(a, g, res.get("sweep_special", {}).get(("speed", psi), ()), "U", col)
+            _curve(a, df[df.psi0 == psi], res.get("sweep_special", {}).get(("speed", psi), ()), "U", col,
+                   f"psi0 = {psi}", STYLES[i])
         for j, (labb, g) in enumerate(_b90_curves(b90u)):
             if col == "drag_N" and j == 2:
                 continue                  # the mirrors have the same drag
@@ -186,8 +196,8 @@ def fig9_10(res, out, data) -> None:
         k = 0
         for psi in psis:
             g = allc[(allc.curve == f"psi0 = {psi:g}")]
-            _line(a, g[x], g.R, g.stable, f"psi0 = {psi:g}", STYLES[k], log=True)
-            _mark_points(a, g, res.get("sweep_special", {}).get(("collapse", psi), ()), x, "R")
+            _curve(a, g, res.get("sweep_special", {}).get(("collapse", psi), ()), x, "R", f"psi0 = {psi:g}",
+                   STYLES[k], log=True)
             k += 1
         for lab in ("psi0 = 90, symmetric", "psi0 = 90, side +1"):
             g = allc[allc.curve == lab]
