@@ -164,7 +164,11 @@ def test_stability_along_the_diagram(r3_90):
           weight=5.535298012626252, psi0=87.95971082943419), 0.04126556),
     # overshot: the corrector left the range of C_Y (InputError "got 2.45e10")
     (dict(cauchy=1051.3876501022874, lam=0.04644613789554443, eta=1.4157853068777946,
-          weight=8.206127199567856, psi0=89.5), 0.13072994)])
+          weight=8.206127199567856, psi0=89.5), 0.13072994),
+    # stalled at C_Y = 2.41 (and at 24.7 with the refusal alone; aiming at corrections of a fifth
+    # of the step instead of a tenth goes round seven spurious branch points to a wrong end)
+    (dict(cauchy=8355.256669756838, lam=0.06338264089662042, eta=57.652816650717114,
+          weight=7.219364668700923, psi0=89.9), 0.01464061)])
 def test_arclength_keeps_to_its_branch_and_ends_on_the_stop(scene, y_end):
     """Fuzz scenes (issue 20) where pseudo-arclength from C_Y = 0.1 with ds_max = 0.3 failed: a
     correction larger than half the step is refused and the step halved (with the exact

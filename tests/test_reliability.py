@@ -244,7 +244,7 @@ def test_constraint_messages_are_short():
 # ---------------------------------------------------------------------------
 def test_ctrl_c_of_a_study_run(tmp_path):
     study = tmp_path / "s.toml"
-    study.write_text('[grid]\nlam = [0.2, 0.4, 0.6, 0.8]\npsi0 = [30]\n'
+    study.write_text('[grid]\nlam = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\npsi0 = [30]\n'
                      '[sweep]\ncauchy = [0.1, 100]\npoints = 10\n')
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "rodnlp.cli", "study", "run", str(study), "--out", str(out),
@@ -262,4 +262,4 @@ def test_ctrl_c_of_a_study_run(tmp_path):
     assert "rodnlp: interrupted" in err
     assert main(["study", "run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     joined = rodnlp.io.study.collect(str(out))
-    assert len(joined) == 4 * 10 and joined.attrs["left_out"] == [] and math.isfinite(float(joined.R.sum()))
+    assert len(joined) == 8 * 10 and joined.attrs["left_out"] == [] and math.isfinite(float(joined.R.sum()))
