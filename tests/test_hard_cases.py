@@ -69,3 +69,18 @@ def test_continue_in_rejects():
         rodnlp.continue_in(rodnlp.Scene(), "speed", [1, 2])
     with pytest.raises(rodnlp.InputError, match="spring root"):
         rodnlp.continue_in(rodnlp.Scene(), "root_stiffness", [1, 2])
+
+
+def test_a_folding_branch_is_refused_with_its_fold_located():
+    """A fuzz scene (issue 20) whose branch from the unloaded rod folds at C_Y = 89.195 (an S:
+    back to 64.41, then on, unstable): solve and sweep say where it folds, located by
+    pseudo-arclength, instead of "continuation failed ... may turn back".  Finding the
+    equilibrium the rod snaps to is not done yet: Newton and IPOPT from the fold state along
+    +-the null vector fail, the S's upper part is unstable, psi0 = 90 folds too (77.94)."""
+    sc = rodnlp.Scene(cauchy=7742.718744486046, lam=0.03279009819808509, eta=0.3629637879424604,
+                      weight=5.2630945453873395, psi0=89.0)
+    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195") as e:
+        rodnlp.solve(sc)
+    assert e.value.stage == "continuation" and e.value.scene.cauchy == pytest.approx(89.1952, abs=1e-4)
+    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195"):
+        rodnlp.sweep(sc, cauchy=[60.0, 100.0], stability=False)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..numerics.blas import blas_limited
 from ..checks import flag, reals
-from ..errors import warn, InputError, SolveError, StabilityWarning
+from ..errors import warn, InputError, SolveError, Stage, StabilityWarning
 from ..lazy import pandas as pd
 from ..limits import MAX_POINTS
 from ..model import equations as M
@@ -65,9 +65,40 @@ def ramp(pb: Problem, scene: Scene, method: str, refine: bool = True, *, side: i
     targets = np.geomspace(c0, scene.cauchy, n + 1)[1:]
     targets[-1] = scene.cauchy
     for c in targets:
-        w, stats = fol.to(float(c))
+        try:
+            w, stats = fol.to(float(c))
+        except SolveError as e:
+            if e.stage != Stage.CONTINUATION:
+                raise
+            raise _fold_error(fol, scene, float(c), e) from None
         iters, cpu = iters + stats.iterations, cpu + stats.cpu_s
     return fol.pb, w, stats.replace(iterations=iters, cpu_s=cpu, ramp_steps=n + fol.path.halvings), fol
+
+
+def _fold_error(fol: Follower, scene: Scene, target: float, err: SolveError,
+                what: str = "the branch from the unloaded rod") -> SolveError:
+    """The error of a ramp that stalled: where a short pseudo-arclength run from the last point
+    finds the branch turning back, say so (a fold: no equilibrium on this branch beyond it),
+    else the continuation's own error."""
+    path = fol.path
+    c_last = path.value_of(path.last.x)
+    try:
+        path.track_sign = True
+        path.arclength_to(target, ds=0.002, ds_max=0.02, max_steps=40, first_step=1e-6)
+    except (SolveError, np.linalg.LinAlgError):
+        return err
+    folds = [s for s in path.special if s.kind == SpecialKind.FOLD]
+    if not folds:
+        return err
+    f = folds[0]
+    return SolveError(
+        f"{what} folds at {scene.where(f.value)}: it turns back there (located "
+        f"by pseudo-arclength from {scene.where(c_last)}), so no equilibrium on it is beyond.  A slowly "
+        "loaded rod would snap there to another equilibrium, which rodnlp does not find yet.  Try "
+        f"rodnlp.arclength(scene, 'cauchy', {c_last:.6g}, {scene.cauchy:.6g}) to follow the branch through "
+        "the fold, or solve from a guess on another branch (guess=...).", stage=Stage.CONTINUATION,
+        scene=scene.replace(cauchy=f.value), iterate=path.last.w)
+
 
 
 def _check_side(side) -> int:
@@ -271,7 +302,12 @@ class _Sweep:
     def point(self, i: int, c: float) -> Equilibrium:
         fol, c = self.fol, float(c)
         sc = fol.base.replace(cauchy=c)
-        w, stats = (self.first.w, self.first.stats) if i == 0 else fol.to(c)
+        try:
+            w, stats = (self.first.w, self.first.stats) if i == 0 else fol.to(c)
+        except SolveError as e:
+            if e.stage != Stage.CONTINUATION:
+                raise
+            raise _fold_error(fol, sc, c, e, "the sweep's branch") from None
         if self.stability and i == len(self.pts) - 1 and i > 0 and fol.last_check.value != c:
             fol.check(c, w)          # the end of a sweep is always checked
         eq = finish(fol.pb, sc, w, stats, method=self.method, error_estimate=self.error_estimate, tol=self.tol,
