@@ -35,6 +35,7 @@ def run(repeats: int) -> None:
     t_bare, _ = cpu(lambda: rodnlp.solve(nxt, guess=eq, check_stability=False, error_estimate=False,
                                          tol=None), repeats)
     t_modes6, _ = cpu(lambda: rodnlp.modes(eq, 6), repeats)
+    t_und, _ = cpu(lambda: rodnlp.modes(eq, 6, dynamics=rodnlp.Dynamics(mass_number=0.0)), repeats)
     t_modes3, _ = cpu(lambda: rodnlp.modes(eq, 3), repeats)
     t_stab, _ = cpu(lambda: rodnlp.stability(eq), repeats)
     r3 = rodnlp.specimen("R3")
@@ -45,7 +46,8 @@ def run(repeats: int) -> None:
     print("|---|---|---|")
     for name, t in (("warm solve, default (error estimate)", t_solve),
                     ("warm solve, no estimate", t_bare),
-                    ("modes, n = 6 (undamped, quasi-static torsion)", t_modes6),
+                    ("modes, n = 6 (small-damping limit, quasi-static torsion: the default)", t_modes6),
+                    ("modes, n = 6, undamped (+ the small-damping check of a stable verdict)", t_und),
                     ("modes, n = 3", t_modes3),
                     ("stability (n = 6)", t_stab),
                     ("modes, n = 6, specimen R3 (rotary inertia, damped)", t_damped)):
@@ -63,7 +65,7 @@ def run(repeats: int) -> None:
     print("| sweep | CPU ms / point | ratio | eigenvalue solves |")
     print("|---|---|---|---|")
     print(f"| without stability | {1e3 * t_off / 80:.2f} | 1.00 | 0 |")
-    print(f"| with the `stable` column (default, every 16 points) | {1e3 * t_on / 80:.2f} | "
+    print(f"| with the `stable` column (default: every row) | {1e3 * t_on / 80:.2f} | "
           f"{t_on / t_off:.3f} | {df_on.attrs['stability_checks']} |")
     print(f"| with `omega_1` at every point | {1e3 * t_w1 / 80:.2f} | {t_w1 / t_off:.3f} | "
           f"{df_w1.attrs['stability_checks']} |")

@@ -249,15 +249,18 @@ def test_ctrl_c_of_a_study_run(tmp_path):
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "rodnlp.cli", "study", "run", str(study), "--out", str(out),
                              "--workers", "1", "--no-progress"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            # a terminal's Ctrl-C: SIGINT not ignored, whatever the test process inherited
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.time()
     while time.time() - t0 < 120:
         if (out / "done.jsonl").exists() and (out / "done.jsonl").read_text().count("\n") >= 1:
             break
         time.sleep(0.05)
+    alive = proc.poll() is None
     os.killpg(proc.pid, signal.SIGINT)             # Ctrl-C reaches the whole process group
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130
+    assert proc.returncode == 130, (alive, err[-300:])
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and "CancelledError" not in err
     assert "rodnlp: interrupted" in err
     assert main(["study", "run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0

@@ -91,7 +91,7 @@ def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
     res = run_study(load_study(path), str(tmp_path / "o"), client=cluster_client, progress=False)
     assert res["done"] == 1 and res["failed"] == 1
     tid, msg = res["failures"][0]
-    assert tid == "0001" and "continuation failed" in msg
+    assert tid == "0001" and "folds at C_Y = 120.88" in msg     # the task's sweep meets a fold
     assert (tmp_path / "o" / "failed" / "task_0001.json").exists()
     assert collect(str(tmp_path / "o"))["task"].unique().tolist() == ["0000"]
 
