@@ -56,8 +56,8 @@ def sensitivity_report(sens, outdir: str) -> str:
             + ("  ** SINGULAR (fold or branch point): derivatives withheld **"
                if tab.attrs["singular"] else f" (singular below {SINGULAR_RCOND:g})"))
     if tab.attrs.get("unstable"):
-        cond += (f"  ** UNSTABLE equilibrium ({eq.stability.kind if eq.stability else 'unknown'}): the derivatives describe "
-                 "a state a real rod would leave **")
+        cond += (f"  ** UNSTABLE equilibrium ({eq.stability.verdict if eq.stability else 'unknown'}): the derivatives "
+                 "describe a state a real rod would leave **")
     units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
              "outputs dimensionless (lengths in L, moments in (EI)_y/L) or SI (drag_N, torque_Nm, *_mm)"
              if specimen is not None else "psi0 in degrees; outputs dimensionless (lengths in L, moments in (EI)_y/L)")
