@@ -52,7 +52,8 @@ KNOWN_COLUMNS = (
     "cauchy", "lam", "eta", "weight", "psi0", "root_stiffness", "R", "x_tip", "y_tip", "z_tip",
     "root_torque", "root_twist", "alpha_s", "err_R", "err_x_tip", "err_y_tip", "err_z_tip",
     "err_root_torque", "err_root_twist", "err_alpha_s", "model", "degree", "intervals", "method",
-    "iterations", "residual", "orthonormality", "cpu_s", "stable", "branch", "specimen", "U",
+    "iterations", "residual", "orthonormality", "cpu_s", "stable", "n_unstable", "growth",
+    "stability_checked", "dynamics", "branch", "specimen", "U",
     "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm")
 """The columns a study can keep (``[output] columns``): those of a sweep's rows."""
 
