@@ -283,13 +283,13 @@ def _eigs(lin: _Linear, n_modes: int, seed: int = 7):
         def op(z):
             zz, cplx = cols(z)
             q, y = zz[:D].reshape(N, dc, -1), zz[D:].reshape(N, dc, -1)
-            f = np.einsum("krc,kcm->krm", Cl, q) + np.einsum("krc,kcm->krm", Ml, y)
+            f = np.matmul(Cl, q) + np.matmul(Ml, y)
             return back(np.concatenate([R(f).reshape(D, -1), zz[:D]], axis=0), cplx)
         size, k = 2 * D, 2 * n_modes + 2
     else:
         def op(z):
             zz, cplx = cols(z)
-            f = np.einsum("krc,kcm->krm", Ml, zz.reshape(N, dc, -1))
+            f = np.matmul(Ml, zz.reshape(N, dc, -1))
             return back(R(f).reshape(D, -1), cplx)
         size, k = D, n_modes + 2
     L = spla.LinearOperator((size, size), matvec=op, dtype=float)

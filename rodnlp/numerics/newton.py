@@ -204,12 +204,14 @@ class CondensedLU:
             raise RuntimeError("restricted solves need a factorisation without equilibration")
 
         def apply(v: np.ndarray) -> np.ndarray:
+            # batched matmul, not einsum: these small products are the hot path of the
+            # eigenvalue solves (about 40 applications per stability check)
             m = v.shape[2]
             b = np.zeros((size, m))
-            b[i0: i0 + N * n] = np.einsum("knr,krm->knm", S_phi, v).reshape(N * n, m)
+            b[i0: i0 + N * n] = np.matmul(S_phi, v).reshape(N * n, m)
             u, _ = lapack.dgbtrs(lu, kl, ku, b, piv, overwrite_b=True)
             dX = u[off:off + N * n].reshape(N, n, m)
-            return np.einsum("kcr,krm->kcm", S_sel, v) + np.einsum("kcn,knm->kcm", A_sel, dX)
+            return np.matmul(S_sel, v) + np.matmul(A_sel, dX)
 
         return apply
 
