@@ -324,3 +324,21 @@ def test_every_sweep_row_has_its_own_verdict():
     assert [s.value for s in sp] == pytest.approx([126.8290, 526.192, 907.383], rel=2e-6)
     changes = np.flatnonzero(np.diff(df.stable.to_numpy(int)))
     assert len(changes) == 3 and all(df.cauchy[i] < s.value < df.cauchy[i + 1] for i, s in zip(changes, sp))
+
+
+def test_a_plain_scene_gets_the_same_limit_verdict_everywhere():
+    """A plain Scene (no dynamics given: the small-damping limit) at psi0 = 0, C_Y = 485, R3's
+    weight: flutter at every entry point, with the same growth (1.026e-4 measured: first order
+    in the limit's stand-in damping 3e-3), where the undamped verdict is stable."""
+    from rodnlp.analysis.bifurcation import branch_points
+    W = rodnlp.specimen("R3").weight
+    sc = rodnlp.Scene(cauchy=485.0, lam=0.21, eta=1.2, weight=W, psi0=0.0)
+    with pytest.warns(rodnlp.StabilityWarning, match="flutter"):
+        eq = rodnlp.solve(sc)
+    g = {"solve": eq.stability.growth, "stability": stability(eq).growth, "modes": modes(eq).stability.growth,
+         "continue_in": rodnlp.continue_in(sc, "cauchy", [485.0]).table.growth.iloc[0],
+         "branch_points": branch_points(sc, [484.0, 485.0]).table.growth.iloc[-1]}
+    with pytest.warns(rodnlp.StabilityWarning):
+        g["sweep"] = rodnlp.sweep(sc, cauchy=[484.0, 485.0]).growth.iloc[-1]
+    assert all(v == pytest.approx(1.026e-4, rel=1e-3) for v in g.values()), g
+    assert eq.stability.kind == "flutter" and eq.stability.dynamics == rodnlp.Dynamics()
