@@ -158,27 +158,30 @@ def test_stability_along_the_diagram(r3_90):
     assert br[br.branch == 1].y_tip.iloc[-1] > 0 > br[br.branch == 2].y_tip.iloc[-1]   # side +1 / -1
 
 
-@pytest.mark.parametrize("scene, y_end", [
-    # jumped branch silently: y_tip +0.0082 at C_Y 2.14 to -0.117 at 8.05, ended at -0.0412
+@pytest.mark.parametrize("scene, stop, y_end", [
+    # jumped branch silently: y_tip +0.0082 at C_Y 2.14 to -0.117 at 8.05 (-0.101 at 21)
     (dict(cauchy=1117.0021642294732, lam=0.025295449702027403, eta=25.39419423610037,
-          weight=5.535298012626252, psi0=87.95971082943419), 0.04126556),
+          weight=5.535298012626252, psi0=87.95971082943419), 20.0, 0.10265041),
     # overshot: the corrector left the range of C_Y (InputError "got 2.45e10")
     (dict(cauchy=1051.3876501022874, lam=0.04644613789554443, eta=1.4157853068777946,
-          weight=8.206127199567856, psi0=89.5), 0.13072994),
-    # stalled at C_Y = 2.41 (and at 24.7 with the refusal alone; aiming at corrections of a fifth
-    # of the step instead of a tenth goes round seven spurious branch points to a wrong end)
+          weight=8.206127199567856, psi0=89.5), 20.0, 0.22427531),
+    # stalled at C_Y = 2.41 to 1117 (and at 24.7 with the refusal alone); to 40 it ended at
+    # y_tip 0.0118 for 0.0555 in 24 s; aiming at corrections of a fifth of the step instead of a
+    # tenth goes round seven spurious branch points to a wrong end
     (dict(cauchy=8355.256669756838, lam=0.06338264089662042, eta=57.652816650717114,
-          weight=7.219364668700923, psi0=89.9), 0.01464061)])
-def test_arclength_keeps_to_its_branch_and_ends_on_the_stop(scene, y_end):
-    """Fuzz scenes (issue 20) where pseudo-arclength from C_Y = 0.1 with ds_max = 0.3 failed: a
-    correction larger than half the step is refused and the step halved (with the exact
-    tangent tried before), the step aims at corrections of a tenth of it, and the last row is
-    solved at the stop itself.  The end agrees with `solve` (a ramp) to 1e-8, y_tip keeps its
-    sign, and no special point is invented."""
+          weight=7.219364668700923, psi0=89.9), 40.0, 0.05550462)])
+def test_arclength_keeps_to_its_branch_and_ends_on_the_stop(scene, stop, y_end):
+    """Fuzz scenes (issue 20) where pseudo-arclength from C_Y = 0.1 with ds_max = 0.3 failed (each
+    fails this test on the code before): a correction larger than half the step is refused and
+    the step halved (with the exact tangent tried before), the step aims at corrections of a
+    tenth of it, and the last row is solved at the stop itself.  The end agrees with `solve` (a
+    ramp) to 1e-8, y_tip keeps its sign, and no special point is invented.  (To the scenes' own
+    C_Y, 1117, 1051 and 8355, they end on solve's 0.04126556, 0.13072994, 0.01464061.)"""
     sc = rodnlp.Scene(**scene)
-    br = arclength(sc, "cauchy", 0.1, sc.cauchy, ds_max=0.3, stability=False)
+    br = arclength(sc, "cauchy", 0.1, stop, ds_max=0.3, stability=False)
     t = br.table
-    assert t.cauchy.iloc[-1] == pytest.approx(sc.cauchy, rel=1e-12)
+    assert t.cauchy.iloc[-1] == pytest.approx(stop, rel=1e-12)
     assert t.y_tip.iloc[-1] == pytest.approx(y_end, abs=1e-8)
-    assert t.y_tip.iloc[-1] == pytest.approx(rodnlp.solve(sc, check_stability=False).y_tip, abs=1e-8)
+    assert t.y_tip.iloc[-1] == pytest.approx(rodnlp.solve(sc.replace(cauchy=stop), check_stability=False).y_tip,
+                                             abs=1e-8)
     assert (t.y_tip > 0).all() and br.special == ()
