@@ -155,11 +155,8 @@ def test_stability_constraint_on_the_psi0_free_design():
                       disc=SMALL, starts=2)
     assert free.design["psi0"] == pytest.approx(90.0, abs=1e-3)
     assert not free.equilibria[0].stable and free.equilibria[0].stability.kind == "divergence"
-    # the constrained designs start near psi0 = 85 (IPOPT from psi0 = 45 needs 287 iterations
-    # for 'stable' and fails for 'omega_1 >= 2' from its first start; the optimum is the same)
-    near = r3.scene(U=30.0, psi0=85.0)
-    safe = design(near, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "stable"],
-                  disc=SMALL, starts=1)
+    safe = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "stable"],
+                  disc=SMALL, starts=2)
     eq = safe.equilibria[0]
     assert eq.stable and rodnlp.stability(eq, specimen=r3).stable
     assert safe.design["psi0"] < 89.0 and safe.objective > free.objective * 1.01
@@ -167,11 +164,11 @@ def test_stability_constraint_on_the_psi0_free_design():
     row = safe.constraints.set_index("constraint").loc["stable"]
     assert row.active and row.value == pytest.approx(0.01, rel=1e-4) and row.multiplier > 0   # binds
     # a margin: the lowest undamped frequency at least 2 (sqrt((EI)_y/(mu L^4)) units).  The
-    # design exists (lam 0.1367, psi0 85.50; from psi0 = 45 or from the 'stable' optimum IPOPT ends
-    # "infeasible" with casadi 3.8.2 / numpy 2.4 here): its tracked mode is the lowest
-    # (retracking checked), and it costs more than 'stable'.
-    margin = design(near, box, specimen=r3, objective="drag",
-                    constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
+    # design exists (lam 0.1367, psi0 85.50; IPOPT's first start, and a start at the 'stable'
+    # optimum, end "infeasible" with casadi 3.8.2 / numpy 2.4 here, the second start finds it):
+    # its tracked mode is the lowest (retracking checked), and it costs more than 'stable'.
+    margin = design(sc, box, specimen=r3, objective="drag",
+                    constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=2)
     row = margin.constraints.set_index("constraint").loc["omega_1 >= 2"]
     assert row.active and row.value == pytest.approx(2.0, rel=1e-6)
     assert margin.objective > safe.objective and margin.equilibria[0].stable
