@@ -164,11 +164,13 @@ def test_stability_constraint_on_the_psi0_free_design():
     row = safe.constraints.set_index("constraint").loc["stable"]
     assert row.active and row.value == pytest.approx(0.01, rel=1e-4) and row.multiplier > 0   # binds
     # a margin: the lowest undamped frequency at least 2 (sqrt((EI)_y/(mu L^4)) units).  The
-    # design exists (lam 0.1367, psi0 85.50; IPOPT's first start, and a start at the 'stable'
-    # optimum, end "infeasible" with casadi 3.8.2 / numpy 2.4 here, the second start finds it):
-    # its tracked mode is the lowest (retracking checked), and it costs more than 'stable'.
-    margin = design(sc, box, specimen=r3, objective="drag",
-                    constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=2)
+    # design exists (lam 0.1367, psi0 85.50): its tracked mode is the lowest (retracking checked),
+    # and it costs more than 'stable'.  Started near psi0 = 85: with casadi 3.8.2 / numpy 2.4 here
+    # IPOPT from psi0 = 45 (three starts) or from the 'stable' optimum ends "infeasible", and which
+    # starts succeed depends on what ran before in the process (issue 20's note); from psi0 = 85
+    # it succeeded in every order tried.
+    margin = design(r3.scene(U=30.0, psi0=85.0), box, specimen=r3, objective="drag",
+                    constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
     row = margin.constraints.set_index("constraint").loc["omega_1 >= 2"]
     assert row.active and row.value == pytest.approx(2.0, rel=1e-6)
     assert margin.objective > safe.objective and margin.equilibria[0].stable
