@@ -46,7 +46,9 @@ def test_imperfect_bifurcation_sweeps(psi0, changes):
      1e3, (0.0, 0.01)),
 ])
 def test_hard_cases_reach_the_end(name, scene, top, R_end):
-    df = rodnlp.sweep(rodnlp.Scene(**scene), cauchy=np.geomspace(0.1, top, 80))
+    # no pitchfork on these paths, so the connected branch is the followed one: the verdicts
+    # (every row, tested elsewhere) are left out
+    df = rodnlp.sweep(rodnlp.Scene(**scene), cauchy=np.geomspace(0.1, top, 80), stability=False)
     assert df.cauchy.iloc[-1] == pytest.approx(top)
     assert R_end[0] <= df.R.iloc[-1] <= R_end[1], name
     assert np.all(np.diff(df.R) < 1e-12)          # drag reduction keeps growing with the load
