@@ -324,6 +324,12 @@ def test_every_sweep_row_has_its_own_verdict():
     assert [s.value for s in sp] == pytest.approx([126.8290, 526.192, 907.383], rel=2e-6)
     changes = np.flatnonzero(np.diff(df.stable.to_numpy(int)))
     assert len(changes) == 3 and all(df.cauchy[i] < s.value < df.cauchy[i + 1] for i, s in zip(changes, sp))
+    # the old trade, checks every 16 rows, is still there when asked: rows between copy and say so
+    opts = rodnlp.Options(stability=rodnlp.StabilityOptions(check_every=16))
+    with pytest.warns(rodnlp.StabilityWarning):
+        sparse = rodnlp.sweep(r3, cauchy=np.geomspace(0.1, 1000, 60), psi0=90.0, error_estimate=False, tol=None,
+                              options=opts)
+    assert 0 < sparse.stability_checked.sum() < 30 and sparse.growth[~sparse.stability_checked].isna().all()
 
 
 def test_a_plain_scene_gets_the_same_limit_verdict_everywhere():
