@@ -211,8 +211,8 @@ def arclength(scene: Scene, param: str, start: float, stop: float, *, ds: float 
     br = Branch(param, pd.DataFrame(rows), tuple(path.special), tuple(states), pb)
     if (path.last.x - path.x_of(stop)) * (path.x_of(stop) - path.x_of(start)) < 0:
         warn(f"arclength stopped after max_steps = {max_steps} steps at {param} = "
-                      f"{rows[-1][param]:.6g}, short of stop = {stop:g}; raise max_steps or ds_max, or "
-                      f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning)
+             f"{rows[-1][param]:.6g}, short of stop = {stop:g}; raise max_steps or ds_max, or "
+             f"continue from the last row (start_w=branch.states[-1]).", ContinuationWarning)
     return with_stability(br, scene, dynamics, options=opts) if stability else br
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import SolveError
 from ..model.scene import Dynamics, Scene
-from ..numerics.point import coordinate, corrector_method, parameter, resample, solve_from
+from ..numerics.point import coordinate, corrector_method, log_coordinate, parameter, resample, solve_from
 from ..numerics.problem import Problem
 from ..numerics.search import bracket_change
 from ..options import DEFAULT, Options
@@ -282,9 +282,8 @@ def stability_along(pb: Problem, base: Scene, param: str, values, states, *,
             return on_left, st.margin
 
         # to locate_rtol in the coordinate: absolute in ln C_Y (ln eta, ...), relative otherwise
-        logc = coordinate(param, 2.0) != 2.0
-        status, note = _locate(probe, ends[0][0], ends[1][0], a, b,
-                               options.stability.locate_rtol * (1.0 if logc else max(1.0, abs(ends[0][0]))), ends)
+        scale = 1.0 if log_coordinate(param) else max(1.0, abs(ends[0][0]))
+        status, note = _locate(probe, ends[0][0], ends[1][0], a, b, options.stability.locate_rtol * scale, ends)
         lo, hi = sorted(parameter(param, x) for x, _ in ends)
         found.append(SpecialPoint(_change_kind(a, b), param, 0.5 * (lo + hi), lo, hi, status=status,
                                   precision=abs(ends[1][0] - ends[0][0]), note=note))

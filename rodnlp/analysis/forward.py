@@ -9,6 +9,7 @@ continuation (:class:`rodnlp.analysis.continuation.Path`) on one built problem.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from collections.abc import Callable, Iterable
@@ -100,7 +101,6 @@ def _fold_error(fol: Follower, scene: Scene, target: float, err: SolveError,
         scene=scene.replace(cauchy=f.value), iterate=path.last.w)
 
 
-
 def _check_side(side) -> int:
     if isinstance(side, bool) or not isinstance(side, (int, float, np.integer, np.floating)) or side not in (1, -1):
         raise InputError(f"`side` must be +1 or -1 (the branch taken past a pitchfork), got {side!r}.",
@@ -115,7 +115,7 @@ def _with_stability(eq: Equilibrium, dynamics: Dynamics, options: Options, conte
     except (SolveError, np.linalg.LinAlgError) as e:
         # the equilibrium itself is verified; only its stability is unknown
         warn(f"the stability of the equilibrium at {eq.scene.where()} could not be "
-                      f"determined ({e}); eq.stability is None.", StabilityWarning)
+             f"determined ({e}); eq.stability is None.", StabilityWarning)
         return eq
     eq = eq.replace(stability=st)
     if not st.stable:
@@ -123,9 +123,9 @@ def _with_stability(eq: Equilibrium, dynamics: Dynamics, options: Options, conte
                 "quasi-static torsion": "the twist of the section is unstable (with j_z = 0 its "
                                         "growth rate is infinite; give Dynamics(j_z=...) to resolve it)"}
         warn(f"the equilibrium at {eq.scene.where()} is unstable ({st.kind}, "
-                      f"{st.n_unstable} unstable mode(s), growth {st.growth:.3g}); "
-                      + (context or hint.get(st.kind, "a real rod would leave it")) + ".",
-                      StabilityWarning)
+             f"{st.n_unstable} unstable mode(s), growth {st.growth:.3g}); "
+             + (context or hint.get(st.kind, "a real rod would leave it")) + ".",
+             StabilityWarning)
     return eq
 
 
@@ -202,7 +202,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     opts = check_options(options)
     full_model, positions = flag("full_model", full_model), flag("positions", positions)
     pb = _model(scene, disc, full_model, positions)
-    method, tol, side, dyn = check_method(method), check_tol(tol), _check_side(side), check_dynamics(dynamics, scene=scene)
+    method, tol, side = check_method(method), check_tol(tol), _check_side(side)
+    dyn = check_dynamics(dynamics, scene=scene)
     error_estimate, check_stability = flag("error_estimate", error_estimate), flag("check_stability", check_stability)
     if guess is not None and not isinstance(guess, Equilibrium):
         raise InputError(f"`guess` must be an Equilibrium, got {type(guess).__name__}.", argument="guess")
@@ -347,19 +348,11 @@ class _Sweep:
         df.attrs["special"] = tuple(sp.replace(w=None) for sp in fol.special)
         df.attrs["stability_checks"] = fol.checks
         if self.stability and not df["stable"].all():
-            base = fol.base
-            bad = ~df["stable"].astype(bool).to_numpy()
-            runs, i = [], 0
-            while i < len(bad):                      # the runs of consecutive unstable rows
-                if bad[i]:
-                    j = i
-                    while j + 1 < len(bad) and bad[j + 1]:
-                        j += 1
-                    a, b = df.cauchy.iloc[i], df.cauchy.iloc[j]
-                    runs.append(base.where(a) if i == j else f"{base.where(a)} to {base.where(b)}")
-                    i = j + 1
-                else:
-                    i += 1
+            base, runs = fol.base, []
+            for bad, grp in itertools.groupby(zip(~df["stable"].astype(bool), df.cauchy), key=lambda r: r[0]):
+                c = [r[1] for r in grp]                # a run of consecutive unstable rows
+                if bad:
+                    runs.append(base.where(c[0]) if len(c) == 1 else f"{base.where(c[0])} to {base.where(c[-1])}")
             lost = [c for c in fol.changes if c.kind != SpecialKind.RESTABILISED]
             where = f" (first lost at {base.where(lost[0].value)}: {lost[0].kind})" if lost else ""
             warn(f"the sweep's equilibria are unstable at {'; '.join(runs)}{where}: see the `stable` "
@@ -476,9 +469,9 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
     C_Y.  The 3-D model with weight terms is used when the path leaves what the first scene's
     reduced model can represent.  Returns a :class:`rodnlp.Branch` (``.table``: one row per
     value, the columns of a sweep row and, with ``stability``, ``stable``, ``n_unstable`` and
-    ``growth`` from an eigenvalue solve at every row under ``dynamics`` (default: undamped, no
-    rotary inertia); ``.states``; ``.special``: branch points crossed and changes of stability
-    located between rows).
+    ``growth`` from an eigenvalue solve at every row under ``dynamics`` (default: the scene's
+    own, else ``Dynamics()``, the small-damping limit); ``.states``; ``.special``: branch points
+    crossed and changes of stability located between rows).
     """
     if not isinstance(scene, Scene):
         raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
@@ -527,6 +520,6 @@ def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None
         return out
     sts = [stability_at(pb_, base.with_value(param, float(v)), w_, dyn, opts.stability)
            for pb_, v, w_ in zip(problems, vals, states)]      # the mesh was refined on the way
-    for col, key in (("stable", "stable"), ("n_unstable", "n_unstable"), ("growth", "growth")):
-        table[col] = [getattr(st, key) for st in sts]
+    for col in ("stable", "n_unstable", "growth"):
+        table[col] = [getattr(st, col) for st in sts]
     return br

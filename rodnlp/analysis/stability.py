@@ -91,12 +91,49 @@ class _Linear:
     Mloc: np.ndarray            # (N, d nr, d nc) block-diagonal over the d stages, times h_k
     Cloc: np.ndarray
     det_sign: float
+    E: np.ndarray = field(repr=False)       # (N, d, 3, 3) stage frames, rows e_x, e_y, e_z
+
+    def damped(self, damp: float) -> "_Linear":
+        """The same linearisation (one factorisation) with the fluid damping ``damp``."""
+        return dataclasses.replace(self, Cloc=_damping_map(self.E, self.pb.tr.h, self.Mloc.shape, damp))
 
 
 def _frames(Z: np.ndarray, L):
     """Rows e_x, e_y, e_z of the stage frames; Z (..., n) states of layout L (the 3-D model)."""
     ex, ez = Z[..., L.e_x], Z[..., L.e_z]
     return ex, np.cross(ez, ex), ez
+
+
+def _blockdiag(B: np.ndarray) -> np.ndarray:
+    """(N, d, nr, nc) stage blocks -> (N, d nr, d nc) block-diagonal."""
+    N, d, nr, nc = B.shape
+    out = np.zeros((N, d * nr, d * nc))
+    for j in range(d):
+        out[:, j * nr:(j + 1) * nr, j * nc:(j + 1) * nc] = B[:, j]
+    return out
+
+
+def _damping_map(E: np.ndarray, h: np.ndarray, shape: tuple, damp: float) -> np.ndarray:
+    """The block-diagonal fluid damping ``damp e_i . D n(r_t)`` in the force rows (zero if
+    ``damp`` is 0), the shape of the inertia map."""
+    N, d = E.shape[:2]
+    nr, nc = shape[1] // d, shape[2] // d
+    Cb = np.zeros((N, d, nr, nc))
+    if damp > 0:
+        ez = E[..., 2, :]
+        n0 = np.zeros_like(ez)
+        n0[..., 0] = 1.0
+        n0 = n0 - ez[..., 0:1] * ez
+        nn = np.sqrt(ez[..., 1] ** 2 + ez[..., 2] ** 2 + M.DELTA)[..., None, None]
+        D = nn * np.eye(3) + np.einsum("kji,kjl->kjil", n0, n0) / nn
+        Pn = np.eye(3) - np.einsum("kji,kjl->kjil", ez, ez)
+        Cb[:, :, 0:3, 0:3] = damp * np.einsum("kjab,kjbc,kjcd->kjad", E, D, Pn)
+    return _blockdiag(Cb * h[:, None, None, None])
+
+
+def _damping(scene: Scene, dyn: Dynamics) -> float:
+    """sqrt(C_Y M_a), or the stand-in :data:`LIMIT_DAMPING` of the small-damping limit."""
+    return LIMIT_DAMPING if dyn.damping_limit else math.sqrt(scene.cauchy * dyn.mass_number)
 
 
 def _linearise(src: Problem, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> _Linear:
@@ -123,7 +160,6 @@ def _linearise(src: Problem, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> 
     c_loc = np.array(idx(L.positions) + (idx(L.e_x) + idx(L.e_z) if rot else []))
     nr, nc = r_loc.size, c_loc.size
     Mb = np.zeros((N, d, nr, nc))
-    Cb = np.zeros((N, d, nr, nc))
     Mb[:, :, 0:3, 0:3] = E                                 # r_tt . e_i
     if rot:
         P = tr.interval_params(p)                          # a graded rod: each interval's own
@@ -132,27 +168,11 @@ def _linearise(src: Problem, scene: Scene, w_src: np.ndarray, dyn: Dynamics) -> 
         Mb[:, :, 3, 6:9] = -lam * dyn.j_x * ey
         Mb[:, :, 4, 6:9] = dyn.j_y * ex
         Mb[:, :, 5, 3:6] = eta * dyn.j_z * ey
-    damp = LIMIT_DAMPING if dyn.damping_limit else math.sqrt(scene.cauchy * dyn.mass_number)
-    if damp > 0:
-        n0 = np.zeros_like(ez)
-        n0[..., 0] = 1.0
-        n0 = n0 - ez[..., 0:1] * ez
-        nn = np.sqrt(ez[..., 1] ** 2 + ez[..., 2] ** 2 + M.DELTA)[..., None, None]
-        D = nn * np.eye(3) + np.einsum("kji,kjl->kjil", n0, n0) / nn
-        Pn = np.eye(3) - np.einsum("kji,kjl->kjil", ez, ez)
-        Cb[:, :, 0:3, 0:3] = damp * np.einsum("kjab,kjbc,kjcd->kjad", E, D, Pn)
-    h = tr.h[:, None, None, None]
-    Mb, Cb = Mb * h, Cb * h
-
-    def blockdiag(B):
-        out = np.zeros((N, d * nr, d * nc))
-        for j in range(d):
-            out[:, j * nr:(j + 1) * nr, j * nc:(j + 1) * nc] = B[:, j]
-        return out
-
+    Mloc = _blockdiag(Mb * tr.h[:, None, None, None])
     rows = (np.arange(d)[:, None] * n + r_loc[None, :]).ravel()
     cols = (np.arange(d)[:, None] * n + c_loc[None, :]).ravel()
-    return _Linear(pb, w, fac, rows, cols, blockdiag(Mb), blockdiag(Cb), fac.det_sign)
+    Cloc = _damping_map(E, tr.h, Mloc.shape, _damping(scene, dyn))
+    return _Linear(pb, w, fac, rows, cols, Mloc, Cloc, fac.det_sign, E)
 
 
 def _reference_sign(pb: Problem) -> float:
@@ -390,17 +410,19 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
                                   specimen.time_unit if specimen is not None else None, opts)
     if len(rows) < n:
         warn(f"{len(rows)} modes returned of the {n} asked for: the mesh of {eq.problem.disc.intervals} "
-                      "interval(s) resolves no more; solve on more intervals for higher modes.",
-                      AccuracyWarning)
+             "interval(s) resolves no more; solve on more intervals for higher modes.",
+             AccuracyWarning)
     return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
 
 
 def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
-           opts: StabilityOptions = _DEFAULTS, vectors: bool = True, marginal: bool = True):
+           opts: StabilityOptions = _DEFAULTS, vectors: bool = True, marginal: bool = True,
+           lin: _Linear | None = None):
     """The modes computation on a raw solution (see :func:`modes`); ``vectors=False`` (a
     verdict only) skips the mode shapes and energy shares (``kind`` "unclassified");
-    ``marginal=False`` skips the small-damping check of a stable undamped verdict."""
-    lin = _linearise(src, scene, w, dyn)
+    ``marginal=False`` skips the small-damping check of a stable undamped verdict; ``lin``: the
+    linearisation at (w, scene) under ``dyn``, if already made."""
+    lin = _linearise(src, scene, w, dyn) if lin is None else lin
     ref = _reference_sign(lin.pb)
     gtol = opts.growth_tol * (LIMIT_TOL_FACTOR if dyn.damping_limit else 1.0)
     k = n
@@ -417,27 +439,25 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
     extra = [i for i in order[n:] if _unstable(sig[i:i + 1], gtol)[0]]
     order = np.concatenate([order[:n], np.array(extra, int)]).astype(int)
     sig, q = sig[order], q[:, order]
-    if vectors:
-        x = _full_vectors(lin, sig, q)
-        shares = _shares(lin, x, scene)
-    else:
-        x, shares = None, np.full((sig.size, 3), np.nan)
+    x = _full_vectors(lin, sig, q) if vectors else None
+    shares = _shares(lin, x, scene) if vectors else None
     rows = []
-    for i, (s, sh) in enumerate(zip(sig, shares)):
-        kind = ("unclassified" if not vectors else
-                MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled")
+    for i, s in enumerate(sig):
         r = dict(mode=i, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
                  omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
-                 kind=kind, unstable=bool(_unstable(np.array([s]), gtol)[0]))
+                 kind="unclassified", unstable=bool(_unstable(np.array([s]), gtol)[0]))
         if vectors:
-            r.update(share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]))
+            sh = shares[i]
+            r.update(kind=MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled",
+                     share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]))
         if T is not None:
             r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
         rows.append(r)
     st = _stability(rows, hidden, dyn, gtol)
     if st.stable and dyn.undamped and marginal:
         # neutrally stable undamped: is it stable under a small damping too? (else marginal)
-        lim = _modes(src, scene, w, dyn.with_mass_number(None), n, None, opts, vectors=False)[2]
+        lim = _modes(src, scene, w, dyn.with_mass_number(None), n, None, opts, vectors=False,
+                     lin=lin.damped(LIMIT_DAMPING))[2]
         if not lim.stable:
             st = dataclasses.replace(st, kind="marginal", marginal=True)
     return rows, sig, st, x, lin.pb            # rows, not a DataFrame: checks need no pandas

@@ -61,26 +61,24 @@ def segments(x, y, stable, changes=()):
     import numpy as np
     x, y = np.asarray(x, float), np.asarray(y, float)
     changes = np.sort(np.asarray(changes, float))
-    out, start, head = [], 0, None
+    out, start, head = [], 0, []
     for i in range(1, len(x) + 1):
-        if i == len(x) or stable[i] != stable[start]:
-            xs, ys = x[start:i], y[start:i]
-            if head is not None:
-                xs, ys = np.concatenate([[head[0]], xs]), np.concatenate([[head[1]], ys])
-            head = None
-            if i < len(x):
-                lo, hi = sorted((x[i - 1], x[i]))
-                c = changes[(changes > lo) & (changes < hi)]
-                if c.size:
-                    t = (c[0] - x[i - 1]) / (x[i] - x[i - 1])
-                    head = (c[0], y[i - 1] + t * (y[i] - y[i - 1]))
-                else:
-                    head = (x[i], y[i])
-                xs, ys = np.concatenate([xs, [head[0]]]), np.concatenate([ys, [head[1]]])
-                if not c.size:
-                    head = None
-            out.append((xs, ys, bool(stable[start])))
-            start = i
+        if i < len(x) and stable[i] == stable[start]:
+            continue
+        pts = head + list(zip(x[start:i], y[start:i]))
+        head = []
+        if i < len(x):                       # where this run meets the next
+            lo, hi = sorted((x[i - 1], x[i]))
+            c = changes[(changes > lo) & (changes < hi)]
+            if c.size:
+                t = (c[0] - x[i - 1]) / (x[i] - x[i - 1])
+                head = [(c[0], y[i - 1] + t * (y[i] - y[i - 1]))]
+                pts += head
+            else:
+                pts.append((x[i], y[i]))
+        xs, ys = (np.array(v) for v in zip(*pts))
+        out.append((xs, ys, bool(stable[start])))
+        start = i
     return out
 
 

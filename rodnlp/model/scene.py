@@ -219,11 +219,6 @@ class Scene:
             text += f" (U = {sp.speed(c):.4g} m/s)"
         return text
 
-    @property
-    def stability_dynamics(self) -> "Dynamics":
-        """The dynamics a verdict on this scene uses: :attr:`dynamics`, or the default ``Dynamics()``."""
-        return self.dynamics if self.dynamics is not None else Dynamics()
-
 
 def graded_fields(fields: dict, breaks, spell=lambda k: f"`{k}`") -> dict:
     """Scene fields with lam / eta given as lists (one value per segment, root first) made

@@ -296,9 +296,9 @@ def refine(pb: Problem, scene: Scene, w: np.ndarray, stats: SolveStats, *, metho
         nxt = finer(pb, options)
         if nxt is None:
             warn(f"at C_Y = {scene.cauchy:g} the estimated relative error "
-                          f"{relative_error(values, err):.1e} exceeds tol = {tol:g} even with "
-                          f"{pb.disc.intervals} intervals; raise the degree or loosen tol.",
-                          AccuracyWarning)
+                 f"{relative_error(values, err):.1e} exceeds tol = {tol:g} even with "
+                 f"{pb.disc.intervals} intervals; raise the degree or loosen tol.",
+                 AccuracyWarning)
             break
         sign = stats.det_sign
         pb, w, stats = solve_verified(nxt, scene, resample(pb, w, nxt), method, options=options)
@@ -398,17 +398,22 @@ def lift(eq, positions: bool | None = None, options: Options = DEFAULT) -> tuple
 _LOG_PARAMS = ("cauchy", "eta", "root_stiffness")
 
 
+def log_coordinate(param: str) -> bool:
+    """True for the parameters continued in their logarithm (cauchy, eta, root_stiffness)."""
+    return parse_segment(param)[0] in _LOG_PARAMS
+
+
 def coordinate(param: str, value: float) -> float:
     """Continuation coordinate of a parameter value: ln for cauchy, eta and root_stiffness
     (they span decades; C_Y = 0 maps far below any real point), the value otherwise."""
-    if parse_segment(param)[0] in _LOG_PARAMS:
+    if log_coordinate(param):
         return math.log(value) if value > 0 else -50.0
     return float(value)
 
 
 def parameter(param: str, x: float) -> float:
     """Inverse of :func:`coordinate`."""
-    return math.exp(x) if parse_segment(param)[0] in _LOG_PARAMS else float(x)
+    return math.exp(x) if log_coordinate(param) else float(x)
 
 
 def g_and_dparam(pb: Problem, scene: Scene, param: str, x: float, w: np.ndarray):
@@ -419,6 +424,6 @@ def g_and_dparam(pb: Problem, scene: Scene, param: str, x: float, w: np.ndarray)
     Gp = pb.derivatives(w, p)[0].T                      # (n_w, n_p)
     pl = pb.layout.params
     dg = Gp[:, pl.index(param)] * pl.factor(param, p)
-    if parse_segment(param)[0] in _LOG_PARAMS:
+    if log_coordinate(param):
         dg *= parameter(param, x)                       # d/d ln(v) = v d/dv
     return g, dg, p

@@ -77,7 +77,7 @@ def _curve(ax, g, specials, xcol: str, ycol: str, label: str, style, log: bool =
     g = g.sort_values("cauchy")
     lc = np.log(g.cauchy.to_numpy(float))
     ch = [float(np.interp(math.log(sp.value), lc, g[xcol].to_numpy(float))) for sp in specials
-          if str(getattr(sp.kind, "value", sp.kind)) in ("flutter", "restabilised", "divergence")
+          if str(sp.kind) in ("flutter", "restabilised", "divergence")
           and len(g) > 1 and lc[0] <= math.log(sp.value) <= lc[-1]]
     _line(ax, g[xcol], g[ycol], g.stable, label, style, log=log, changes=ch)
     _mark_points(ax, g, specials, xcol, ycol)
@@ -92,7 +92,7 @@ def _mark_points(ax, g, specials, xcol: str, ycol: str) -> None:
     lc = np.log(g.cauchy.to_numpy(float))
     have = {ln.get_label() for ln in ax.get_lines()}
     for sp in specials:
-        kind = str(getattr(sp.kind, "value", sp.kind))
+        kind = str(sp.kind)
         if kind not in SPECIAL_STYLE or not lc[0] <= math.log(sp.value) <= lc[-1]:
             continue
         x = float(np.interp(math.log(sp.value), lc, g[xcol].to_numpy(float)))

@@ -145,7 +145,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     unstable = [i for i, e in enumerate(eqs) if e.stable is False]
     if unstable:
         warn(f"the optimal design's equilibria at operating point(s) {unstable} are unstable "
-                      f"({', '.join(str(eqs[i].stability.kind) for i in unstable)}); add the "
-                      "constraint 'stable' (or 'omega_1 >= margin') to require stability.",
-                      StabilityWarning)
+             f"({', '.join(str(eqs[i].stability.kind) for i in unstable)}); add the "
+             "constraint 'stable' (or 'omega_1 >= margin') to require stability.",
+             StabilityWarning)
     return res
