@@ -158,7 +158,7 @@ def _more_parsers(sub) -> None:
     pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=argparse.RawDescriptionHelpFormatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
-                                "the file format is documented in rodnlp/io/design_file.py and docs/guide.md")
+                                "the file format is documented in rodnlp/io/design_file.py and docs/guide/design.md")
     pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
     pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
     pb = sub.add_parser("branch", help="branch points on the C_Y branch and the branches leaving the first",
@@ -464,6 +464,8 @@ def _cmd_calibrate(args, ap) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import matplotlib
+    matplotlib.use("Agg")            # the command writes figures to files; it never opens a window
     ap = _parser()
     args = ap.parse_args(argv)
     try:

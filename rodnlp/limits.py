@@ -1,4 +1,4 @@
-"""The documented limits of rodnlp's inputs (docs/guide.md, "Limits and errors").
+"""The documented limits of rodnlp's inputs (docs/guide/limits.md).
 
 Each is enforced with an :class:`rodnlp.InputError` that names the argument, so that a
 typo (``--points 1000000000``) fails at once instead of running out of memory or time.
@@ -36,3 +36,8 @@ MIN_ROOT_STIFFNESS = 1e-6
 """Smallest dimensionless root spring stiffness k_s L/(EI)_y (a softer root is no root)."""
 MAX_MODES = 200
 """Modes of one eigenvalue solve."""
+SINGULAR_RCOND = 1e-7
+"""Below this reciprocal condition estimate of the condensed Jacobian a point is
+reported as singular (fold or branch point) and its derivatives are withheld (NaN).
+Calibration: regular points of R3 have rcond 1e-5 to 3e-3; at psi0 = 90 it falls
+linearly to zero at the pitchfork (C_Y = 32.55), below 1e-7 within about 0.02 of it."""

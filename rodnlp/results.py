@@ -396,6 +396,12 @@ class Equilibrium:
             lines.append(f"  {self.stability.verdict}")
         return "\n".join(lines)
 
+    def plot(self, ax=None, sections: int = 10, **kw):
+        """The centreline in 3-D with marks of the section's e_x direction (the twist);
+        :func:`rodnlp.plot.shape`.  Returns the Axes."""
+        from . import plot
+        return plot.shape(self, ax=ax, sections=sections, **kw)
+
     def __repr__(self) -> str:
         v = self.values
         return (f"Equilibrium(R={v['R']:.6g}, x_tip={v['x_tip']:.6g}, y_tip={v['y_tip']:.6g}, "
@@ -433,6 +439,12 @@ class Branch:
         """The special points as a table: kind, <param>, lo, hi, branch, status, precision."""
         return special_table(self.special, self.param)
 
+    def plot(self, y: str = "y_tip", axes=None, **kw):
+        """``y`` and R along the branch, stable solid, unstable dashed, special points marked
+        (:func:`rodnlp.plot.branch`).  Returns the two Axes."""
+        from . import plot
+        return plot.branch(self, y=y, axes=axes, **kw)
+
     def to_frame(self) -> pd.DataFrame:
         """The rows as a DataFrame (:attr:`table`)."""
         return self.table
@@ -464,6 +476,11 @@ class BifurcationDiagram:
     @property
     def primary(self) -> Branch:
         return self.branches[0]
+
+    def plot(self, y: str = "y_tip", axes=None, **kw):
+        """Every branch's ``y`` and R against C_Y (:func:`rodnlp.plot.branch`)."""
+        from . import plot
+        return plot.branch(self, y=y, axes=axes, **kw)
 
     def to_frame(self) -> pd.DataFrame:
         return self.table

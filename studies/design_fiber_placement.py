@@ -95,7 +95,7 @@ def run(outdir: str = "studies/results/design", points: int = 8, stable: bool = 
 
 
 def _plot_stable(df: pd.DataFrame, path: str) -> None:
-    from rodnlp.io.plots import plt
+    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
     for (U, req), g in df[df.feasible].groupby(["U", "stable_required"]):
         lab = f"U = {U:g} m/s" + (", stability required" if req else ", unconstrained")
@@ -154,7 +154,7 @@ def _discuss_stable(df: pd.DataFrame, path: str) -> None:
 
 
 def _plot(df: pd.DataFrame, path: str) -> None:
-    from rodnlp.io.plots import plt
+    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
     for (U, fp), g in df[df.feasible].groupby(["U", "free_psi0"]):
         lab = f"U = {U:g} m/s" + (", psi0 free" if fp else ", psi0 = 45")

@@ -91,7 +91,7 @@ def _saving(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _plot(df: pd.DataFrame, path: str) -> None:
-    from rodnlp.io.plots import plt
+    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
     for (case, S), g in df[df.segments > 1].groupby(["case", "segments"]):
         if S != max(SEGMENTS) and case != "mean of the 3 speeds":

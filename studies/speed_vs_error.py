@@ -115,7 +115,7 @@ def table(df: pd.DataFrame) -> str:
 
 
 def _plot(g: pd.DataFrame, case: str, path: str) -> None:
-    from rodnlp.io.plots import plt
+    import matplotlib.pyplot as plt
     fig, a = plt.subplots(figsize=(6.5, 4.5))
     for solver, h in g.groupby("solver"):
         h = h.dropna(subset=["error"])

@@ -55,7 +55,7 @@ def run(outdir: str, points: int) -> pd.DataFrame:
 
 
 def _plot(df: pd.DataFrame, sp: pd.DataFrame, path: str) -> None:
-    from rodnlp.io.plots import plt
+    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8), sharey=True)
     for a, (label, g) in zip(ax, df.groupby("dynamics", sort=False)):
         for k, (psi, h) in enumerate(g.groupby("psi0")):

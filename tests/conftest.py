@@ -8,6 +8,9 @@ import os
 # the eigenvalue solves, not their wall time); one thread keeps the suite's CPU honest.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import matplotlib
+
+matplotlib.use("Agg")           # figures are checked as files; no display
 import numpy as np
 import pytest
 

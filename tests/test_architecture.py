@@ -18,7 +18,7 @@ LAYERS = [
     {"numerics"},
     {"results"},
     {"analysis"},
-    {"io", "testing"},
+    {"io", "testing", "plot"},
     {"paper"},
     {"cli"},
     {"__init__"},
@@ -33,7 +33,7 @@ belongs to may import only from its own unit or units of lower layers.
 * numerics: collocation, the condensed Newton, one verified point, scalar searches;
 * results: the types every analysis returns (Equilibrium, Branch, SpecialPoint, ...);
 * analysis: forward solves, continuation, stability, sensitivities, bifurcations, design;
-* io (TOML files, studies, reports, plots) and testing (the independent reference solver,
+* io (TOML files, studies, reports), plot (the figures) and testing (the independent reference solver,
   the fuzz campaign; not the public API);
 * paper: the reproduction of the paper; cli: the command line; ``__init__``: the public face.
 """
@@ -91,6 +91,16 @@ def _unit(dotted: str) -> str:
     return dotted.split(".")[0] if dotted else "__init__"
 
 
+def _plot_methods(path: pathlib.Path) -> set[int]:
+    """Lines of the imports inside methods named ``plot``: a result's ``.plot()`` draws itself
+    with :mod:`rodnlp.plot`, imported when called (the one upward import allowed)."""
+    lines = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.FunctionDef) and node.name == "plot":
+            lines |= {n.lineno for n in ast.walk(node) if isinstance(n, (ast.Import, ast.ImportFrom))}
+    return lines
+
+
 def test_layers_point_down():
     level = {m: k for k, layer in enumerate(LAYERS) for m in layer}
     units = {_unit(_name(p)) for p in _modules()}
@@ -98,8 +108,11 @@ def test_layers_point_down():
     bad = []
     for p in _modules():
         me = _unit(_name(p))
-        for mod, _, line in _imports(p):
+        lazy_plot = _plot_methods(p)
+        for mod, names, line in _imports(p):
             other = _unit(mod)
+            if line in lazy_plot and (other == "plot" or (mod == "__init__" and names == ["plot"])):
+                continue
             if other in level and level[other] > level[me]:
                 bad.append(f"{_name(p)} ({me}, layer {level[me]}) imports {mod} (layer {level[other]}) "
                            f"at line {line}")
@@ -107,7 +120,7 @@ def test_layers_point_down():
 
 
 def test_no_import_cycles_between_modules():
-    graph = {_name(p): {m for m, _, _ in _imports(p)} for p in _modules()}
+    graph = {_name(p): {m for m, _, line in _imports(p) if line not in _plot_methods(p)} for p in _modules()}
     seen, stack = set(), []
 
     def visit(m):

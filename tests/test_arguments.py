@@ -94,10 +94,11 @@ def test_nothing_is_extrapolated_or_read_forever(r3_eq):
     assert len(r3_eq.profile(5)) == 5
     m = rodnlp.modes(r3_eq, n=1)
     with pytest.raises(rodnlp.InputError, match="nothing is extrapolated"):
-        m.shape(0, [0.5, 1.5])
-    assert len(m.shape(0, 0.5)) == 1
-    with pytest.raises(rodnlp.InputError, match="`mode` must be in"):
-        m.shape(0.5)
+        m.mode_shape(1, [0.5, 1.5])
+    assert len(m.mode_shape(1, 0.5)) == 1
+    for bad in (0.5, 0, 2):
+        with pytest.raises(rodnlp.InputError, match="`mode` must be a mode number in"):
+            m.mode_shape(bad)
     if os.path.exists("/dev/zero"):
         with pytest.raises(rodnlp.InputError, match="larger than 64 MiB .or endless"):
             input_text("/dev/zero", "study", "file")

@@ -79,9 +79,14 @@ def test_sensitivity_point_report(tmp_path, capsys):
     out = tmp_path / "sens"
     assert main(["sensitivity", "--specimen", "R3", "--speed", "20", "--psi0", "45", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "elasticities d ln(output) / d ln(input)" in text and "local Vogel exponent" in text
+    assert "inputs ranked by elasticity d ln(output)/d ln(input)" in text and "local Vogel exponent" in text
+    assert "d, rho, C_D act only through C_Y" in text
     tab = pd.read_csv(out / "sensitivity.csv")
-    assert {"output", "input", "value", "derivative", "elasticity"} <= set(tab)
+    assert {"output", "input", "value", "derivative", "elasticity", "derivative_unit"} <= set(tab)
+    assert tab.set_index(["output", "input"]).at[("drag_N", "U"), "derivative_unit"] == "N/(m/s)"
+    ranks = pd.read_csv(out / "ranked.csv")
+    assert list(ranks[ranks.output == "drag_N"]["label"])[:2] == ["U", "d, rho, C_D"]
+    assert (out / "tornado.png").stat().st_size > 20_000
     assert {"U", "L", "d", "EI_y", "EI_x", "GJ", "mass", "rho", "C_D"} <= set(tab["input"])
     assert "drag_N" in set(tab["output"])
     assert (out / "report.md").read_text().startswith("# Sensitivity report")

@@ -145,6 +145,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     Parameters
     ----------
     scene : Scene
+        The loading case (dimensionless), or a specimen's (``rodnlp.specimen("R3").scene(U=20)``).
     disc : Discretisation, optional
         Collocation settings (default: degree 5, 24 intervals graded toward the root).
     method : {"auto", "newton", "rootfinder", "ipopt"}
@@ -169,7 +170,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     side : {+1, -1}
         The branch taken past a pitchfork: +1 the one whose tip goes to y > 0.
     dynamics : Dynamics, optional
-        Inertia and damping of the stability check (default ``Dynamics()``).
+        Inertia and damping of the stability check (default: the scene's own, a specimen's
+        for its scenes, else ``Dynamics()``, the small-damping limit).
     check_stability : bool
         Solve the eigenvalue problem of the linearised dynamics at the answer:
         ``eq.stability`` is its verdict, and an unstable answer gives a StabilityWarning.

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from ..numerics.blas import blas_limited
 from ..lazy import pandas as pd
+from ..limits import SINGULAR_RCOND
 
 from ..errors import InputError
 from ..model.layout import ParamLayout
@@ -43,11 +44,6 @@ SPECIMEN_INPUTS = ("U", "L", "d", "EI_y", "EI_x", "GJ", "mass", "rho", "C_D", "p
 N m/rad), a graded specimen has EI_x[i] and GJ[i] per segment."""
 SI_OUTPUTS = {"drag_N": "R", "torque_Nm": "root_torque", "x_tip_mm": "x_tip",
               "y_tip_mm": "y_tip", "z_tip_mm": "z_tip"}
-SINGULAR_RCOND = 1e-7
-"""Below this reciprocal condition estimate of the condensed Jacobian a point is
-reported as singular (fold or branch point) and its derivatives are withheld (NaN).
-Calibration: regular points of R3 have rcond 1e-5 to 3e-3; at psi0 = 90 it falls
-linearly to zero at the pitchfork (C_Y = 32.55), below 1e-7 within about 0.02 of it."""
 
 # d ln(scene parameter) / d ln(physical input), rows SCENE_INPUTS[:4] + root_stiffness
 _DLN = {
@@ -153,6 +149,23 @@ class Sensitivity:
         phys = self.inputs_physical
         return pd.DataFrame({x: self.log_derivatives[x] / phys[x] if phys[x] != 0 else math.nan
                              for x in self.log_derivatives.columns})
+
+    # -- reading it ---------------------------------------------------------
+    def ranked(self, output: str = "R") -> pd.DataFrame:
+        """The inputs of ``output`` ranked by |elasticity|, inputs that act only through C_Y as
+        one row, units of every derivative (:func:`rodnlp.analysis.ranking.ranked`)."""
+        from .ranking import ranked
+        return ranked(self, output)
+
+    def report(self, top: int = 4) -> str:
+        """Each output with the ``top`` inputs that move it most (signed elasticities)."""
+        from .ranking import report_text
+        return report_text(self, top)
+
+    def plot(self, output: str = "R", ax=None):
+        """A tornado chart of ``output``'s elasticities (:func:`rodnlp.plot.sensitivity`)."""
+        from .. import plot
+        return plot.sensitivity(self, output, ax=ax)
 
     # -- tables -------------------------------------------------------------
     @property

@@ -216,12 +216,38 @@ class Modes:
     vectors: np.ndarray = field(repr=False)
     problem: Problem = field(repr=False)
 
+    def plot(self, n: int | None = None, amplitude: float = 0.15, **kw):
+        """Every mode's shape in 3-D, numbered from 1 (:func:`rodnlp.plot.modes`)."""
+        from .. import plot
+        return plot.modes(self, n=n, amplitude=amplitude, **kw)
+
+    def __repr__(self) -> str:
+        t = self.table
+        low = (f"{t.frequency_hz.iloc[0]:.4g} Hz" if "frequency_hz" in t else f"omega {t.omega.iloc[0]:.4g}") \
+            if len(t) else "none"
+        return (f"Modes({len(t)} modes at C_Y = {self.eq.scene.cauchy:.6g}, lowest {low}; "
+                f"{self.stability.verdict}; .table, .mode_shape(k), .plot())")
+
     def shape(self, mode: int = 0, s: np.ndarray | int = 101) -> pd.DataFrame:
-        """Mode shape of row ``mode``: centreline displacement (ux, uy, uz) and section rotation
-        (theta_x, theta_y, theta_z, fixed frame) along s, real part, scaled to max |u| = 1
-        (max |theta| = 1 for a pure torsion mode)."""
+        """Deprecated (it read like pandas' ``.shape``): ``shape(i)`` is ``mode_shape(i + 1)``,
+        the mode in row ``i``."""
+        import warnings
+        warnings.warn("Modes.shape(i) is deprecated: use Modes.mode_shape(k), k the mode number "
+                      "(1 = the lowest, the table's `mode` column); shape(i) = mode_shape(i + 1).",
+                      FutureWarning, stacklevel=2)
         if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 0 <= mode < len(self.table):
             raise InputError(f"`mode` must be in [0, {len(self.table) - 1}], got {mode!r}.", argument="mode")
+        return self.mode_shape(int(mode) + 1, s)
+
+    def mode_shape(self, mode: int = 1, s: np.ndarray | int = 101) -> pd.DataFrame:
+        """Shape of mode number ``mode`` (1 = the lowest |sigma|, as in the table's ``mode``
+        column): centreline displacement (ux, uy, uz) and section rotation (theta_x,
+        theta_y, theta_z, fixed frame) along s, real part, scaled to max |u| = 1 (max |theta|
+        = 1 for a pure torsion mode)."""
+        if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not 1 <= mode <= len(self.table):
+            raise InputError(f"`mode` must be a mode number in [1, {len(self.table)}], got {mode!r}.",
+                             argument="mode")
+        mode = int(mode) - 1
         s = arclengths("s", s)
         tr, L = self.problem.tr, self.problem.layout.state
         x = self.vectors[:, mode]
@@ -381,7 +407,8 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
         solid circular section and M_a = rho C_D d L / (2 mu)); otherwise ``Dynamics()`` (no
         rotary inertia, quasi-static torsion, the small-damping limit).
     specimen : Specimen, optional
-        Adds ``frequency_hz`` (omega / (2 pi T), T = sqrt(mu L^4 / (EI)_y)).
+        Adds ``frequency_hz`` (omega / (2 pi T), T = sqrt(mu L^4 / (EI)_y)).  Default: the
+        specimen whose scene ``eq`` solved (``specimen.scene(...)``), if any.
     options : StabilityOptions, optional
         The threshold of the verdict (``growth_tol``).
 
@@ -404,6 +431,8 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
                          argument="specimen")
     if specimen is not None:               # its units of time and dynamics: the same weight number
         specimen.check_solved(eq.scene, fields=("weight",))
+    else:
+        specimen = eq.scene.specimen
     opts = check_options(options, StabilityOptions)
     dyn = check_dynamics(dynamics, specimen, eq.scene)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
@@ -443,7 +472,7 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
     shares = _shares(lin, x, scene) if vectors else None
     rows = []
     for i, s in enumerate(sig):
-        r = dict(mode=i, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
+        r = dict(mode=i + 1, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
                  omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
                  kind="unclassified", unstable=bool(_unstable(np.array([s]), gtol)[0]))
         if vectors:

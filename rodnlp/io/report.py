@@ -12,9 +12,10 @@ from ..lazy import pandas as pd
 from ..errors import InputError
 from ..output import check_figure_target, check_file_target, check_folder_target, check_table_target
 from ..model.scene import Specimen
-from ..analysis.sensitivity import SINGULAR_RCOND, loglog_vogel
+from ..analysis.sensitivity import loglog_vogel
 from ..results import Equilibrium
 from ..output import save_figure, write_json, write_table, write_text
+from .markdown import markdown_table as _markdown
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
            "sweep_text", "write_sweep_plot", "design_report", "branch_report", "critical_report",
@@ -25,57 +26,11 @@ __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "writ
 _FMT = "{: .4g}".format
 
 
-def _markdown(df: pd.DataFrame, index: bool = True) -> str:
-    """A DataFrame as a GitHub Markdown table (numbers to 6 significant digits)."""
-    def cell(v) -> str:
-        return f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
-    cols = ([df.index.name or ""] if index else []) + [str(c) for c in df.columns]
-    rows = [([cell(i)] if index else []) + [cell(v) for v in r] for i, r in zip(df.index, df.to_numpy())]
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    return "\n".join(out + ["| " + " | ".join(r) + " |" for r in rows])
-
-
-def _pivot(tab: pd.DataFrame, col: str) -> pd.DataFrame:
-    out = tab.pivot(index="output", columns="input", values=col)
-    return out.loc[list(dict.fromkeys(tab["output"])), list(dict.fromkeys(tab["input"]))]
-
-
 def sensitivity_report(sens, outdir: str) -> str:
-    """Tables of values, derivatives and elasticities of a :class:`rodnlp.Sensitivity` at one
-    point; writes ``sensitivity.csv`` and ``report.md`` to ``outdir`` and returns the printed text."""
-    eq, specimen, tab = sens.eq, sens.specimen, sens.table
-    write_table(os.path.join(outdir, "sensitivity.csv"), tab)
-    sc = eq.scene
-    where = (f"specimen {specimen.name} at U = {specimen.speed(sc.cauchy):.4g} m/s, psi0 = "
-             f"{sc.psi0:g} deg (C_Y = {sc.cauchy:.6g}, W = {sc.weight:.4g})" if specimen is not None
-             else f"C_Y = {sc.cauchy:g}, lam = {sc.lam:g}, eta = {sc.eta:g}, W = {sc.weight:g}, "
-                  f"psi0 = {sc.psi0:g} deg, k_s L/(EI)_y = {sc.root_stiffness:g}")
-    values = tab.drop_duplicates("output").set_index("output")["value"]
-    der, ela = _pivot(tab, "derivative"), _pivot(tab, "elasticity")
-    cond = (f"condition: rcond = {tab.attrs['rcond']:.2e}"
-            + ("  ** SINGULAR (fold or branch point): derivatives withheld **"
-               if tab.attrs["singular"] else f" (singular below {SINGULAR_RCOND:g})"))
-    if tab.attrs.get("unstable"):
-        cond += (f"  ** UNSTABLE equilibrium ({eq.stability.verdict if eq.stability else 'unknown'}): the derivatives "
-                 "describe a state a real rod would leave **")
-    units = ("inputs in SI (U m/s, L and d m, EI N m^2, mass kg, rho kg/m^3, psi0 deg); "
-             "outputs dimensionless (lengths in L, moments in (EI)_y/L) or SI (drag_N, torque_Nm, *_mm)"
-             if specimen is not None else "psi0 in degrees; outputs dimensionless (lengths in L, moments in (EI)_y/L)")
-    text = [f"rodnlp sensitivities at {where}", f"  local Vogel exponent theta = 2 dlnR/dlnC_Y = "
-            f"{tab.attrs['vogel']:.6g};  {cond}", f"  {units}", "",
-            "values:", values.to_frame().T.to_string(float_format=_FMT, index=False), "",
-            "elasticities d ln(output) / d ln(input):", ela.to_string(float_format=_FMT), "",
-            "derivatives d output / d input:", der.to_string(float_format=_FMT)]
-    md = ["# Sensitivity report\n", f"{where}\n", f"- local Vogel exponent: {tab.attrs['vogel']:.6g}",
-          f"- {cond}", f"- {units}", "- method: implicit-function theorem on the collocation "
-          "equations (exact derivatives of the discrete solution)\n",
-          "## Values\n", _markdown(values.to_frame().T, index=False),
-          "\n## Elasticities d ln(output) / d ln(input)\n", _markdown(ela),
-          "\n## Derivatives d output / d input\n", _markdown(der), ""]
-    write_text(os.path.join(outdir, "report.md"), "\n".join(md))
-    text += ["", f"written {os.path.join(outdir, 'sensitivity.csv')} and "
-             f"{os.path.join(outdir, 'report.md')}"]
-    return "\n".join(text)
+    """The report of a :class:`rodnlp.Sensitivity` at one point (inputs ranked per output,
+    tornado charts, units; :mod:`rodnlp.io.sensitivity_report`); returns the printed text."""
+    from .sensitivity_report import write_report
+    return write_report(sens, outdir)
 
 
 def sensitivity_sweep_report(df: pd.DataFrame, specimen: Specimen | None, outdir: str, seconds: float) -> str:
@@ -114,7 +69,7 @@ def sensitivity_sweep_report(df: pd.DataFrame, specimen: Specimen | None, outdir
 
 
 def _plot(df: pd.DataFrame, specimen: Specimen | None, path: str) -> None:
-    from .plots import plt
+    import matplotlib.pyplot as plt
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     c = df["cauchy"].to_numpy()
     ins = ["U", "L", "EI_y", "EI_x", "GJ", "mass"] if specimen is not None else \
@@ -185,9 +140,18 @@ def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
 
 
 def write_sweep_plot(df: pd.DataFrame, path: str, title: str) -> str:
-    from .plots import plot_sweep
-    plot_sweep(df, path, title=title)
+    from .. import plot
+    _save(plot.sweep(df, title=title), path)
     return f"figure written to {path}"
+
+
+def _save(axes, path: str, dpi: int = 120) -> str:
+    """Save the figure of ``axes`` (one Axes or an array) and close it."""
+    import matplotlib.pyplot as plt
+    fig = np.ravel(axes)[0].figure
+    save_figure(fig, path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def design_report(res, outdir: str, seconds: float) -> str:
@@ -205,7 +169,7 @@ def design_report(res, outdir: str, seconds: float) -> str:
 
 def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, seconds: float) -> str:
     """Write branches.csv, special_points.csv and bifurcation.png of a bifurcation diagram."""
-    from .plots import plot_bifurcation
+    from .. import plot
     os.makedirs(outdir, exist_ok=True)
     br, sp = diagram.table, diagram.special_table
     if specimen is not None:
@@ -213,7 +177,9 @@ def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, s
         sp["U"] = [specimen.speed(c) for c in sp.cauchy]
     write_table(os.path.join(outdir, "branches.csv"), br)
     write_table(os.path.join(outdir, "special_points.csv"), sp)
-    plot_bifurcation(br, sp, os.path.join(outdir, "bifurcation.png"), specimen=specimen, title=title)
+    tab = br.copy()
+    tab.attrs["special"] = sp
+    _save(plot.branch(tab, specimen=specimen, title=title), os.path.join(outdir, "bifurcation.png"))
     lines = [sp.to_string(index=False, float_format=lambda v: f"{v:.8g}") if len(sp) else "no branch point"]
     for k, g in br.groupby("branch"):
         last = g.iloc[-1]
@@ -226,10 +192,10 @@ def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, s
 
 def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: float) -> str:
     """Write critical.csv and critical.png of a critical map."""
-    from .plots import plot_critical
+    from .. import plot
     os.makedirs(outdir, exist_ok=True)
     write_table(os.path.join(outdir, "critical.csv"), m)
-    plot_critical(m, os.path.join(outdir, "critical.png"), cauchy_max)
+    _save(plot.critical(m, cauchy_max), os.path.join(outdir, "critical.png"))
     table = m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=_num)
     return (table + f"\ndone in {seconds:.1f} s; NaN = no branch point below C_Y = {cauchy_max:g}; "
             f"written critical.csv, critical.png to {outdir}")
@@ -257,12 +223,12 @@ def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
 def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
     """Write modes.csv (the table), shapes.csv (every mode's shape on 101 points) and
     modes.png (the lowest shapes in 3-D); return the printed table."""
-    from .plots import plot_modes
+    from .. import plot
     os.makedirs(outdir, exist_ok=True)
     write_table(os.path.join(outdir, "modes.csv"), m.table)
-    shapes = pd.concat([m.shape(i).assign(mode=i) for i in range(len(m.table))], ignore_index=True)
+    shapes = pd.concat([m.mode_shape(k).assign(mode=k) for k in m.table["mode"]], ignore_index=True)
     write_table(os.path.join(outdir, "shapes.csv"), shapes)
-    plot_modes(m, os.path.join(outdir, "modes.png"), title=title)
+    _save(plot.modes(m, title=title), os.path.join(outdir, "modes.png"))
     st = m.stability
     cols = ["mode", "omega", "growth", "damping_ratio", "kind"] + \
         (["frequency_hz"] if "frequency_hz" in m.table else [])
@@ -280,13 +246,15 @@ def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
 def calibration_report(res, outdir: str) -> str:
     """Write estimates.csv, residuals.csv, curves.csv, calibration.png/.svg, report.md and the
     calibrated specimen (specimen.json, readable with --specimen-file); return the summary."""
-    from .plots import plot_calibration
+    from .. import plot
     from .specimen_file import write_specimen
     os.makedirs(outdir, exist_ok=True)
     write_table(os.path.join(outdir, "estimates.csv"), res.estimates)
     write_table(os.path.join(outdir, "residuals.csv"), res.residuals)
     write_table(os.path.join(outdir, "curves.csv"), res.curves)
-    plot_calibration(res, os.path.join(outdir, "calibration"))
+    axes = plot.calibration(res)
+    save_figure(axes[0].figure, os.path.join(outdir, "calibration.svg"))
+    _save(axes, os.path.join(outdir, "calibration.png"), dpi=130)
     write_specimen(res.specimen, os.path.join(outdir, "specimen.json"))
     worst = res.residuals.reindex(res.residuals.normalised.abs().sort_values(ascending=False).index).head(5)
     md = ["# Calibration report\n", f"Specimen {res.initial.name}, {len(res.residuals)} measurements at psi0 = "

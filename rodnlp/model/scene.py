@@ -268,7 +268,7 @@ class Dynamics:
     rod under a fluid damping that tends to zero, which is what a real rod in a real fluid
     shows.  It differs from the undamped verdict (``mass_number=0``) where the drag, a
     non-conservative load, makes the undamped rod only neutrally stable: there any damping,
-    however small, makes it flutter (the destabilisation paradox; ``docs/guide.md``).
+    however small, makes it flutter (the destabilisation paradox; ``docs/guide/stability.md``).
 
     Examples
     --------

@@ -11,8 +11,10 @@ import os
 
 import numpy as np
 
+import matplotlib.pyplot as plt
+
 from ..analysis.sensitivity import equivalent, loglog_vogel, torsion_length
-from ..io.plots import plt, segments
+from ..plot import segments
 from ..lazy import pandas as pd
 from ..model.scene import Scene
 from ..output import save_figure, write_table

@@ -179,11 +179,11 @@ def _eq_cases() -> list:
                  "rodnlp.modes(eq, n=201)", "rodnlp.modes(eq, n=True)", "rodnlp.modes('x')",
                  "rodnlp.modes(eq, dynamics='x')", "eq.profile(-0.1)", "eq.profile(1.5)", "eq.profile([0.5, 2])",
                  "eq.profile('a')", "eq.profile(1)", "eq.profile(10**9)", "eq.profile(float('nan'))",
-                 "rodnlp.modes(eq, n=1).shape(0, [1.5])", "rodnlp.modes(eq, n=1).shape(5)",
-                 "rodnlp.modes(eq, n=1).shape(0.5)", "rodnlp.modes(eq, n=1).shape(0, 1)"):
+                 "rodnlp.modes(eq, n=1).mode_shape(1, [1.5])", "rodnlp.modes(eq, n=1).mode_shape(5)",
+                 "rodnlp.modes(eq, n=1).mode_shape(0.5)", "rodnlp.modes(eq, n=1).mode_shape(1, 1)"):
         out.append(_api("equilibrium", eq + f"result = {call}", "refuse"))
     for call in ("rodnlp.sensitivities(eq, rodnlp.specimen('R3'))", "rodnlp.modes(eq, n=3, specimen=rodnlp.specimen('R3'))",
-                 "eq.profile(0.5)", "eq.profile(5)", "eq.profile([0, 1])", "rodnlp.modes(eq, n=1).shape(0, 0.5)",
+                 "eq.profile(0.5)", "eq.profile(5)", "eq.profile([0, 1])", "rodnlp.modes(eq, n=1).mode_shape(1, 0.5)",
                  "rodnlp.stability(eq)"):
         out.append(_api("equilibrium", eq + f"result = {call}", "accept"))
     return out

@@ -103,6 +103,11 @@ class CalibrationResult:
         """chi2 / dof: about 1 when the model explains the data to their stated errors."""
         return self.chi2 / self.dof if self.dof > 0 else float("nan")
 
+    def plot(self, axes=None):
+        """Model against data with the model's band (:func:`rodnlp.plot.calibration`)."""
+        from ... import plot
+        return plot.calibration(self, axes=axes)
+
     def summary(self) -> str:
         """A readable report of the fit."""
         lines = [f"calibration of {self.initial.name} against {len(self.residuals)} measurements "

@@ -1,0 +1,90 @@
+"""MkDocs hook: the example gallery.
+
+Every ``docs/examples/NN_name.py`` is run when the site is built (a fresh process, matplotlib's
+Agg backend, its own temporary folder as working directory, one BLAS thread).  The page
+``examples/NN_name.md`` shows the script's docstring, its code, what it printed and every
+figure it saved (``*.png`` in its working directory); ``examples/index.md`` is the gallery,
+one thumbnail per example.  A script that fails (non-zero exit, or more than ``TIMEOUT``
+seconds) fails the build, with its error output.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from mkdocs.exceptions import PluginError
+from mkdocs.structure.files import File
+
+TIMEOUT = 300
+HERE = Path(__file__).resolve().parent.parent / "examples"
+ROOT = HERE.parent.parent
+FIGURES = {"assets/fig6_tips.png": "studies/results/report/fig6_tips.png",
+           "assets/bifurcation.png": "studies/results/bifurcation/bifurcation.png"}
+"""Committed study figures shown on the home page (taken from studies/results, not copied)."""
+
+
+def _run(script: Path) -> tuple[str, list[tuple[str, bytes]], float]:
+    """Run one example; return what it printed, its figures (name, PNG bytes) and its CPU seconds."""
+    with tempfile.TemporaryDirectory(prefix="rodnlp-example-") as tmp:
+        env = dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1", PYTHONHASHSEED="0")
+        t0 = os.times()
+        try:
+            p = subprocess.run([sys.executable, str(script)], cwd=tmp, env=env, capture_output=True, text=True,
+                               timeout=TIMEOUT)
+        except subprocess.TimeoutExpired as e:
+            raise PluginError(f"example {script.name} ran longer than {TIMEOUT} s") from e
+        t1 = os.times()
+        if p.returncode != 0:
+            raise PluginError(f"example {script.name} failed (exit {p.returncode}):\n{p.stderr[-3000:]}")
+        figs = sorted(Path(tmp).glob("*.png"))
+        return p.stdout, [(f.name, f.read_bytes()) for f in figs], \
+            (t1.children_user - t0.children_user) + (t1.children_system - t0.children_system)
+
+
+def _page(script: Path, out: str, figs: list[str], cpu: float) -> tuple[str, str]:
+    src = script.read_text()
+    mod = ast.parse(src)
+    doc = ast.get_docstring(mod) or script.stem
+    title, _, rest = doc.partition("\n")
+    body = ast.get_source_segment(src, mod.body[0]) if mod.body and isinstance(mod.body[0], ast.Expr) else ""
+    code = src.replace(body, "", 1).lstrip("\n") if body else src
+    md = [f"# {title.strip()}\n", rest.strip() + "\n" if rest.strip() else "",
+          f"Run when this site was built ({cpu:.1f} s of CPU); the script is `docs/examples/{script.name}`.\n",
+          "```python", code.rstrip(), "```\n"]
+    if out.strip():
+        md += ["What it printed:\n", "```text", out.rstrip(), "```\n"]
+    md += [f"![{title.strip()}: {f}]({f})\n" for f in figs]
+    return title.strip(), "\n".join(md)
+
+
+def on_files(files, config):
+    scripts = sorted(HERE.glob("[0-9]*.py"))
+    if not scripts:
+        raise PluginError(f"no examples found in {HERE}")
+    for uri, src in FIGURES.items():
+        files.append(File.generated(config, uri, abs_src_path=str(ROOT / src)))
+    cards = ["# Examples\n", "Each example is a script that runs when the documentation is built; its page shows "
+             "the code, what it printed and its figures.\n", '<div class="grid" markdown>\n']
+    t0 = time.perf_counter()
+    for script in scripts:
+        out, figs, cpu = _run(script)
+        stem = script.stem
+        names = []
+        for name, data in figs:
+            uri = f"examples/{stem}_{name}"
+            files.append(File.generated(config, uri, content=data))
+            names.append(f"{stem}_{name}")
+        title, md = _page(script, out, names, cpu)
+        files.append(File.generated(config, f"examples/{stem}.md", content=md))
+        thumb = f"![{title}]({names[0]}){{ width=\"320\" }}" if names else ""
+        cards.append(f"[**{title}**]({stem}.md)\n\n{thumb}\n")
+    cards.append("</div>\n")
+    cards.append(f"\n*{len(scripts)} examples, run in {time.perf_counter() - t0:.0f} s when this site was built.*\n")
+    files.append(File.generated(config, "examples/index.md", content="\n".join(cards)))
+    return files
