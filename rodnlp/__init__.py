@@ -55,10 +55,10 @@ from .model.scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specime
 from .numerics.cache import clear_caches
 from .numerics.collocation import Discretisation
 from .options import ContinuationOptions, IpoptOptions, NewtonOptions, Options, StabilityOptions
+from .version import VERSION as __version__
 from .results import (BifurcationDiagram, Branch, BranchInfo, Equilibrium, PointStatus, SolveStats,
                       SpecialKind, SpecialPoint, Stability)
 
-__version__ = "0.2.0"
 
 __all__ = [
     "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "CalibrationResult", "ContinuationOptions",

@@ -26,19 +26,23 @@ import os
 import stat
 import sys
 import threading
+from contextvars import ContextVar
 
 from .errors import InputError
 from .lazy import pandas as pd
 
 __all__ = ["check_file_target", "check_table_target", "check_figure_target", "check_folder_target", "RowWriter", "progress_bar",
            "FIGURE_SUFFIXES", "write_bytes", "write_text", "write_table", "write_json", "save_figure",
-           "is_regular_target", "TEMP_MARK"]
+           "is_regular_target", "TEMP_MARK", "table_meta", "split_diagnostics", "diagnostics_path",
+           "write_split_table", "COMMAND", "TABLE_FORMATS", "Progress"]
 
 TEMP_MARK = ".rodnlp-tmp-"
 """The mark of rodnlp's temporary files (``.<name>.rodnlp-tmp-<pid>-<thread>``): a study folder's
 clean-up removes only files that carry it."""
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+COMMAND: ContextVar[str | None] = ContextVar("rodnlp_command", default=None)
+"""The command line being run (set by ``rodnlp``), recorded in every table's metadata."""
 
 
 def _make_folder(folder: str, argument: str) -> None:
@@ -73,19 +77,30 @@ def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = No
     return p
 
 
-OTHER_TABLE_FORMATS = (".parquet", ".pq", ".feather", ".arrow", ".xlsx", ".xls", ".ods", ".json", ".h5",
-                       ".hdf5", ".hdf", ".pkl", ".pickle", ".npy", ".npz", ".mat", ".nc") + FIGURE_SUFFIXES
-"""Suffixes that name another format than the CSV text rodnlp's tables are written as."""
+TABLE_FORMATS = {".parquet": ("Parquet", "pyarrow"), ".nc": ("netCDF", "xarray")}
+"""Table formats other than CSV, chosen by the file's suffix, and the optional package each needs
+(``pip install "rodnlp[formats]"``)."""
+OTHER_TABLE_FORMATS = (".pq", ".feather", ".arrow", ".xlsx", ".xls", ".ods", ".json", ".h5",
+                       ".hdf5", ".hdf", ".pkl", ".pickle", ".npy", ".npz", ".mat") + FIGURE_SUFFIXES
+"""Suffixes that name a format rodnlp does not write tables in."""
 
 
 def check_table_target(path, argument: str) -> str:
-    """:func:`check_file_target` for a CSV table: a name whose suffix says another format
-    (``x.parquet``, ``x.xlsx``, ``x.png``) is refused rather than given CSV text."""
+    """:func:`check_file_target` for a table: CSV text, or Parquet (``.parquet``) or netCDF
+    (``.nc``) by the suffix when their package is installed; a suffix of another format
+    (``x.xlsx``, ``x.png``) is refused rather than given CSV text."""
     p = check_file_target(path, argument)
     suffix = os.path.splitext(p)[1].lower()
-    if suffix in OTHER_TABLE_FORMATS:
-        raise InputError(f"`{argument}` {p!r}: tables are written as CSV text, not {suffix}; give a "
-                         "name ending in .csv (or .txt, .dat).", argument=argument)
+    if suffix in TABLE_FORMATS:
+        name, package = TABLE_FORMATS[suffix]
+        try:
+            __import__(package)
+        except ImportError:
+            raise InputError(f"`{argument}` {p!r}: writing {name} needs {package}: pip install "
+                             "'rodnlp[formats]' (or give a name ending in .csv).", argument=argument) from None
+    elif suffix in OTHER_TABLE_FORMATS:
+        raise InputError(f"`{argument}` {p!r}: tables are written as CSV text, Parquet (.parquet) or netCDF (.nc), "
+                         f"not {suffix}; give a name ending in .csv, .parquet or .nc.", argument=argument)
     return p
 
 
@@ -165,9 +180,139 @@ def write_json(path, obj) -> str:
     return write_text(path, json.dumps(obj, indent=2) + "\n")
 
 
-def write_table(path, df: "pd.DataFrame") -> str:
-    """A DataFrame as CSV through :func:`write_bytes` (no index)."""
-    return write_text(path, df.to_csv(index=False))
+def write_table(path, df: "pd.DataFrame", meta: dict | None = None) -> str:
+    """A DataFrame through :func:`write_bytes` (no index), in the format of the suffix: CSV
+    text, Parquet (``.parquet``) or netCDF (``.nc``).  With ``meta`` (:func:`table_meta`) the
+    table describes itself: a CSV gets the metadata file ``<path>.meta.json`` beside it (a
+    plain file only), Parquet carries it in its schema (key ``rodnlp``, and each field its
+    unit), netCDF in its attributes (``units`` and ``long_name`` of every variable)."""
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    full = _column_meta(df, meta) if meta is not None else None
+    if suffix == ".parquet":
+        return write_bytes(path, _parquet(df, full))
+    if suffix == ".nc":
+        return write_bytes(path, _netcdf(df, full))
+    out = write_text(path, df.to_csv(index=False))
+    if full is not None and is_regular_target(os.fspath(path)):
+        write_json(os.fspath(path) + ".meta.json", full)
+    return out
+
+
+def table_meta(call: str | None = None, scene=None, specimen=None, dynamics=None, **extra) -> dict:
+    """The metadata of a table rodnlp writes: its version, when, the command or call that made
+    it, the scene, the specimen and the dynamics of its stability verdicts (``extra`` is
+    added as given).  :func:`write_table` adds the unit, role and description of every column."""
+    import datetime
+    from .version import VERSION
+    meta = {"rodnlp_version": VERSION,
+            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "call": COMMAND.get() or " ".join(x for x in (call, "from python", os.path.basename(sys.argv[0])
+                                                           if sys.argv and sys.argv[0] else "") if x)}
+    if scene is not None:
+        meta["scene"] = {k: (list(v.values) if hasattr(v, "values") and hasattr(v, "breaks") else v)
+                         for k, v in scene.as_dict().items()}
+        if scene.breaks:
+            meta["scene"]["breaks"] = list(scene.breaks)
+    if specimen is not None:
+        meta["specimen"] = specimen.to_dict()
+    if dynamics is not None:
+        meta["dynamics"] = dynamics.label
+    meta.update(extra)
+    return _jsonable(meta)
+
+
+def _jsonable(obj):
+    import math
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)                   # inf (a clamp), nan: JSON has no such numbers
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        return _jsonable(obj.item())
+    return obj
+
+
+def _column_meta(df, meta: dict) -> dict:
+    from .columns import describe
+    cols = {}
+    for c in df.columns:
+        unit, role, desc = describe(str(c))
+        cols[str(c)] = {"unit": unit, "role": role, "description": desc}
+    return dict(meta, rows=len(df), columns=cols)
+
+
+def _parquet(df, meta) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    if meta is not None:
+        fields = [f.with_metadata({"unit": meta["columns"][f.name]["unit"],
+                                   "description": meta["columns"][f.name]["description"]}) for f in table.schema]
+        schema = pa.schema(fields, metadata=dict(table.schema.metadata or {}, rodnlp=json.dumps(meta)))
+        table = table.cast(schema)
+    buf = pa.BufferOutputStream()
+    pq.write_table(table, buf)
+    return buf.getvalue().to_pybytes()
+
+
+def _netcdf(df, meta) -> bytes:
+    import tempfile
+    import xarray as xr
+    data = {}
+    for c in df.columns:
+        if c == "row":             # the diagnostics' own row index is the coordinate
+            continue
+        v = df[c]
+        if v.dtype == object:
+            v = v.astype(str)
+        data[str(c)] = ("row", v.to_numpy())
+    ds = xr.Dataset(data, coords={"row": df["row"].to_numpy() if "row" in df else range(len(df))})
+    if meta is not None:
+        for c, d in meta["columns"].items():
+            if c == "row":
+                continue
+            if d["unit"]:
+                ds[c].attrs["units"] = d["unit"]
+            ds[c].attrs["long_name"] = d["description"] or c
+            ds[c].attrs["role"] = d["role"]
+        ds.attrs.update({k: v for k, v in meta.items() if isinstance(v, (str, int, float)) and k != "columns"})
+        ds.attrs["rodnlp_metadata"] = json.dumps({k: v for k, v in meta.items() if k != "columns"})
+    with tempfile.TemporaryDirectory(prefix="rodnlp-nc-") as tmp:
+        f = os.path.join(tmp, "t.nc")
+        ds.to_netcdf(f)
+        with open(f, "rb") as fh:
+            return fh.read()
+
+
+def split_diagnostics(df) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """(physics, diagnostics) of a table: the diagnostic columns (:mod:`rodnlp.columns`) apart,
+    with ``row`` and, if present, ``cauchy`` to join them back."""
+    from .columns import role
+    diag = [c for c in df.columns if role(str(c)) == "diagnostic"]
+    phys = df[[c for c in df.columns if c not in diag]]
+    keys = [k for k in ("cauchy",) if k in df]
+    d = df[keys + diag].copy()
+    d.insert(0, "row", range(len(df)))
+    return phys, d
+
+
+def diagnostics_path(path) -> str:
+    """``r3.csv`` -> ``r3.diagnostics.csv`` (the same format as the table)."""
+    stem, suffix = os.path.splitext(os.fspath(path))
+    return f"{stem}.diagnostics{suffix or '.csv'}"
+
+
+def write_split_table(path, df: "pd.DataFrame", meta: dict | None = None) -> list[str]:
+    """The physics of ``df`` to ``path`` and its diagnostics to :func:`diagnostics_path` (a plain
+    file only), both with ``meta``; returns the paths written."""
+    phys, diag = split_diagnostics(df)
+    out = [write_table(path, phys, None if meta is None else dict(meta, diagnostics=os.path.basename(
+        diagnostics_path(path)) if diag.shape[1] > 1 and is_regular_target(os.fspath(path)) else None))]
+    if diag.shape[1] > 1 and is_regular_target(os.fspath(path)):
+        out.append(write_table(diagnostics_path(path), diag, meta))
+    return out
 
 
 def save_figure(fig, path, **kwargs) -> str:
@@ -179,31 +324,44 @@ def save_figure(fig, path, **kwargs) -> str:
 
 
 class RowWriter:
-    """A CSV table written as its rows arrive.
+    """A table written as its rows arrive, its diagnostics apart (:func:`write_split_table`)
+    and its metadata beside it (``meta``, :func:`table_meta`).
 
-    To a plain file: the new rows are appended; when earlier rows changed (a sweep corrected the
-    stability of rows behind a located change) the whole table is rewritten atomically.  To
+    A CSV in a plain file: the new rows are appended (and the metadata file rewritten); when
+    earlier rows changed (a sweep corrected the stability of rows behind a located change) the
+    whole table is rewritten atomically.  Parquet and netCDF cannot be appended to: they are
+    rewritten whole, atomically, at every row, so an interruption loses nothing done.  To
     anything else (a FIFO, a device) nothing can be rewritten, so the table is written through
     once, whole, by :meth:`close`."""
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, meta: dict | None = None) -> None:
         self.path = os.fspath(path)
+        self.meta = meta
         self.written = 0
         self.regular = is_regular_target(self.path)
+        self.csv = os.path.splitext(self.path)[1].lower() not in TABLE_FORMATS
         self.rows: list[dict] = []
 
     def write(self, rows: list[dict], rewrite: bool = False) -> None:
         self.rows = rows
         if not self.regular:
             return
-        if rewrite or self.written == 0:
-            write_table(self.path, pd.DataFrame(rows))
+        df = pd.DataFrame(rows)
+        if rewrite or self.written == 0 or not self.csv:
+            write_split_table(self.path, df, self.meta)
         else:
+            phys, diag = split_diagnostics(df)
             try:
                 with open(self.path, "a") as fh:
-                    fh.write(pd.DataFrame(rows[self.written:]).to_csv(header=False, index=False))
+                    fh.write(phys.iloc[self.written:].to_csv(header=False, index=False))
+                if diag.shape[1] > 1:
+                    with open(diagnostics_path(self.path), "a") as fh:
+                        fh.write(diag.iloc[self.written:].to_csv(header=False, index=False))
             except OSError as e:
                 raise _fail(self.path, e) from None
+            if self.meta is not None:
+                write_json(self.path + ".meta.json", _column_meta(phys, dict(
+                    self.meta, diagnostics=os.path.basename(diagnostics_path(self.path)))))
         self.written = len(rows)
 
     def close(self) -> None:
@@ -216,7 +374,7 @@ def progress_bar(total: int, show: bool | None, desc: str, unit: str = "pt"):
     """A tqdm progress bar on stderr, or None: ``show`` None shows it on a terminal for 20 steps
     or more."""
     if show is None:
-        show = total >= 20 and sys.stderr.isatty()
+        show = total >= 20 and sys.stderr.isatty() if unit == "pt" else sys.stderr.isatty()
     if not show:
         return None
     try:
@@ -224,3 +382,27 @@ def progress_bar(total: int, show: bool | None, desc: str, unit: str = "pt"):
     except ImportError:  # tqdm is a dependency; stay usable without it
         return None
     return tqdm(total=total, unit=unit, desc=desc, leave=False)
+
+
+class Progress:
+    """A progress bar that may be off: ``with Progress(n, show, "rodnlp branch") as bar:
+    bar.update()``; :func:`progress_bar` decides whether it is shown."""
+
+    def __init__(self, total: int, show: bool | None, desc: str, unit: str = "pt") -> None:
+        self.bar = progress_bar(total, show, desc, unit) if show is not False else None
+
+    def update(self, n: int = 1, note: str | None = None) -> None:
+        if self.bar is not None:
+            if note:
+                self.bar.set_postfix_str(note, refresh=False)
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

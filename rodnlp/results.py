@@ -25,7 +25,7 @@ from .checks import arclengths
 from .errors import StrEnum
 from .lazy import pandas as pd
 from .model import equations as M
-from .model.scene import Dynamics, Scene
+from .model.scene import Dynamics, Scene, Segments
 from .numerics.collocation import OUTPUTS, Discretisation
 from .numerics.point import SolveStats, relative_error
 from .numerics.problem import Problem, get_problem
@@ -364,9 +364,23 @@ class Equilibrium:
                        + cols["tau"] / eta * cols["c33"])
         return pd.DataFrame(cols)
 
+    @property
+    def table(self) -> pd.DataFrame:
+        """The equilibrium as a one-row table (the columns of a sweep row, :meth:`row`), as
+        every result has a ``.table``; along s it is :meth:`profile`."""
+        return pd.DataFrame([self.row()])
+
     def row(self) -> dict:
-        """Scene, outputs, error estimates and statistics as one flat dict (a sweep row)."""
-        r = dict(self.scene.as_dict())
+        """Scene, outputs, error estimates and statistics as one flat dict (a sweep row).  A graded
+        rod's lam and eta are numeric columns per segment, ``lam[0]``, ``lam[1]``, ...,
+        root first, with its breaks ``break[0]``, ...  (:attr:`Scene.breaks`)."""
+        r = {}
+        for k, v in self.scene.as_dict().items():
+            if isinstance(v, Segments):
+                r.update({f"{k}[{i}]": x for i, x in enumerate(self.scene.segment_values(k))})
+            else:
+                r[k] = v
+        r.update({f"break[{i}]": b for i, b in enumerate(self.scene.breaks)})
         r.update(self.values)
         for k, v in self.error.items():
             r[f"err_{k}"] = v
@@ -387,11 +401,17 @@ class Equilibrium:
             if k == "alpha_s" and sc.rigid_root:
                 continue
             err = f"   (est. error {self.error[k]:.1e})" if k in self.error else ""
-            lines.append(f"  {k:<12s} = {self.values[k]: .12g}{err}")
+            lines.append(f"  {k:<12s} = {self.values[k] + 0.0: .12g}{err}")      # + 0.0: no "-0"
         st = self.stats
         lines.append(f"  solved by {st.method} in {st.iterations} iterations, "
                      f"residual {st.residual:.1e}, frame orthonormal to "
                      f"{st.orthonormality:.1e}, {1e3 * st.cpu_s:.1f} ms CPU")
+        if self.branch:
+            lines.append(f"  on the side {self.branch.side:+d} branch past the branch point at C_Y = "
+                         f"{self.branch.branch_point:.6g}; its mirror image (side {-self.branch.side:+d}) "
+                         "is an equilibrium too")
+        if sc.specimen is not None:
+            lines.append(dimensional_line(self, sc.specimen))
         if self.stability is not None:
             lines.append(f"  {self.stability.verdict}")
         return "\n".join(lines)
@@ -406,6 +426,15 @@ class Equilibrium:
         v = self.values
         return (f"Equilibrium(R={v['R']:.6g}, x_tip={v['x_tip']:.6g}, y_tip={v['y_tip']:.6g}, "
                 f"z_tip={v['z_tip']:.6g}, model={self.variant.name!r})")
+
+
+def dimensional_line(eq: "Equilibrium", specimen) -> str:
+    """``specimen R3 at U = 20 m/s: drag 0.525 N, root torque -0.0152 N m, tip (...) mm``."""
+    U = specimen.speed(eq.scene.cauchy)
+    return (f"  specimen {specimen.name} at U = {U:.4g} m/s: drag {specimen.drag(eq.R, U):.6g} N, "
+            f"root torque {specimen.torque(eq.root_torque):.6g} N m, tip "
+            f"({specimen.length_mm(eq.x_tip):.3f}, {specimen.length_mm(eq.y_tip):.3f}, "
+            f"{specimen.length_mm(eq.z_tip):.3f}) mm")
 
 
 @dataclass(frozen=True)

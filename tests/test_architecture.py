@@ -13,7 +13,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "checks", "limits", "lazy", "options", "output"},
+    {"errors", "checks", "limits", "lazy", "options", "output", "version", "columns"},
     {"model"},
     {"numerics"},
     {"results"},

@@ -25,7 +25,7 @@ def test_solve_specimen_prints_si(capsys):
 def test_sweep_writes_csv_and_plot(tmp_path, capsys):
     csv, png = tmp_path / "r3.csv", tmp_path / "r3.png"
     assert main(["sweep", "--specimen", "R3", "--psi0", "45", "--speed", "5", "65", "--points", "7",
-                 "--out", str(csv), "--plot", str(png)]) == 0
+                 "--table", str(csv), "--plot", str(png)]) == 0
     df = pd.read_csv(csv)
     assert len(df) == 7 and {"U", "drag_N", "torque_Nm", "x_tip_mm", "y_tip_mm", "z_tip_mm"} <= set(df)
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
@@ -35,7 +35,7 @@ def test_sweep_writes_csv_and_plot(tmp_path, capsys):
 def test_sweep_dimensionless(tmp_path):
     csv = tmp_path / "w.csv"
     assert main(["sweep", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
-                 "--cauchy", "0.1", "1000", "--points", "9", "--out", str(csv)]) == 0
+                 "--cauchy", "0.1", "1000", "--points", "9", "--table", str(csv)]) == 0
     df = pd.read_csv(csv)
     assert df["cauchy"].iloc[0] == pytest.approx(0.1) and df["cauchy"].iloc[-1] == pytest.approx(1000)
 
@@ -128,7 +128,7 @@ def test_critical_command(tmp_path, capsys):
     assert len(m) == 4 and m.cauchy_crit.notna().all()
     assert (out / "critical.png").stat().st_size > 10_000
     with pytest.raises(SystemExit):
-        main(["critical", "--lam", "0.5", "0.1", "--eta", "1", "2", "--out", str(out)])
+        main(["critical", "--psi0", "90", "--lam", "0.5", "0.1", "--eta", "1", "2", "--out", str(out)])
     assert "--lam needs 0 < LO < HI" in capsys.readouterr().err
 
 

@@ -80,3 +80,27 @@ def test_pages_render_in_chromium_without_console_errors(served, tmp_path):
             assert broken == [], broken
             shot = b.screenshot(tmp_path / f"{page.strip('/').replace('/', '_') or 'home'}.png")
             assert os.path.getsize(shot) > 20_000            # a rendered page, not a blank one
+
+
+def test_readme_is_short_cites_the_article_and_its_quickstart_runs():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 200
+    assert "M. Hassani, N. W. Mureithi and F. P. Gosselin" in text and "62 (2016) 367-383" in text
+    assert text.count("```bash") >= 3                       # the two commands and the docs build
+    assert "mkdocs build --strict" in text and "(LICENSE)" in text and "CITATION.cff" in text
+    code = text[text.index("## Quickstart"):]
+    code = code[code.index("```python") + 9:]
+    code = code[:code.index("```")]
+    p = subprocess.run([sys.executable, "-c", "import matplotlib; matplotlib.use('Agg')\n" + code],
+                       capture_output=True, text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "specimen R3 at U = 20 m/s: drag 0.52519" in p.stdout and "d, rho, C_D act only through C_Y" in p.stdout
+
+
+def test_nothing_in_the_docs_links_outside_the_repository():
+    import re
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    for page in pages:
+        for link in re.findall(r"\]\(([^)]+)\)", page.read_text()):
+            assert not re.match(r"[a-z]+://", link), f"{page.name}: {link}"
+            assert "../shared" not in link, f"{page.name}: {link}"

@@ -145,10 +145,12 @@ def test_command_line_takes_a_graded_rod(tmp_path, capsys):
                       psi0=45.0, weight=3.716)
     out = tmp_path / "g.csv"
     assert main(["sweep", "--lam", "0.21,0.6", "--eta", "1.2,3", "--breaks", "0.4", "--weight", "3.716",
-                 "--psi0", "45", "--cauchy", "5", "20", "--points", "3", "--out", str(out)]) == 0
+                 "--psi0", "45", "--cauchy", "5", "20", "--points", "3", "--table", str(out)]) == 0
     df = pd.read_csv(out)
     assert df["R"].iloc[-1] == pytest.approx(rodnlp.solve(sc).R, rel=1e-12)
-    assert df["lam"].iloc[0] == "[0.21, 0.6] (breaks 0.4)"
+    # numeric columns per segment, not a string
+    assert df[["lam[0]", "lam[1]", "eta[0]", "eta[1]", "break[0]"]].iloc[0].tolist() == [0.21, 0.6, 1.2, 3.0, 0.4]
+    assert "lam" not in df and df["lam[1]"].dtype == float
     capsys.readouterr()
     for argv, msg in ((["--lam", "0.21,0.6"], "give --breaks"),
                       (["--lam", "0.21,0.6,0.5", "--breaks", "0.4"], "--lam has 3 value"),

@@ -36,7 +36,7 @@ def test_a_fifo_is_written_through_not_replaced(tmp_path, capsys):
             got.append(fh.read())
     reader = threading.Thread(target=read)
     reader.start()
-    assert main(SWEEP + ["--out", str(fifo)]) == 0
+    assert main(SWEEP + ["--table", str(fifo)]) == 0
     reader.join(timeout=60)
     assert not reader.is_alive() and got and got[0].startswith("cauchy,")
     assert len(got[0].splitlines()) == 4                       # header and three rows, once
@@ -56,7 +56,7 @@ def test_table_and_figure_on_one_path_refused_before_work(tmp_path, capsys, monk
     monkeypatch.setattr("rodnlp.cli.sweep", lambda *a, **k: pytest.fail("solved before checking"))
     (tmp_path / "r.png").symlink_to(tmp_path / "r.csv")         # a figure name that is the table
     with pytest.raises(SystemExit):
-        main(SWEEP + ["--out", str(tmp_path / "r.csv"), "--plot", str(tmp_path / "r.png")])
+        main(SWEEP + ["--table", str(tmp_path / "r.csv"), "--plot", str(tmp_path / "r.png")])
     assert "name the same file" in capsys.readouterr().err
 
 
@@ -86,9 +86,9 @@ def test_dash_and_foreign_table_suffixes_are_refused_before_work(tmp_path, capsy
     monkeypatch.setattr("rodnlp.cli.sweep", lambda *a, **k: pytest.fail("solved before checking"))
     monkeypatch.chdir(tmp_path)
     for out, msg in (("-", "prints its report on standard output"),
-                     ("x.parquet", "written as CSV text, not .parquet"),
-                     ("x.png", "written as CSV text, not .png")):
-        assert main(SWEEP + ["--out", out]) == 2
+                     ("x.xlsx", "not .xlsx; give a name ending in .csv, .parquet or .nc"),
+                     ("x.png", "not .png")):
+        assert main(SWEEP + ["--table", out]) == 2
         assert msg in capsys.readouterr().err
     assert os.listdir(tmp_path) == []
 
@@ -114,3 +114,93 @@ def test_figures_do_not_depend_on_the_working_folder(tmp_path, monkeypatch, caps
     monkeypatch.chdir(tmp_path)
     assert main(SWEEP + ["--plot", "r.png"]) == 0
     assert (tmp_path / "r.png").stat().st_size > 10_000
+
+
+# ---------------------------------------------------------------------------
+# Self-describing tables: units, metadata, diagnostics apart, formats by suffix
+# ---------------------------------------------------------------------------
+R3_SWEEP = ["sweep", "--specimen", "R3", "--psi0", "45", "--speed", "10", "30", "--points", "3"]
+
+
+def test_a_sweep_table_describes_itself_with_its_diagnostics_apart(tmp_path, capsys):
+    import pandas as pd
+    t = tmp_path / "r.csv"
+    assert main(R3_SWEEP + ["--table", str(t)]) == 0
+    phys, diag = pd.read_csv(t), pd.read_csv(tmp_path / "r.diagnostics.csv")
+    assert {"U", "drag_N", "x_tip_mm", "stable", "dynamics"} <= set(phys)
+    assert not {"iterations", "residual", "cpu_s", "err_R", "model"} & set(phys)
+    assert list(diag.columns[:2]) == ["row", "cauchy"] and {"iterations", "err_R", "cpu_s"} <= set(diag)
+    assert diag["cauchy"].tolist() == phys["cauchy"].tolist() and len(phys) == 3
+    meta = json.loads((tmp_path / "r.csv.meta.json").read_text())
+    assert meta["rodnlp_version"] == rodnlp.__version__ and meta["rows"] == 3
+    assert meta["call"] == "rodnlp " + " ".join(R3_SWEEP + ["--table", str(t)])
+    assert meta["specimen"]["name"] == "R3" and meta["scene"]["psi0"] == 45.0
+    assert meta["dynamics"].startswith("mass number M_a = 0.02814") and meta["diagnostics"] == "r.diagnostics.csv"
+    cols = meta["columns"]
+    assert set(cols) == set(phys.columns)
+    assert (cols["U"]["unit"], cols["drag_N"]["unit"], cols["x_tip_mm"]["unit"], cols["torque_Nm"]["unit"]) == \
+        ("m/s", "N", "mm", "N m")
+    assert cols["x_tip"]["unit"].startswith("L") and cols["stable"]["role"] == "stability"
+    out = capsys.readouterr().out
+    assert "metadata in r.csv.meta.json" in out and "-0 " not in out
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".nc"])
+def test_parquet_and_netcdf_tables_carry_their_units(tmp_path, suffix):
+    import pandas as pd
+    t = tmp_path / f"r{suffix}"
+    assert main(R3_SWEEP + ["--table", str(t)]) == 0
+    ref = rodnlp.sweep(rodnlp.specimen("R3"), speed=[10.0, 20.0, 30.0], psi0=45.0)
+    if suffix == ".parquet":
+        import pyarrow.parquet as pq
+        tab = pq.read_table(t)
+        meta = json.loads(tab.schema.metadata[b"rodnlp"])
+        assert tab.schema.field("drag_N").metadata[b"unit"] == b"N"
+        got = tab.to_pandas()
+    else:
+        import xarray as xr
+        with xr.open_dataset(t) as ds:
+            assert ds["drag_N"].attrs["units"] == "N" and ds["U"].attrs["units"] == "m/s"
+            meta = json.loads(ds.attrs["rodnlp_metadata"])
+            got = ds.to_dataframe().reset_index(drop=True)
+    assert meta["specimen"]["name"] == "R3"
+    assert got["drag_N"].to_numpy() == pytest.approx(ref["drag_N"].to_numpy(), rel=1e-12)
+    assert (tmp_path / f"r.diagnostics{suffix}").exists()
+    assert not (tmp_path / f"r{suffix}.meta.json").exists()          # the metadata is inside the file
+    assert isinstance(pd.DataFrame(got), pd.DataFrame)
+
+
+def test_out_is_a_folder_for_the_sweep_too(tmp_path, capsys):
+    d = tmp_path / "o"
+    assert main(R3_SWEEP + ["--out", str(d)]) == 0
+    assert {"sweep.csv", "sweep.csv.meta.json", "sweep.diagnostics.csv", "sweep.png"} <= set(os.listdir(d))
+    old = tmp_path / "old.csv"                       # the old spelling --out FILE.csv still works, with a note
+    assert main(R3_SWEEP + ["--out", str(old)]) == 0 and old.exists()
+    assert "--out is a folder in every command" in capsys.readouterr().err
+
+
+def test_errors_after_parsing_show_the_subcommand_usage(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--cauchy", "1", "1", "--points", "5"])
+    err = capsys.readouterr().err
+    assert err.startswith("usage: rodnlp sweep") and "needs two different values" in err
+
+
+def test_modes_prints_its_table_without_out(capsys):
+    assert main(["modes", "--specimen", "R3", "--speed", "35", "--psi0", "90", "--n", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "on the side +1 branch past the branch point" in out and "frequency_hz" in out and "share_t" in out
+    assert "give --out DIR" in out
+
+
+def test_help_lines_say_their_defaults_and_units(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    h = " ".join(capsys.readouterr().out.split())
+    for piece in ("collocation degree d (Gauss-Legendre, order 2d) (default 5)", "(default 24)",
+                  "finer at the root) (default 3)", "in degrees [0, 90] (default 0)", "flow speed U in m/s"):
+        assert piece in h, piece
+    with pytest.raises(SystemExit):
+        main(["critical", "--help"])
+    h = " ".join(capsys.readouterr().out.split())
+    assert "range of lambda" in h and "critical.csv and critical.png" in h and "--specimen NAME" in h

@@ -35,7 +35,7 @@ def test_missing_output_folders_are_created(tmp_path, capsys):
     prof = tmp_path / "new" / "deeper" / "p.csv"
     assert main(SOLVE + ["--profile", str(prof)]) == 0 and prof.exists()
     out = tmp_path / "a" / "b" / "s.csv"
-    assert main(SWEEP + ["--out", str(out)]) == 0 and out.exists()
+    assert main(SWEEP + ["--table", str(out)]) == 0 and out.exists()
 
 
 @pytest.mark.parametrize("argv_tail, msg", [
@@ -53,9 +53,10 @@ def test_solve_output_refused_before_solving(tmp_path, capsys, monkeypatch, argv
 
 
 @pytest.mark.parametrize("argv_tail, msg", [
-    (["--out", "{dir}"], "`--out` {dir!s} is a folder"),
+    (["--table", "{dir}"], "`--table` {dir!s} is a folder"),
     (["--plot", "{dir}/x.txt"], "`--plot` {dir!s}/x.txt must end with one of .png"),
-    (["--out", "{file}/x.csv"], "exists and is not a folder"),
+    (["--table", "{file}/x.csv"], "exists and is not a folder"),
+    (["--out", "{file}"], "is a file; give a folder"),
 ])
 def test_sweep_output_refused_before_solving(tmp_path, capsys, argv_tail, msg):
     f = tmp_path / "afile"
@@ -71,7 +72,7 @@ def test_sweep_output_refused_before_solving(tmp_path, capsys, argv_tail, msg):
     ["branch", "--lam", "0.5", "--psi0", "90", "--cauchy", "1", "10"],
     ["reproduce"],
     ["modes", "--cauchy", "1"],
-    ["critical", "--lam", "0.1", "0.2", "--eta", "1", "2"],
+    ["critical", "--psi0", "90", "--lam", "0.1", "0.2", "--eta", "1", "2"],
 ])
 def test_folder_outputs_refuse_files(tmp_path, capsys, cmd):
     f = tmp_path / "existing.csv"
@@ -90,7 +91,7 @@ def test_study_outputs(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["study", "run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     joined = tmp_path / "missing" / "all.csv"
-    assert main(["study", "collect", str(out), "--out", str(joined)]) == 0 and joined.exists()
+    assert main(["study", "collect", str(out), "--table", str(joined)]) == 0 and joined.exists()
 
 
 def test_study_scheduler_address_is_checked(tmp_path, capsys):
@@ -109,7 +110,7 @@ def test_study_scheduler_address_is_checked(tmp_path, capsys):
     (["sweep", "--cauchy", "0.1", "10", "--points", "1"], "needs --points >= 2"),
     (["sensitivity", "--cauchy", "0.1", "10", "--points", "1", "--out", "o"], "needs --points >= 2"),
     (["sweep", "--cauchy", "0.1", "10", "--points", str(MAX_POINTS + 1)], f"at most {MAX_POINTS}"),
-    (["critical", "--lam", "0.1", "0.2", "--eta", "1", "2", "--points", "200", "200", "--out", "o"],
+    (["critical", "--psi0", "90", "--lam", "0.1", "0.2", "--eta", "1", "2", "--points", "200", "200", "--out", "o"],
      f"at most {MAX_GRID} cells"),
 ])
 def test_cli_ranges_and_limits(argv, msg, capsys):

@@ -345,8 +345,8 @@ def test_a_study_folder_is_never_mixed_with_other_files(tmp_path, capsys):
     log = (out / "done.jsonl").read_bytes()
     for own, why in (("done.jsonl", "one of the study folder's own files"),
                      ("parts/task_0000.csv", "one of the study folder's own files"),
-                     ("manifest.json", "tables are written as CSV text, not .json")):
-        assert main(["study", "collect", str(out), "--out", str(out / own)]) == 2
+                     ("manifest.json", "not .json")):
+        assert main(["study", "collect", str(out), "--table", str(out / own)]) == 2
         assert why in capsys.readouterr().err
     assert (out / "done.jsonl").read_bytes() == log
     holder = _Folder(str(out))

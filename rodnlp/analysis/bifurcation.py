@@ -30,6 +30,7 @@ from ..numerics.collocation import Discretisation
 from ..numerics.point import full_variant, lift, solve_from
 from ..numerics.problem import get_problem
 from ..options import DEFAULT, Options, check_options
+from ..output import Progress
 from ..results import BifurcationDiagram, Branch, SpecialPoint
 from .continuation import Path, PathPoint
 from .follow import side_direction, with_stability
@@ -117,26 +118,31 @@ def follow_switched(pb, scene: Scene, bp: SpecialPoint, direction: int, cauchy_t
 @blas_limited
 def bifurcation_diagram(scene: Scene, lo: float = 0.1, hi: float = 1000.0, points: int = 80, *,
                         disc: Discretisation | None = None, stability: bool = True,
-                        dynamics: Dynamics | None = None, options: Options | None = None) -> BifurcationDiagram:
+                        dynamics: Dynamics | None = None, options: Options | None = None,
+                        progress: bool | None = None) -> BifurcationDiagram:
     """The primary branch over [lo, hi] with its branch points, and the two branches that
     leave the first one (ids 1: side +1, the tip goes to y > 0; 2: side -1), each followed to
     ``hi``; with ``stability`` every row says whether it is stable (and flutter points are
-    located), as in :func:`branch_points`."""
+    located), as in :func:`branch_points`.  ``progress``: a bar over the three branches
+    (default: on a terminal)."""
     opts = check_options(options)
     _check_scene(scene)
     lo = real("lo", lo, lo=0.0, lo_open=True)
     hi = real("hi", hi, lo=lo, lo_open=True, what="above lo")
     points = whole("points", points, lo=2, hi=MAX_POINTS)
     stability = flag("stability", stability)
-    prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc, stability=stability,
-                         dynamics=dynamics, options=opts)
-    out = [prim]
-    bps = [sp for sp in prim.special if sp.kind == "branch point"]
-    for bp in bps[:1]:
-        for bid, side in ((1, 1), (2, -1)):
-            direction = side_direction(prim.problem, scene, bp.value, bp.w, side)
-            out.append(follow_switched(prim.problem, scene, bp, direction, hi, 60, bid,
-                                       stability, dynamics, opts))
+    with Progress(3, progress, "rodnlp branch", unit="branch") as bar:
+        prim = branch_points(scene, np.geomspace(lo, hi, points), disc=disc, stability=stability,
+                             dynamics=dynamics, options=opts)
+        out = [prim]
+        bps = [sp for sp in prim.special if sp.kind == "branch point"]
+        bar.update(1 if bps else 3, "primary")
+        for bp in bps[:1]:
+            for bid, side in ((1, 1), (2, -1)):
+                direction = side_direction(prim.problem, scene, bp.value, bp.w, side)
+                out.append(follow_switched(prim.problem, scene, bp, direction, hi, 60, bid,
+                                           stability, dynamics, opts))
+                bar.update(1, f"side {side:+d}")
     return BifurcationDiagram(tuple(out))
 
 
@@ -244,8 +250,10 @@ def _check_scene(scene) -> Scene:
 # ---------------------------------------------------------------------------
 @blas_limited
 def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_max: float = 1000.0,
-                 disc: Discretisation | None = None, options: Options | None = None) -> pd.DataFrame:
-    """The critical Cauchy number (first branch point of the primary branch) over a grid.
+                 disc: Discretisation | None = None, options: Options | None = None,
+                 progress: bool | None = None) -> pd.DataFrame:
+    """The critical Cauchy number (first branch point of the primary branch) over a grid
+    (``progress``: a bar over the cells, default on a terminal).
 
     For each lam, the first eta is found by a sweep in C_Y up to ``cauchy_max`` and
     bisection; the branch point is then tracked along eta: the next value is located by
@@ -264,28 +272,35 @@ def critical_map(lams, etas, *, psi0: float = 90.0, weight: float = 0.0, cauchy_
                       what="the search starts at C_Y = 0.1")
     Scene(cauchy=cauchy_max, psi0=psi0, weight=weight)        # psi0 and weight checked by name
     rows = []
-    for lam in lams:
-        prev = None          # (c*, problem, w at c*)
-        s0 = None            # sign of det J of the unloaded rod
-        for eta in etas:
-            sc = Scene(cauchy=1.0, lam=float(lam), eta=float(eta), weight=weight, psi0=psi0)
-            got, how = None, "swept"
-            if prev is not None:
-                got = _track(sc, prev, cauchy_max, s0, opts)
-                how = "tracked"
-            if got is None:
-                how = "swept"
-                br = branch_points(sc, np.geomspace(0.1, cauchy_max, 40), disc=disc, stability=False, options=opts)
-                s0 = br.table.test_function.iloc[0]
-                got = (br.special[0].value, br.problem, br.special[0].w) if br.special else None
-            if got is None:
-                rows.append(dict(lam=lam, eta=eta, cauchy_crit=math.nan, how="none below max"))
-                prev = None
-                continue
-            c, pb, w = got
-            rows.append(dict(lam=lam, eta=eta, cauchy_crit=c, how=how))
-            prev = (c, pb, w)
+    with Progress(len(lams) * len(etas), progress, "rodnlp critical", unit="cell") as bar:
+        for lam in lams:
+            _critical_row(rows, lam, etas, psi0, weight, cauchy_max, disc, opts, bar)
     return pd.DataFrame(rows)
+
+
+def _critical_row(rows, lam, etas, psi0, weight, cauchy_max, disc, opts, bar) -> None:
+    """The cells of one lam of a critical map, eta tracked from cell to cell."""
+    prev = None          # (c*, problem, w at c*)
+    s0 = None            # sign of det J of the unloaded rod
+    for eta in etas:
+        bar.update()
+        sc = Scene(cauchy=1.0, lam=float(lam), eta=float(eta), weight=weight, psi0=psi0)
+        got, how = None, "swept"
+        if prev is not None:
+            got = _track(sc, prev, cauchy_max, s0, opts)
+            how = "tracked"
+        if got is None:
+            how = "swept"
+            br = branch_points(sc, np.geomspace(0.1, cauchy_max, 40), disc=disc, stability=False, options=opts)
+            s0 = br.table.test_function.iloc[0]
+            got = (br.special[0].value, br.problem, br.special[0].w) if br.special else None
+        if got is None:
+            rows.append(dict(lam=lam, eta=eta, cauchy_crit=math.nan, how="none below max"))
+            prev = None
+            continue
+        c, pb, w = got
+        rows.append(dict(lam=lam, eta=eta, cauchy_crit=c, how=how))
+        prev = (c, pb, w)
 
 
 def _track(sc: Scene, prev, cauchy_max, s0, opts: Options):

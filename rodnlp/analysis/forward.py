@@ -28,7 +28,7 @@ from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, Warm, check_disc, check_
                               lift, refine, solve_from, solve_verified, straight_guess, to_variant)
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
-from ..output import RowWriter, check_table_target, progress_bar
+from ..output import RowWriter, check_table_target, progress_bar, table_meta
 from ..results import Branch, Equilibrium, SpecialKind
 from .continuation import Path
 from .follow import with_stability, Follower
@@ -300,7 +300,8 @@ class _Sweep:
         self.first = first
         self.rows: list[dict] = []
         self.n_changes = 0
-        self.writer = RowWriter(out) if out is not None else None
+        self.writer = RowWriter(out, table_meta("rodnlp.sweep", scene=base, specimen=spec,
+                                                dynamics=dyn if stability else None)) if out is not None else None
 
     def point(self, i: int, c: float) -> Equilibrium:
         fol, c = self.fol, float(c)

@@ -13,8 +13,8 @@ from ..errors import InputError
 from ..output import check_figure_target, check_file_target, check_folder_target, check_table_target
 from ..model.scene import Specimen
 from ..analysis.sensitivity import loglog_vogel
-from ..results import Equilibrium
-from ..output import save_figure, write_json, write_table, write_text
+from ..results import Equilibrium, dimensional_line
+from ..output import save_figure, table_meta, write_json, write_table, write_text
 from .markdown import markdown_table as _markdown
 
 __all__ = ["sensitivity_report", "sensitivity_sweep_report", "solve_text", "write_profile",
@@ -101,25 +101,18 @@ def _num(v) -> str:
 
 
 def solve_text(eq: Equilibrium, specimen: Specimen | None = None) -> str:
-    """The printed summary of one equilibrium (SI figures too for a specimen)."""
+    """The printed summary of one equilibrium (:meth:`Equilibrium.summary`; the SI line of
+    ``specimen`` too when the scene is not already that specimen's)."""
     text = eq.summary()
-    if eq.branch:
-        text += (f"\n  on the side {eq.branch.side:+d} branch past the branch point at C_Y = "
-                 f"{eq.branch.branch_point:.6g}; its mirror image (side {-eq.branch.side:+d}) "
-                 "is an equilibrium too")
-    if specimen is not None:
-        U = specimen.speed(eq.scene.cauchy)
-        text += (f"\n  specimen {specimen.name} at U = {U:.4g} m/s: drag {specimen.drag(eq.R, U):.6g} N, "
-                 f"root torque {specimen.torque(eq.root_torque):.6g} N m, tip "
-                 f"({specimen.length_mm(eq.x_tip):.3f}, {specimen.length_mm(eq.y_tip):.3f}, "
-                 f"{specimen.length_mm(eq.z_tip):.3f}) mm")
+    if specimen is not None and eq.scene.specimen is None:
+        text += "\n" + dimensional_line(eq, specimen)
     return text
 
 
 def write_profile(eq: Equilibrium, path: str) -> str:
     """Write the profile along s (:meth:`Equilibrium.profile`) to a CSV; returns a line to print."""
-    write_table(path, eq.profile())
-    return f"profile written to {path}"
+    write_table(path, eq.profile(), table_meta(scene=eq.scene, specimen=eq.scene.specimen))
+    return f"profile written to {path} (metadata in {os.path.basename(path)}.meta.json)"
 
 
 def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
@@ -129,13 +122,16 @@ def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
     show = df[["cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"] + cols +
               [c for c in ("stable", "branch", "omega_1") if c in df]]
     step = max(1, len(df) // 10)
-    lines = [show.iloc[list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])]
-             .to_string(index=False, float_format=_num)]
+    rows = list(range(0, len(df), step)) + ([len(df) - 1] if (len(df) - 1) % step else [])
+    lines = [show.iloc[rows].to_string(index=False, float_format=lambda v: _num(0.0 if v == 0 else v))]
+    if len(rows) < len(df):
+        lines.append(f"({len(rows)} of {len(df)} rows shown, every {step}th and the last"
+                     + (f"; all {len(df)} in {out})" if out else "; --table FILE writes them all)"))
     err = df.filter(like="err_").to_numpy()
     est = f", largest estimated error {np.nanmax(err):.1e}" if err.size else ""
     lines.append(f"{len(df)} points in {seconds:.2f} s (model {df['model'][0]}{est})")
     if out:
-        lines.append(f"table written to {out}")
+        lines.append(f"table written to {out} (diagnostics apart, metadata in {os.path.basename(out)}.meta.json)")
     return "\n".join(lines)
 
 
@@ -158,7 +154,7 @@ def design_report(res, outdir: str, seconds: float) -> str:
     """Write design.json, equilibria.csv, constraints.csv and bounds.csv; return the summary."""
     import dataclasses
     os.makedirs(outdir, exist_ok=True)
-    write_table(os.path.join(outdir, "equilibria.csv"), res.table)
+    write_table(os.path.join(outdir, "equilibria.csv"), res.table, table_meta(design=res.design))
     write_table(os.path.join(outdir, "constraints.csv"), res.constraints)
     write_table(os.path.join(outdir, "bounds.csv"), res.bounds)
     stats = {k: (str(v) if k == "status" else v) for k, v in dataclasses.asdict(res.stats).items()}
@@ -167,7 +163,7 @@ def design_report(res, outdir: str, seconds: float) -> str:
             f"constraints.csv, bounds.csv to {outdir}")
 
 
-def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, seconds: float) -> str:
+def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, seconds: float, scene=None) -> str:
     """Write branches.csv, special_points.csv and bifurcation.png of a bifurcation diagram."""
     from .. import plot
     os.makedirs(outdir, exist_ok=True)
@@ -175,8 +171,9 @@ def branch_report(diagram, outdir: str, specimen: Specimen | None, title: str, s
     if specimen is not None:
         br["U"] = [specimen.speed(c) for c in br.cauchy]
         sp["U"] = [specimen.speed(c) for c in sp.cauchy]
-    write_table(os.path.join(outdir, "branches.csv"), br)
-    write_table(os.path.join(outdir, "special_points.csv"), sp)
+    meta = table_meta(scene=scene, specimen=specimen)
+    write_table(os.path.join(outdir, "branches.csv"), br, meta)
+    write_table(os.path.join(outdir, "special_points.csv"), sp, meta)
     tab = br.copy()
     tab.attrs["special"] = sp
     _save(plot.branch(tab, specimen=specimen, title=title), os.path.join(outdir, "bifurcation.png"))
@@ -194,7 +191,7 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
     """Write critical.csv and critical.png of a critical map."""
     from .. import plot
     os.makedirs(outdir, exist_ok=True)
-    write_table(os.path.join(outdir, "critical.csv"), m)
+    write_table(os.path.join(outdir, "critical.csv"), m, table_meta(cauchy_max=cauchy_max))
     _save(plot.critical(m, cauchy_max), os.path.join(outdir, "critical.png"))
     table = m.pivot(index="eta", columns="lam", values="cauchy_crit").to_string(float_format=_num)
     return (table + f"\ndone in {seconds:.1f} s; NaN = no branch point below C_Y = {cauchy_max:g}; "
@@ -203,13 +200,13 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
 
 def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     """Write the joined table of a study folder (default ``folder/study.csv``)."""
-    path = check_table_target(out or os.path.join(folder, "study.csv"), "--out")
+    path = check_table_target(out or os.path.join(folder, "study.csv"), "--table")
     real, own = os.path.realpath(path), os.path.realpath(folder)
     if real in {os.path.join(own, f) for f in ("manifest.json", "done.jsonl", ".lock")} or \
             os.path.dirname(real) in {os.path.join(own, "parts"), os.path.join(own, "failed")}:
-        raise InputError(f"`--out` {path!r} is one of the study folder's own files; give another name "
-                         "(the default is DIR/study.csv).", argument="--out")
-    write_table(path, df)
+        raise InputError(f"`--table` {path!r} is one of the study folder's own files; give another name "
+                         "(the default is DIR/study.csv).", argument="--table")
+    write_table(path, df, table_meta(study=os.path.abspath(folder)))
     fdir = os.path.join(folder, "failed")
     nf = len([f for f in os.listdir(fdir) if f.endswith(".json")]) if os.path.isdir(fdir) else 0
     joined = df['task'].nunique() if len(df) else 0
@@ -220,27 +217,45 @@ def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     return "\n".join(lines)
 
 
-def modes_report(m, outdir: str, specimen: Specimen | None, title: str) -> str:
-    """Write modes.csv (the table), shapes.csv (every mode's shape on 101 points) and
-    modes.png (the lowest shapes in 3-D); return the printed table."""
+def modes_report(m, outdir: str | None, specimen: Specimen | None, title: str) -> str:
+    """The printed table of a :class:`rodnlp.Modes`; with ``outdir`` also modes.csv (the
+    table), shapes.csv (every mode's shape on 101 points), modes.png (every shape in 3-D) and,
+    with plotly installed, modes.html (an interactive view)."""
+    st, d = m.stability, m.dynamics
+    hz = "frequency_hz" in m.table
+    cols = ["mode"] + (["frequency_hz"] if hz else []) + ["omega", "growth", "damping_ratio", "kind",
+                                                          "share_bx", "share_by", "share_t"]
+    ma = "the small-damping limit" if d.mass_number is None else f"{d.mass_number:.4g}"
+    br = m.eq.branch
+    lines = [f"rodnlp modes at C_Y = {m.eq.scene.cauchy:.6g} ({title})"]
+    if br is not None:
+        lines.append(f"  on the side {br.side:+d} branch past the branch point at C_Y = {br.branch_point:.6g}")
+    lines += [f"  dynamics: j = ({d.j_x:.3g}, {d.j_y:.3g}, {d.j_z:.3g}) mu L^2, mass number M_a = {ma}",
+              "  omega and growth in units 1/T, T = sqrt(mu L^4 / (EI)_y)" + (
+                  f" = {specimen.time_unit:.4g} s; frequency_hz = omega / (2 pi T)" if specimen is not None else ""),
+              "  share_*: the mode's elastic energy in bending about e_x, about e_y, and in torsion",
+              f"  {st.verdict}", "", _table_text(m.table[cols])]
+    if outdir is None:
+        return "\n".join(lines + ["", "(give --out DIR to write the table, the shapes and the figures)"])
     from .. import plot
     os.makedirs(outdir, exist_ok=True)
-    write_table(os.path.join(outdir, "modes.csv"), m.table)
+    meta = table_meta(scene=m.eq.scene, specimen=specimen, dynamics=d, verdict=st.verdict)
+    write_table(os.path.join(outdir, "modes.csv"), m.table, meta)
     shapes = pd.concat([m.mode_shape(k).assign(mode=k) for k in m.table["mode"]], ignore_index=True)
-    write_table(os.path.join(outdir, "shapes.csv"), shapes)
-    _save(plot.modes(m, title=title), os.path.join(outdir, "modes.png"))
-    st = m.stability
-    cols = ["mode", "omega", "growth", "damping_ratio", "kind"] + \
-        (["frequency_hz"] if "frequency_hz" in m.table else [])
-    d = m.dynamics
-    ma = "the small-damping limit" if d.mass_number is None else f"{d.mass_number:.4g}"
-    lines = [f"rodnlp modes at C_Y = {m.eq.scene.cauchy:.6g} ({title})",
-             f"  dynamics: j = ({d.j_x:.3g}, {d.j_y:.3g}, {d.j_z:.3g}) mu L^2, mass number M_a = "
-             f"{ma}; omega in units sqrt((EI)_y / (mu L^4))",
-             f"  {st.verdict}", "",
-             m.table[cols].to_string(index=False, float_format=_FMT), "",
-             f"written modes.csv, shapes.csv, modes.png to {outdir}"]
-    return "\n".join(lines)
+    write_table(os.path.join(outdir, "shapes.csv"), shapes, meta)
+    _save(plot.modes(m, title=title), os.path.join(outdir, "modes.png"), dpi=100)
+    written = ["modes.csv", "shapes.csv", "modes.png"]
+    try:
+        plot.shapes_html(m, os.path.join(outdir, "modes.html"))
+        written.append("modes.html")
+    except InputError:          # plotly is optional
+        pass
+    return "\n".join(lines + ["", f"written {', '.join(written)} to {outdir}"])
+
+
+def _table_text(df: pd.DataFrame) -> str:
+    """A table as text, numbers to 4 significant digits, no negative zeros."""
+    return df.to_string(index=False, float_format=lambda v: _FMT(0.0 if v == 0 else v))
 
 
 def calibration_report(res, outdir: str) -> str:

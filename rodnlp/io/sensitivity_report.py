@@ -28,20 +28,24 @@ def write_report(s, outdir: str) -> str:
     tab.insert(tab.columns.get_loc("input_value") + 1, "input_unit", [unit_of(x, spec) for x in tab["input"]])
     tab.insert(tab.columns.get_loc("derivative") + 1, "derivative_unit",
                [derivative_unit(o, x, spec) for o, x in zip(tab["output"], tab["input"])])
-    write_table(os.path.join(outdir, "sensitivity.csv"), tab)
+    from ..output import table_meta
+    meta = table_meta(scene=s.eq.scene, specimen=s.specimen, rcond=s.rcond, singular=s.singular, vogel=s.vogel)
+    write_table(os.path.join(outdir, "sensitivity.csv"), tab, meta)
     outs = list(dict.fromkeys(s.table["output"]))
     ranks = pd.concat([ranked(s, o).assign(output=o, rank=lambda d: np.arange(1, len(d) + 1)) for o in outs],
                       ignore_index=True)
     ranks["inputs"] = ranks["inputs"].map(" ".join)
     write_table(os.path.join(outdir, "ranked.csv"),
-                ranks[["output", "rank", "label", "elasticity", "derivative", "unit", "input_value", "input_unit"]])
+                ranks[["output", "rank", "label", "elasticity", "derivative", "unit", "input_value", "input_unit"]],
+                meta)
     cols = 3
     rows = int(math.ceil(len(outs) / cols))
     n_in = len(ranked(s, outs[0]))
     fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, (0.36 * n_in + 1.3) * rows), squeeze=False)
     for ax, o in zip(axes.ravel(), outs):
         plot.sensitivity(s, o, ax=ax)
-        ax.set_title(f"{o} = {ranked(s, o).attrs['value']:.4g} {unit_of(o, False)}".replace(" 1", ""), fontsize=10)
+        u = unit_of(o, False)
+        ax.set_title(f"{o} = {ranked(s, o).attrs['value']:.4g}" + ("" if u == "1" else f" {u}"), fontsize=10)
         ax.set_xlabel("d ln(output) / d ln(input)", fontsize=9)
     for ax in axes.ravel()[len(outs):]:
         ax.set_visible(False)

@@ -33,7 +33,22 @@ MARKERS = "osD^v<>ph*"
 B90_NAMES = {0: "psi0 = 90, symmetric", 1: "psi0 = 90, side +1", 2: "psi0 = 90, side -1"}
 
 
+def _symbols(text: str) -> str:
+    """Code names in a figure's text as symbols: psi0 = 45 deg -> psi_0 = 45°, X_tip -> X_tip
+    with a subscript, tau L -> tau L (the CSVs keep the code names)."""
+    import re
+    if "$" in text:
+        return text
+    text = re.sub(r"psi0 = (-?[\d.]+)( deg)?", lambda m: rf"$\psi_0$ = {m.group(1)}°", text)
+    text = re.sub(r"\bpsi0\b", r"$\psi_0$", text)
+    text = re.sub(r"\b([XYZ])_tip\b", r"$\1_{tip}$", text)
+    return re.sub(r"\btau L\b", r"$\tau L$", text)
+
+
 def _save(fig, out: str, name: str) -> None:
+    from matplotlib.text import Text
+    for t in fig.findobj(Text):
+        t.set_text(_symbols(t.get_text()))
     save_figure(fig, os.path.join(out, f"{name}.png"), dpi=150)
     save_figure(fig, os.path.join(out, f"{name}.svg"))
     plt.close(fig)
@@ -141,6 +156,10 @@ def fig6_8(res, out, data) -> None:
             _line(a, g.U, g[f"{k}_tip_mm"], g.stable, lab + (" and -1" if k != "y" and j == 1 else ""),
                   STYLES[4 + j])
         _mark_special(a, res, f"{k}_tip_mm")
+        if k != "y":
+            a.text(0.98, 0.02 if k == "x" else 0.97, "psi0 = 90: the side -1 branch is the mirror image of\n"
+                   "side +1 (same X and Z), drawn once", transform=a.transAxes, ha="right",
+                   va="bottom" if k == "x" else "top", fontsize=8, color=STYLES[5]["color"])
         _overlay(a, data, name, "U")
         a.set_xlabel("flow speed U (m/s)")
         a.set_ylabel({"x": "X_tip", "y": "Y_tip", "z": "Z_tip"}[k] + " of R3 (mm)")

@@ -260,11 +260,13 @@ def _cli_cases() -> list:
             out.append(_cli("cli solve", args, "refuse"))
     for pts in ("0", "1", "1.5", "x", "1000000000", "-3"):
         out.append(_cli("cli sweep", ["sweep", "--cauchy", "1", "10", "--points", pts], "refuse"))
-    for o in ("-", "x.parquet", "x.png", "/proc/x.csv", "keep/notes.txt/x.csv", ".", "keep"):
+    for o in ("-", "x.xlsx", "x.png", "/proc/x.csv", "keep/notes.txt/x.csv", ".", "keep"):
+        out.append(_cli("cli sweep", ["sweep", "--cauchy", "1", "10", "--points", "3", "--table", o], "refuse"))
+    for o in ("keep/notes.txt", "/proc/x"):
         out.append(_cli("cli sweep", ["sweep", "--cauchy", "1", "10", "--points", "3", "--out", o], "refuse"))
-    for o in ("sub/x.csv", "keep/fifo", "keep/link.csv", "/dev/null"):
+    for o in ("sub/x.csv", "keep/fifo", "keep/link.csv", "/dev/null", "sub/x.parquet", "sub/x.nc"):
         out.append(_cli("cli sweep", ["sweep", "--cauchy", "1", "10", "--points", "3", "--no-error-estimate",
-                                      "--out", o], "accept"))
+                                      "--table", o], "accept"))
     for p in ("x.csv", "x.txt", "/proc/x.png", "keep"):
         out.append(_cli("cli sweep", ["sweep", "--cauchy", "1", "10", "--points", "3", "--plot", p], "refuse"))
     out.append(_cli("cli sweep", ["sweep", "--cauchy", "0", "10", "--spacing", "linear", "--points", "3",
@@ -274,7 +276,8 @@ def _cli_cases() -> list:
     out.append(_cli("cli sweep", ["sweep", "--cauchy", "0", "10", "--points", "3"], "refuse"))   # log spacing from 0
     out.append(_cli("cli solve", ["solve", "--cauchy", "3", "--degree", "9"], "accept"))
     out.append(_cli("cli solve", ["solve", "--specimen", "r3", "--speed", "20"], "accept"))
-    for args in (["critical", "--lam", "0.1", "0.2", "--eta", "1", "2", "--points", "2", "2", "--cauchy-max", v,
+    for args in (["critical", "--psi0", "90", "--lam", "0.1", "0.2", "--eta", "1", "2", "--points", "2", "2",
+                  "--cauchy-max", v,
                   "--out", "cm"] for v in ("0", "-5", "x", "1e9")):
         out.append(_cli("cli critical", args, "refuse"))
     for args in (["modes", "--cauchy", "3", "--n", v, "--out", "mm"] for v in ("0", "201", "x", "2.5")):
@@ -364,7 +367,7 @@ def _folder_cases() -> list:
     out.append(_cli("study folder", run, "accept", (("s.toml", STUDY), ("st/notes.tmp.txt", "mine"))))
     out.append(_cli("study folder", run, "refuse", (("s.toml", STUDY), ("st", "a file"))))
     for o in ("st/done.jsonl", "st/manifest.json", "st/parts/task_0000.csv"):
-        out.append(_cli("study folder", ["study", "collect", "st", "--out", o], "refuse",
+        out.append(_cli("study folder", ["study", "collect", "st", "--table", o], "refuse",
                         (("st/parts/", ""), ("st/done.jsonl", ""), ("st/manifest.json", "{}"))))
     return out
 

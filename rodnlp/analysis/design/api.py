@@ -20,6 +20,7 @@ from ...numerics.collocation import Discretisation
 from ...numerics.point import check_disc
 from ...numerics.problem import get_problem
 from ...options import Options, check_options
+from ...output import Progress
 from . import reduced, simultaneous
 from .points import StartResult, initial_point, verified_equilibria
 from .problem import design_variant, parameters
@@ -29,7 +30,7 @@ from .spec import check_design_tol, check_starts, design_values, specify, starts
 __all__ = ["design", "DesignResult"]
 
 
-def _run_starts(spec, pb, disc, n_starts, seed, tol, opts):
+def _run_starts(spec, pb, disc, n_starts, seed, tol, opts, progress=None):
     """Every start of the design by its method; the StartResults and the row bookkeeping."""
     if spec.method == "reduced":
         red = reduced.build(pb, spec)
@@ -42,18 +43,47 @@ def _run_starts(spec, pb, disc, n_starts, seed, tol, opts):
     lbx[:len(spec.names)], ubx[:len(spec.names)] = spec.bounds()
     bounds = (lbx, ubx, lbg, ubg)
     results: list[StartResult] = []
-    for x0d in start_points(spec, n_starts, seed):
-        if spec.method == "simultaneous":
-            results += simultaneous.solve_start(nlp, pb, spec, x0d, bounds, disc, opts)
-            continue
-        try:
-            x0, _ = initial_point(pb, spec, x0d, disc, opts)
-            if spec.kind == "max":
-                x0 = np.concatenate([x0, [0.0]])
-            results.append(reduced.solve_start(red, pb, spec, x0, parameters(pb, spec), bounds, tol, opts))
-        except SolveError as e:
-            results.append(StartResult.failed(e))
+    with Progress(n_starts, progress, "rodnlp design", unit="start") as bar:
+        for x0d in start_points(spec, n_starts, seed):
+            results += _one_start(spec, pb, red if spec.method == "reduced" else nlp, x0d, bounds, disc, tol, opts)
+            bar.update()
     return results, rows, lbg, ubg
+
+
+def _one_start(spec, pb, built, x0d, bounds, disc, tol, opts) -> list:
+    """The StartResults of one start (a stability-constrained simultaneous start may re-track)."""
+    if spec.method == "simultaneous":
+        return simultaneous.solve_start(built, pb, spec, x0d, bounds, disc, opts)
+    try:
+        x0, _ = initial_point(pb, spec, x0d, disc, opts)
+        if spec.kind == "max":
+            x0 = np.concatenate([x0, [0.0]])
+        return [reduced.solve_start(built, pb, spec, x0, parameters(pb, spec), bounds, tol, opts)]
+    except SolveError as e:
+        return [StartResult.failed(e)]
+
+
+FLAT_TOL = 1e-9
+"""A design variable x is a flat direction of the optimum when no output of any operating point
+moves with it: |d output / d ln x| <= FLAT_TOL max(1, |output|) for every output and point."""
+
+
+def flat_directions(eqs, dsol: dict, opts) -> tuple:
+    """The design variables that change none of the equilibria (to first order, exact
+    derivatives): along them the optimum is not unique (eta of a segment without fibre,
+    lam = 1, where the section bends alike both ways and never twists)."""
+    from ..sensitivity import sensitivities
+    flat = []
+    sens = [sensitivities(eq, options=opts) for eq in eqs]
+    for k, v in dsol.items():
+        if any(k not in s.jacobian.columns for s in sens):
+            continue
+        scale = abs(v) if k != "psi0" else 1.0
+        if all(abs(float(s.jacobian.at[o, k])) * scale <= FLAT_TOL * max(1.0, abs(s.values[o]))
+               for s in sens for o in s.jacobian.index if np.isfinite(s.jacobian.at[o, k])) and \
+                not any(s.singular for s in sens):
+            flat.append(k)
+    return tuple(flat)
 
 
 @blas_limited
@@ -62,7 +92,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
            specimen: Specimen | None = None, disc: Discretisation | None = None,
            starts: int = 3, weights: list[float] | None = None, tol: float = 1e-10,
            seed: int = 0, dynamics: Dynamics | None = None, method: str = "auto",
-           options: Options | None = None) -> DesignResult:
+           options: Options | None = None, progress: bool | None = None) -> DesignResult:
     """Minimise drag over the design variables, the equilibria being equality constraints.
 
     Parameters
@@ -123,7 +153,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
     n_starts, tol = check_starts(starts), check_design_tol(tol)
     pb = get_problem(design_variant(spec), disc)
     t0 = time.process_time()
-    results, rows, lbg, ubg = _run_starts(spec, pb, disc, n_starts, seed, tol, opts)
+    results, rows, lbg, ubg = _run_starts(spec, pb, disc, n_starts, seed, tol, opts, progress)
     cpu = time.process_time() - t0
     tags = rows.labels(list(spec.constraints))
     ok = [r for r in results if r.status.ok]
@@ -141,7 +171,7 @@ def design(scene: Scene, vary: dict, *, operating_points: list[dict] | None = No
                         tuple(r.verified for r in ran) if spec.stab else None, pb.variant.name,
                         tuple(r.advice for r in results if not r.g.size))
     res = DesignResult(dsol, float(best.f), eqs, constraint_table(best, tags, list(spec.constraints), rows),
-                       bound_table(best, spec.names, spec.vary, dsol), stats)
+                       bound_table(best, spec.names, spec.vary, dsol), stats, flat_directions(eqs, dsol, opts))
     unstable = [i for i, e in enumerate(eqs) if e.stable is False]
     if unstable:
         warn(f"the optimal design's equilibria at operating point(s) {unstable} are unstable "

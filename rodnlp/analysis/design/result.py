@@ -64,6 +64,10 @@ class DesignResult:
     bounds : DataFrame
         Design-variable bounds, whether active, and their multipliers.
     stats : DesignStats
+    flat : tuple of str
+        Design variables that change no equilibrium of the optimum (exact derivatives zero):
+        the optimum is not unique along them, any value within their bounds is as good (eta of
+        a segment whose lam is 1: no fibre, no twist).
     """
 
     design: dict
@@ -72,6 +76,7 @@ class DesignResult:
     constraints: pd.DataFrame
     bounds: pd.DataFrame
     stats: DesignStats
+    flat: tuple = ()
 
     @property
     def table(self) -> pd.DataFrame:
@@ -96,6 +101,10 @@ class DesignResult:
         for r in self.bounds[self.bounds["active"]].itertuples():
             lines.append(f"  at its {r.side} bound: {r.variable} = {r.bound:g}  (d objective / d bound"
                          f" = {r.multiplier:.4g})")
+        for k in self.flat:
+            b = self.bounds[self.bounds["variable"] == k]["bound"]
+            lines.append(f"  not unique: {k} changes no equilibrium here (every derivative is zero); any value in "
+                         f"[{b.min():g}, {b.max():g}] is as good as {self.design[k]:.6g}")
         return "\n".join(lines)
 
 

@@ -1,0 +1,3 @@
+"""rodnlp's version (also in pyproject.toml)."""
+
+VERSION = "0.2.0"
