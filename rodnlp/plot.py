@@ -28,7 +28,7 @@ import os
 import numpy as np
 
 __all__ = ["sweep", "branch", "shape", "modes", "sensitivity", "calibration", "critical", "shapes_html",
-           "label", "segments", "LABELS"]
+           "label", "segments", "symbols", "LABELS"]
 
 LABELS = {
     "cauchy": ("$C_Y$", ""), "U": ("$U$", "m/s"), "R": ("\u211b", ""),
@@ -59,6 +59,18 @@ def label(column: str) -> str:
     """Axis label of a column: its symbol and, if it has one, its unit (``"$U$ (m/s)"``)."""
     sym, unit = LABELS.get(column, (column.replace("_", " "), ""))
     return f"{sym} ({unit})" if unit else sym
+
+
+def symbols(text: str) -> str:
+    """Code names in a figure's text as symbols: ``psi0 = 45 deg`` -> psi_0 = 45°, ``X_tip`` ->
+    X with subscript tip, ``tau L`` -> tau L (text that has TeX already is left alone)."""
+    import re
+    if "$" in text:
+        return text
+    text = re.sub(r"psi0 = (-?[\d.]+)( deg)?", lambda m: f"$\\psi_0$ = {m.group(1)}°", text)
+    text = re.sub(r"\bpsi0\b", lambda m: "$\\psi_0$", text)
+    text = re.sub(r"\b([XYZ])_tip\b", lambda m: f"${m.group(1)}_{{tip}}$", text)
+    return re.sub(r"\btau L\b", lambda m: "$\\tau L$", text)
 
 
 def _symbol(name: str) -> str:
@@ -199,7 +211,7 @@ def sweep(df, x: str | None = None, axes=None, title: str | None = None):
     a.legend(fontsize=9)
     b.legend(fontsize=9)
     if title:
-        a.figure.suptitle(title)
+        a.figure.suptitle(symbols(title))
     a.figure.tight_layout()
     return np.array([a, b])
 
@@ -247,7 +259,7 @@ def branch(obj, y: str = "y_tip", axes=None, specimen=None, title: str | None = 
         _plain_log(ax)
     a.legend(fontsize=9)
     if title:
-        a.figure.suptitle(title)
+        a.figure.suptitle(symbols(title))
     a.figure.tight_layout()
     return np.array([a, b])
 
@@ -404,7 +416,8 @@ def modes(m, n: int | None = None, amplitude: float = 0.15, title: str | None = 
     br = m.eq.branch
     side = (f", on the side {br.side:+d} branch past the branch point at $C_Y$ = {br.branch_point:.5g}"
             if br is not None else "")
-    fig.suptitle((title or f"modes at {_eq_label(m.eq)}") + side + unit + f"\n{m.stability.verdict}", fontsize=10)
+    head = symbols(title) if title else f"modes at {_eq_label(m.eq)}"
+    fig.suptitle(head + side + unit + f"\n{m.stability.verdict}", fontsize=10)
     fig.subplots_adjust(left=0.02, right=0.98, bottom=0.08, top=0.86 if rows == 1 else 0.9, wspace=0.15, hspace=0.3)
     return np.array(axes)
 

@@ -92,7 +92,7 @@ def test_model_minus_data(run):
     assert abs(cmp.model[4]) < 1e-6                      # before the pitchfork: the symmetric state
     assert "## Measured data against the model" in report and "| model - data |" in report
     svg = (out / "fig6_tips.svg").read_text()
-    assert "measured, psi0 = 45" in svg
+    assert "measured, $\\psi_0$ = 45°" in svg          # the legend says it in symbols
 
 
 @pytest.mark.parametrize("row, message", [

@@ -14,7 +14,7 @@ import numpy as np
 import matplotlib.pyplot as plt
 
 from ..analysis.sensitivity import equivalent, loglog_vogel, torsion_length
-from ..plot import segments
+from ..plot import segments, symbols
 from ..lazy import pandas as pd
 from ..model.scene import Scene
 from ..output import save_figure, write_table
@@ -33,22 +33,10 @@ MARKERS = "osD^v<>ph*"
 B90_NAMES = {0: "psi0 = 90, symmetric", 1: "psi0 = 90, side +1", 2: "psi0 = 90, side -1"}
 
 
-def _symbols(text: str) -> str:
-    """Code names in a figure's text as symbols: psi0 = 45 deg -> psi_0 = 45°, X_tip -> X_tip
-    with a subscript, tau L -> tau L (the CSVs keep the code names)."""
-    import re
-    if "$" in text:
-        return text
-    text = re.sub(r"psi0 = (-?[\d.]+)( deg)?", lambda m: rf"$\psi_0$ = {m.group(1)}°", text)
-    text = re.sub(r"\bpsi0\b", r"$\psi_0$", text)
-    text = re.sub(r"\b([XYZ])_tip\b", r"$\1_{tip}$", text)
-    return re.sub(r"\btau L\b", r"$\tau L$", text)
-
-
 def _save(fig, out: str, name: str) -> None:
     from matplotlib.text import Text
     for t in fig.findobj(Text):
-        t.set_text(_symbols(t.get_text()))
+        t.set_text(symbols(t.get_text()))
     save_figure(fig, os.path.join(out, f"{name}.png"), dpi=150)
     save_figure(fig, os.path.join(out, f"{name}.svg"))
     plt.close(fig)
