@@ -1,11 +1,12 @@
 """MkDocs hook: the example gallery.
 
-Every ``docs/examples/NN_name.py`` is run when the site is built (a fresh process, matplotlib's
-Agg backend, its own temporary folder as working directory, one BLAS thread).  The page
+Every ``docs/examples/NN_name.py`` is run when the site is built (all in one fresh process,
+matplotlib's Agg backend, each in its own temporary folder as working directory, one BLAS
+thread).  The page
 ``examples/NN_name.md`` shows the script's docstring, its code, what it printed and every
 figure it saved (``*.png`` in its working directory); ``examples/index.md`` is the gallery,
-one thumbnail per example.  A script that fails (non-zero exit, or more than ``TIMEOUT``
-seconds) fails the build, with its error output.
+one thumbnail per example.  A script that fails (an exception, or more than ``TIMEOUT``
+seconds for all) fails the build, with its traceback.
 """
 
 from __future__ import annotations
@@ -29,22 +30,55 @@ FIGURES = {"assets/fig6_tips.png": "studies/results/report/fig6_tips.png",
 """Committed study figures shown on the home page (taken from studies/results, not copied)."""
 
 
-def _run(script: Path) -> tuple[str, list[tuple[str, bytes]], float]:
-    """Run one example; return what it printed, its figures (name, PNG bytes) and its CPU seconds."""
-    with tempfile.TemporaryDirectory(prefix="rodnlp-example-") as tmp:
+DRIVER = r"""
+import contextlib, io, json, os, runpy, sys, time, traceback
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+out = {}
+for script, folder in json.loads(sys.argv[1]):
+    os.chdir(folder)
+    buf, t0 = io.StringIO(), time.process_time()
+    try:
+        with contextlib.redirect_stdout(buf):
+            runpy.run_path(script, run_name="__main__")
+        err = None
+    except BaseException:
+        err = traceback.format_exc()
+    plt.close("all")
+    out[script] = dict(stdout=buf.getvalue(), error=err, cpu=time.process_time() - t0)
+print(json.dumps(out))
+"""
+"""Runs every example in one process (one import of rodnlp and CasADi for all), each in its
+own working folder with its own output captured and its figures closed after it."""
+
+
+def _run_all(scripts: list[Path]) -> dict:
+    """{script: (printed text, [(figure name, PNG bytes)], CPU seconds)}; a failing example fails the build."""
+    import json
+    with tempfile.TemporaryDirectory(prefix="rodnlp-examples-") as tmp:
+        jobs = []
+        for s in scripts:
+            d = Path(tmp) / s.stem
+            d.mkdir()
+            jobs.append((str(s), str(d)))
         env = dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1", PYTHONHASHSEED="0")
-        t0 = os.times()
         try:
-            p = subprocess.run([sys.executable, str(script)], cwd=tmp, env=env, capture_output=True, text=True,
-                               timeout=TIMEOUT)
+            p = subprocess.run([sys.executable, "-c", DRIVER, json.dumps(jobs)], env=env, capture_output=True,
+                               text=True, timeout=TIMEOUT)
         except subprocess.TimeoutExpired as e:
-            raise PluginError(f"example {script.name} ran longer than {TIMEOUT} s") from e
-        t1 = os.times()
+            raise PluginError(f"the examples ran longer than {TIMEOUT} s") from e
         if p.returncode != 0:
-            raise PluginError(f"example {script.name} failed (exit {p.returncode}):\n{p.stderr[-3000:]}")
-        figs = sorted(Path(tmp).glob("*.png"))
-        return p.stdout, [(f.name, f.read_bytes()) for f in figs], \
-            (t1.children_user - t0.children_user) + (t1.children_system - t0.children_system)
+            raise PluginError(f"the examples' driver failed (exit {p.returncode}):\n{p.stderr[-3000:]}")
+        res = json.loads(p.stdout.strip().splitlines()[-1])
+        out = {}
+        for s, d in jobs:
+            r = res[s]
+            if r["error"]:
+                raise PluginError(f"example {Path(s).name} failed:\n{r['error'][-3000:]}")
+            figs = sorted(Path(d).glob("*.png"))
+            out[s] = (r["stdout"], [(f.name, f.read_bytes()) for f in figs], r["cpu"])
+        return out
 
 
 def _page(script: Path, out: str, figs: list[str], cpu: float) -> tuple[str, str]:
@@ -72,8 +106,9 @@ def on_files(files, config):
     cards = ["# Examples\n", "Each example is a script that runs when the documentation is built; its page shows "
              "the code, what it printed and its figures.\n", '<div class="grid" markdown>\n']
     t0 = time.perf_counter()
+    runs = _run_all(scripts)
     for script in scripts:
-        out, figs, cpu = _run(script)
+        out, figs, cpu = runs[str(script)]
         stem = script.stem
         names = []
         for name, data in figs:
