@@ -81,14 +81,20 @@ def _symbol(name: str) -> str:
 
 
 def _plain_log(ax, axis: str = "both") -> None:
-    """Log axes with plain tick labels (0.1, 1, 10, 200), no minor labels like 6x10^-1."""
+    """Log axes with plain tick labels (0.1, 1, 10, 200), no labels like 6x10^-1; an axis that
+    spans less than a factor 30 labels its minor ticks 2, 3, 5 too (else it would show one number)."""
     from matplotlib.ticker import FuncFormatter, NullFormatter
     fmt = FuncFormatter(lambda v, _: f"{v:g}")
+
+    def minor(v, _):
+        lead = f"{v:.0e}"[0]
+        return f"{v:g}" if lead in "235" else ""
     for name in ("x", "y") if axis == "both" else (axis,):
         a = ax.xaxis if name == "x" else ax.yaxis
         if (ax.get_xscale() if name == "x" else ax.get_yscale()) == "log":
+            lo, hi = sorted(ax.get_xlim() if name == "x" else ax.get_ylim())
             a.set_major_formatter(fmt)
-            a.set_minor_formatter(NullFormatter())
+            a.set_minor_formatter(FuncFormatter(minor) if lo > 0 and hi / lo < 30 else NullFormatter())
 
 
 def _new(n: int = 1, figsize=(6, 4.2), **kw):
@@ -250,6 +256,14 @@ def branch(obj, y: str = "y_tip", axes=None, specimen=None, title: str | None = 
     for kind in dict.fromkeys(k for k, _, _ in special):
         m, col, lab = _KIND_MARKS.get(kind, ("x", "k", kind))
         a.plot([], [], m, color=col, ms=6, mfc="none" if m != "x" else None, mew=1.4, label=lab)
+    if "branch" in table and {1, 2} <= set(table["branch"]):
+        g1, g2 = (table[table["branch"] == k].sort_values(param) for k in (1, 2))
+        x1, x2 = g1[param].to_numpy(float), g2[param].to_numpy(float)
+        inside = (x1 >= x2.min()) & (x1 <= x2.max())
+        if inside.sum() > 2 and np.allclose(np.interp(x1[inside], x2, g2["R"].to_numpy(float)),
+                                            g1["R"].to_numpy(float)[inside], rtol=1e-5):
+            b.text(0.03, 0.03, "side +1 and side -1 are mirror images: the same R (drawn over each other)",
+                   transform=b.transAxes, fontsize=8, color="C2")
     _legend_stability(a, any_unstable)
     a.set_ylabel(ylab)
     b.set_ylabel(label("R"))
