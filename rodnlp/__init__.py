@@ -16,6 +16,7 @@ Public names::
     sensitivities, sensitivity_sweep          exact derivatives (implicit-function theorem)
     Sensitivity                               their result
     modes, stability, Modes, Stability        vibration modes and stability of an equilibrium
+    simulate, Simulation                      the nonlinear motion in time from a perturbed equilibrium
     design, DesignResult                      inverse design: where the fibres go
     calibrate, CalibrationResult              a specimen's rigidities and C_D from measurements
     Options, NewtonOptions, ContinuationOptions, StabilityOptions, IpoptOptions
@@ -45,6 +46,7 @@ if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy"
 from .analysis.bifurcation import arclength, bifurcation_diagram, branch_points, critical_map
 from .analysis.calibration import CalibrationResult, calibrate
 from .analysis.design import DesignResult, design
+from .analysis.dynamics import Simulation, simulate
 from .analysis.forward import continue_in, solve, sweep
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
 from .analysis.stability import Modes, modes, stability
@@ -65,9 +67,10 @@ __all__ = [
     "ContinuationWarning",
     "DesignResult",
     "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
-    "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "SolveError",
+    "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "Simulation",
+    "SolveError",
     "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
     "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
     "calibrate", "clear_caches", "continue_in", "critical_map", "design", "modes", "sensitivities", "sensitivity_sweep",
-    "solve", "specimen", "stability", "sweep",
+    "simulate", "solve", "specimen", "stability", "sweep",
 ]

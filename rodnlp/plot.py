@@ -27,7 +27,7 @@ import os
 
 import numpy as np
 
-__all__ = ["sweep", "branch", "shape", "modes", "sensitivity", "calibration", "critical", "shapes_html",
+__all__ = ["sweep", "branch", "shape", "modes", "sensitivity", "calibration", "critical", "shapes_html", "simulation",
            "label", "segments", "symbols", "LABELS"]
 
 LABELS = {
@@ -504,6 +504,40 @@ def calibration(res, axes=None):
                             "uncertainty)", fontsize=10)
     axes[0].figure.tight_layout()
     return axes[:n]
+
+
+def simulation(sim, axes=None):
+    """A :class:`rodnlp.analysis.dynamics.Simulation`: the tip's excursion from the equilibrium
+    (X, Y, Z) and the drag R against time, with the equilibrium's drag and the started mode's
+    linear envelope ``exp(growth t)``.  Seconds and mm for a specimen.  Returns the two Axes."""
+    a, b = axes if axes is not None else _new(2, figsize=(11, 4.2))
+    tab, eq = sim.table, sim.eq
+    dim = "t_s" in tab
+    t = tab["t_s" if dim else "t"].to_numpy(float)
+    scale = eq.scene.specimen.L * 1e3 if dim and eq.scene.specimen is not None else 1.0
+    for i, k in enumerate("xyz"):
+        a.plot(t, (tab[f"{k}_tip"] - getattr(eq, f"{k}_tip")) * scale,
+               color=f"C{i}", lw=1.2, label=f"${k.upper()}_{{tip}}$")
+    amp = float(np.max(np.abs(tab[["x_tip", "y_tip", "z_tip"]].iloc[0].to_numpy(float)
+                              - np.array([eq.x_tip, eq.y_tip, eq.z_tip])))) * scale
+    tt = tab["t"].to_numpy(float)
+    env = amp * np.exp(sim.sigma.real * tt)
+    a.plot(t, env, "k:", lw=0.9, label=rf"linear envelope, growth {sim.sigma.real:.3g}")
+    a.plot(t, -env, "k:", lw=0.9)
+    a.set_ylabel("tip excursion from the equilibrium" + (" (mm)" if dim else " / $L$"))
+    b.plot(t, tab["R"], color="C3", lw=1.2, label=label("R") + "(t)")
+    b.axhline(eq.R, color="0.4", ls="--", lw=0.9, label="the equilibrium's")
+    b.set_ylabel("drag " + label("R") + " (units of the rigid rod's)")
+    b.ticklabel_format(axis="y", useOffset=False)
+    for ax in (a, b):
+        ax.set_xlabel("time (s)" if dim else r"time $t/T$, $T = \sqrt{\mu L^4/(EI)_y}$")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    a.figure.suptitle(f"motion from {_eq_label(eq)}, started along sigma = {sim.sigma.real:.4g} "
+                      f"{'+' if sim.sigma.imag >= 0 else '-'} {abs(sim.sigma.imag):.4g}i; {sim.dynamics.label}",
+                      fontsize=10)
+    a.figure.tight_layout()
+    return np.array([a, b])
 
 
 # ---------------------------------------------------------------------------

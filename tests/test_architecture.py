@@ -20,7 +20,7 @@ LAYERS = [
     {"analysis"},
     {"io", "testing", "plot"},
     {"paper"},
-    {"cli"},
+    {"cli", "cli_parser"},
     {"__init__"},
 ]
 """From the bottom up: the top-level unit (a package or a module of ``rodnlp/``) a module

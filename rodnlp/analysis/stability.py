@@ -58,7 +58,8 @@ from ..numerics.problem import Problem
 from ..options import StabilityOptions, check_options
 from ..results import Equilibrium, Stability
 
-__all__ = ["Modes", "check_dynamics", "modes", "stability", "stability_at", "lowest_mode", "MODE_KINDS"]
+__all__ = ["Modes", "check_dynamics", "modes", "stability", "stability_at", "lowest_mode", "linear_modes",
+           "MODE_KINDS", "LIMIT_DAMPING"]
 
 MODE_KINDS = ("bending about e_x", "bending about e_y", "torsion", "coupled")
 """Kinds of mode, by the share of elastic energy: (1/lam) dkappa_x^2 (bending about e_x),
@@ -490,6 +491,16 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
         if not lim.stable:
             st = dataclasses.replace(st, kind="marginal", marginal=True)
     return rows, sig, st, x, lin.pb            # rows, not a DataFrame: checks need no pandas
+
+
+def linear_modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int = 6):
+    """The linearised dynamics at a raw solution w of ``scene`` on ``src``, for a time
+    integration that starts along a mode: (w on the 3-D problem with position states, the
+    eigenvalues nearest 0 (and every unstable one), their full eigenvectors (columns), that
+    problem)."""
+    lin = _linearise(src, scene, w, dyn)
+    _, sig, _, x, pb = _modes(src, scene, w, dyn, n, None, vectors=True, marginal=False, lin=lin)
+    return np.asarray(lin.w), sig, x, pb
 
 
 def stability_at(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics | None = None,

@@ -253,6 +253,27 @@ def modes_report(m, outdir: str | None, specimen: Specimen | None, title: str) -
     return "\n".join(lines + ["", f"written {', '.join(written)} to {outdir}"])
 
 
+def simulation_report(sim, outdir: str, specimen: Specimen | None, seconds: float) -> str:
+    """Write simulation.csv (the time series, with its metadata) and simulation.png; return the summary."""
+    from .. import plot
+    os.makedirs(outdir, exist_ok=True)
+    tab = sim.table
+    write_table(os.path.join(outdir, "simulation.csv"), tab,
+                table_meta(scene=sim.eq.scene, specimen=specimen, dynamics=sim.dynamics,
+                           sigma=[sim.sigma.real, sim.sigma.imag]))
+    _save(plot.simulation(sim), os.path.join(outdir, "simulation.png"))
+    last = tab.iloc[-1]
+    unit = f" (T = {specimen.time_unit:.4g} s)" if specimen is not None else ""
+    lines = [f"rodnlp simulate: {len(tab)} steps to t = {last.t:.6g} T{unit} in {seconds:.1f} s",
+             f"  started along sigma = {sim.sigma.real:.6g} {'+' if sim.sigma.imag >= 0 else '-'} "
+             f"{abs(sim.sigma.imag):.6g}i ({sim.dynamics.label})",
+             f"  tip excursion at the end: ({last.x_tip - sim.eq.x_tip:+.3e}, {last.y_tip - sim.eq.y_tip:+.3e}, "
+             f"{last.z_tip - sim.eq.z_tip:+.3e}) L; drag R {last.R:.6g} (equilibrium {sim.eq.R:.6g})",
+             f"  frame orthonormal to {tab.orthonormality.max():.1e} at every step",
+             f"written simulation.csv, simulation.png to {outdir}"]
+    return "\n".join(lines)
+
+
 def _table_text(df: pd.DataFrame) -> str:
     """A table as text, numbers to 4 significant digits, no negative zeros."""
     return df.to_string(index=False, float_format=lambda v: _FMT(0.0 if v == 0 else v))
