@@ -22,6 +22,7 @@ nav:
       - Specimens and units: guide/specimens.md
       - Graded rods: guide/graded.md
       - Stability and modes: guide/stability.md
+      - Motion in time: guide/simulation.md
       - Sensitivities: guide/sensitivities.md
       - Design: guide/design.md
       - Continuation and bifurcations: guide/continuation.md
@@ -40,7 +41,7 @@ nav:
       - Solving: api/solve.md
       - Scenes and specimens: api/scene.md
       - Results: api/results.md
-      - Stability and sensitivities: api/analysis.md
+      - Stability, motion and sensitivities: api/analysis.md
       - Design and calibration: api/design.md
       - Plots: api/plot.md
       - Options and errors: api/options.md
