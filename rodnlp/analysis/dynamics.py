@@ -51,6 +51,7 @@ from ..lazy import pandas as pd
 from ..model import equations as M
 from ..model.scene import Dynamics, Specimen
 from ..numerics.blas import blas_limited
+from ..numerics.newton import FastFunction
 from ..numerics.problem import Problem
 from ..output import Progress
 from ..results import Equilibrium
@@ -149,8 +150,8 @@ class _Stepper:
         self.N, self.d, self.n = cn.N, cn.d, cn.n
         self.p = pb.params(scene)
         key = ("stage_terms",)
-        if key not in pb.memo:
-            pb.memo[key] = _stage_function(self.n, L).map(self.N * self.d, "serial")
+        if key not in pb.memo:            # one per problem (and so per thread: problems are kept per thread)
+            pb.memo[key] = FastFunction(_stage_function(self.n, L).map(self.N * self.d, "serial"))
         self.f = pb.memo[key]
         P = pb.tr.interval_params(self.p)                                  # (N, 6)
         cy = float(scene.cauchy)
@@ -178,10 +179,10 @@ class _Stepper:
         cn, N, d, n = self.cn, self.N, self.d, self.n
         g = cn.G(w, self.p)[0].ravel().copy()
         _, Z, _ = cn.split(w)
-        out, jac = self.f(Z.reshape(N * d, n).T, ka.T, kv.T, np.tile(c, (N * d, 1)).T, self.par)
-        out = np.asarray(out).T.reshape(N, d * n)               # (N d, n) stage-major
-        g[cn.rows_colloc] += out
-        J = np.asarray(jac).reshape(n, N * d, n).transpose(1, 0, 2)          # (N d, rows, cols)
+        K = N * d
+        out, jac = self.f(Z.reshape(K, n), ka, kv, np.broadcast_to(c, (K, 2)), self.par.T)   # (K, n), (K n, n)
+        g[cn.rows_colloc] += out.reshape(N, d * n)                # stage-major within each interval
+        J = jac.reshape(K, n, n).transpose(0, 2, 1)               # (K, rows, cols)
         S = np.zeros((N, d * n, d * n))
         Jb = J.reshape(N, d, n, n)
         for j in range(d):
@@ -377,9 +378,10 @@ def _integrate(st: "_Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_sta
 
 
 def _newton(st: _Stepper, guess: np.ndarray, ka, kv, c, tol: float, max_iter: int = 12):
-    """Newton on G + stage terms: (w, iterations, residual) or None."""
+    """Newton on G + stage terms, chord steps on one factorisation while they contract by 10
+    (it is refreshed otherwise): (w, iterations, residual) or None."""
     w = guess.copy()
-    prev, small = np.inf, 1e-12 * (1.0 + float(np.max(np.abs(guess))))
+    prev, small, fac = np.inf, 1e-12 * (1.0 + float(np.max(np.abs(guess)))), None
     for it in range(1, max_iter + 1):
         g, S = st.residual(w, ka, kv, c)
         r = float(np.max(np.abs(g)))
@@ -387,10 +389,11 @@ def _newton(st: _Stepper, guess: np.ndarray, ka, kv, c, tol: float, max_iter: in
             return None
         if r <= tol or (it > 2 and r > 0.5 * prev and r <= 1e3 * tol):   # converged, or at the rounding floor
             return w, it, r
-        if it > 4 and r > 0.5 * prev:
+        if it > 6 and r > 0.5 * prev:
             return None
         try:
-            fac = st.cn.factorise(w, st.p, stage_shift=S)
+            if fac is None or r > 0.1 * prev:
+                fac = st.cn.factorise(w, st.p, stage_shift=S)
             dw = fac.solve(g)
         except np.linalg.LinAlgError:
             return None
