@@ -522,6 +522,9 @@ def simulation(sim, axes=None):
                               - np.array([eq.x_tip, eq.y_tip, eq.z_tip])))) * scale
     tt = tab["t"].to_numpy(float)
     env = amp * np.exp(sim.sigma.real * tt)
+    top = float(np.max(np.abs(tab[["x_tip", "y_tip", "z_tip"]].to_numpy(float)
+                              - np.array([eq.x_tip, eq.y_tip, eq.z_tip])))) * scale
+    env = np.where(env <= 1.3 * max(top, amp), env, np.nan)      # the linear growth, while it is in view
     a.plot(t, env, "k:", lw=0.9, label=rf"linear envelope, growth {sim.sigma.real:.3g}")
     a.plot(t, -env, "k:", lw=0.9)
     a.set_ylabel("tip excursion from the equilibrium" + (" (mm)" if dim else " / $L$"))

@@ -1,0 +1,47 @@
+"""Past the flutter point: does the motion saturate, and what is its mean drag?
+
+R3 at psi0 = 0 with its own dynamics flutters from C_Y = 470.3 (the in-plane pair at
+omega ~ 24.5 T^-1).  At C_Y = 490 the equilibrium is perturbed by 1e-3 L along that mode and
+the nonlinear motion integrated to t = 30 T (rodnlp.simulate, rtol 1e-4).  Printed: the
+peak-to-peak tip excursion, the mean and rms of R over windows of 2 T, against the static
+(unstable) equilibrium's R.  Written: studies/results/flutter/r3_psi0_0_cy490.csv (every 4th
+step) and .png.
+
+    python studies/flutter_saturation.py          # about 140 s of CPU
+"""
+
+import os
+import time
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+import rodnlp  # noqa: E402
+
+OUT = os.path.join(os.path.dirname(__file__), "results", "flutter")
+
+
+def main() -> None:
+    os.makedirs(OUT, exist_ok=True)
+    r3 = rodnlp.specimen("R3")
+    eq = rodnlp.solve(r3.scene(cauchy=490.0, psi0=0.0), check_stability=False)
+    m = rodnlp.modes(eq)
+    k = int(m.table.iloc[(m.table.omega - 24.5).abs().argmin()]["mode"])
+    t0 = time.process_time()
+    sim = rodnlp.simulate(eq, 30.0, perturbation=1e-3, mode=k, rtol=1e-4, max_steps=60000, progress=True)
+    cpu = time.process_time() - t0
+    t = sim.table
+    print(f"{len(t)} steps, {cpu:.0f} s CPU; started along sigma = {sim.sigma:.6g}; static R = {eq.R:.6g}")
+    print("window (T)   x_tip p-p (L)   z_tip p-p (L)   mean R      rms(R - mean)")
+    for a in range(0, 30, 4):
+        w = t[(t.t >= a) & (t.t <= a + 2)]
+        print(f"{a:3d}-{a + 2:<3d}      {w.x_tip.max() - w.x_tip.min():.4g}       {w.z_tip.max() - w.z_tip.min():.4g}"
+              f"       {w.R.mean():.6g}   {w.R.std():.3g}")
+    t.iloc[::4].to_csv(os.path.join(OUT, "r3_psi0_0_cy490.csv"), index=False)
+    sim.plot()
+    plt.savefig(os.path.join(OUT, "r3_psi0_0_cy490.png"), dpi=110)
+
+
+if __name__ == "__main__":
+    main()
