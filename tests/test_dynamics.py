@@ -78,3 +78,19 @@ def test_simulate_command_writes_the_series_and_its_figure(tmp_path, capsys):
     assert {"t", "x_tip", "y_tip", "z_tip", "R", "energy", "dt"} <= set(tab) and tab.t.iloc[-1] == pytest.approx(0.5)
     assert (out / "simulation.csv.meta.json").exists() and (out / "simulation.png").stat().st_size > 20_000
     assert "frame orthonormal to" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("scene", [
+    rodnlp.Scene(cauchy=20.0, lam=rodnlp.Segments([0.4], [0.21, 0.6]), eta=rodnlp.Segments([0.4], [1.2, 3.0]),
+                 weight=3.716, psi0=45.0),
+    rodnlp.Scene(cauchy=20.0, lam=0.21, eta=1.2, weight=3.716, psi0=45.0, root_stiffness=5.0),
+], ids=["graded", "spring root"])
+def test_every_kind_of_rod_moves(scene):
+    """A graded rod and a spring root: the motion starts at the asked excursion (the largest
+    stage displacement, so the tip's is at most that) and keeps its frame."""
+    eq = rodnlp.solve(scene, check_stability=False)
+    sim = rodnlp.simulate(eq, 0.2, perturbation=1e-4, rtol=1e-4)
+    first = sim.table.iloc[0]
+    tip0 = max(abs(first.x_tip - eq.x_tip), abs(first.y_tip - eq.y_tip), abs(first.z_tip - eq.z_tip))
+    assert 1e-5 < tip0 <= 1e-4 * (1 + 1e-6)
+    assert sim.table.orthonormality.max() < 1e-12 and sim.table.t.iloc[-1] == pytest.approx(0.2)

@@ -170,9 +170,10 @@ class _Stepper:
                            np.arange(L.e_z.start, L.e_z.stop)]
 
     def stage_q(self, w: np.ndarray) -> np.ndarray:
-        """(N d, 9): positions, e_x, e_z at every stage."""
-        _, Z, _ = self.cn.split(w)
-        return Z.reshape(self.N * self.d, self.n)[:, self.q_idx]
+        """(N d, 9): positions, e_x, e_z at every stage (w real, or a complex mode vector)."""
+        N, d, n = self.N, self.d, self.n
+        S = self.pb.tr.states(w)[: N * (d + 1)].reshape(N, d + 1, n)[:, 1:, :]
+        return S.reshape(N * d, n)[:, self.q_idx]
 
     def residual(self, w, ka, kv, c):
         """G + stage terms, and the stage blocks of their Jacobian (N, d n, d n)."""
