@@ -92,5 +92,5 @@ def test_every_kind_of_rod_moves(scene):
     sim = rodnlp.simulate(eq, 0.2, perturbation=1e-4, rtol=1e-4)
     first = sim.table.iloc[0]
     tip0 = max(abs(first.x_tip - eq.x_tip), abs(first.y_tip - eq.y_tip), abs(first.z_tip - eq.z_tip))
-    assert 1e-5 < tip0 <= 1e-4 * (1 + 1e-6)
+    assert 1e-5 < tip0 <= 1e-4 * (1 + 1e-3)          # the start put on the constraints moves it by O(delta^2)
     assert sim.table.orthonormality.max() < 1e-12 and sim.table.t.iloc[-1] == pytest.approx(0.2)

@@ -320,10 +320,11 @@ def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None
     sigma = complex(sig[k])
     st = _Stepper(pb, scene, dyn)
     st.q_eq, st.tol = st.stage_q(w0), 1e-12 * (1.0 + float(np.max(np.abs(w0))))
-    # the mode: phase so that the largest stage displacement is real, scaled to `perturbation`
-    xq = st.stage_q(x[:, k].astype(complex))
-    big = np.unravel_index(np.argmax(np.abs(xq[:, 0:3])), xq[:, 0:3].shape)
-    xk = x[:, k] * (perturbation * np.conj(xq[big]) / abs(xq[big]) ** 2)
+    # the mode: phase so that its largest displacement (nodes and stages, the tip included) is
+    # real, scaled to `perturbation`
+    xp = pb.tr.states(x[:, k].astype(complex))[:, st.q_idx[0:3]]
+    big = np.unravel_index(np.argmax(np.abs(xp)), xp.shape)
+    xk = x[:, k] * (perturbation * np.conj(xp[big]) / abs(xp[big]) ** 2)
     a0, v0 = np.real(sigma ** 2 * st.stage_q(xk)), np.real(sigma * st.stage_q(xk))
     # the start on the rod's constraints: the configuration in which the mode's accelerations and
     # velocities hold exactly (w0 + Re x only to O(delta^2): inextensibility moves the tip in z)
