@@ -63,12 +63,17 @@ def make_sandbox(folder: str, setup: tuple = ()) -> None:
 def snapshot(folder: str, named: str = "") -> dict:
     """What the user's files are: kind, link target, content hash (the FIFO is not read).  A file
     the case names as its output (``named``: the case's text) may change its content -- writing
-    to a link writes the file it points to -- never its kind, and nothing else may change."""
+    to a link writes the file it points to -- never its kind, its sidecars may appear beside it,
+    and nothing else may change."""
     out = {}
     keep = os.path.join(folder, "keep")
     names = sorted(os.listdir(keep))
     free = {n for n in names if f"keep/{n}" in named}
     free |= {os.readlink(os.path.join(keep, n)) for n in free if os.path.islink(os.path.join(keep, n))}
+    # a table's sidecars (X.meta.json, X.diagnostics.csv) appear beside the named output
+    stems = {os.path.splitext(n)[0] + "." for n in names if f"keep/{n}" in named}
+    sidecars = {n for n in names if any(n.startswith(st) for st in stems) and n.endswith((".meta.json", ".csv"))}
+    names = [n for n in names if n not in sidecars - free]
     for name in names:
         p = os.path.join(keep, name)
         st = os.lstat(p)

@@ -126,12 +126,12 @@ def _sweep_cases() -> list:
         out.append(_api("sweep", f"result = rodnlp.sweep({sp}, {extra})", "refuse"))
     for extra in ("speed=[0, 30]", "speed=[5, 10], psi0=45", "cauchy=[1, 2], psi0=45"):
         out.append(_api("sweep", f"result = rodnlp.sweep({sp}, {extra})", "accept"))
-    for k, v in (("out", "123"), ("out", "''"), ("out", "'-'"), ("out", "'.'"), ("out", "'x.parquet'"),
+    for k, v in (("out", "123"), ("out", "''"), ("out", "'-'"), ("out", "'.'"), ("out", "'x.xlsx'"),
                  ("out", "'x.png'"), ("out", "'/proc/x.csv'"), ("out", "'keep/notes.txt/x.csv'"),
                  ("progress", "'yes'"), ("callback", "5"), ("stability", "'yes'"), ("omega_1", "'x'"),
                  ("error_estimate", "'no'"), ("side", "0"), ("tol", "0"), ("method", "'x'"), ("disc", "3")):
         out.append(_api("sweep", f"result = rodnlp.sweep({SC}, cauchy=[1, 2], {k}={v})", "refuse"))
-    for v in ("'sub/dir/x.csv'", "'keep/fifo'", "'keep/link.csv'", "'/dev/null'"):
+    for v in ("'sub/dir/x.csv'", "'keep/fifo'", "'keep/link.csv'", "'/dev/null'", "'sub/x.parquet'"):
         out.append(_api("sweep", f"result = rodnlp.sweep({SC}, cauchy=[1, 2], out={v})", "accept"))
     for k, v in (("param", "'x'"), ("param", "'lam[3]'"), ("values", "[]"), ("values", "'ab'"),
                  ("values", "[0.1, float('nan')]"), ("values", "[0.5, 2.0]")):
@@ -186,6 +186,14 @@ def _eq_cases() -> list:
                  "eq.profile(0.5)", "eq.profile(5)", "eq.profile([0, 1])", "rodnlp.modes(eq, n=1).mode_shape(1, 0.5)",
                  "rodnlp.stability(eq)"):
         out.append(_api("equilibrium", eq + f"result = {call}", "accept"))
+    for call in ("rodnlp.simulate(eq, 0)", "rodnlp.simulate(eq, float('nan'))", "rodnlp.simulate(eq, 'x')",
+                 "rodnlp.simulate(eq, 1, perturbation=0)", "rodnlp.simulate(eq, 1, perturbation=1)",
+                 "rodnlp.simulate(eq, 1, mode=0)", "rodnlp.simulate(eq, 1, mode=2.5)", "rodnlp.simulate(eq, 1, rho=2)",
+                 "rodnlp.simulate(eq, 1, dt=-1)", "rodnlp.simulate(eq, 1, rtol=0.5)", "rodnlp.simulate(eq, 1, max_steps=0)",
+                 "rodnlp.simulate(eq, 1, adaptive='no')", "rodnlp.simulate(eq, 1, specimen='R3')",
+                 "rodnlp.simulate(eq, 1, dynamics='x')", "rodnlp.simulate('x', 1)"):
+        out.append(_api("equilibrium", eq + f"result = {call}", "refuse"))
+    out.append(_api("equilibrium", eq + "result = rodnlp.simulate(eq, 0.01, perturbation=1e-4)", "accept"))
     return out
 
 
@@ -282,6 +290,10 @@ def _cli_cases() -> list:
         out.append(_cli("cli critical", args, "refuse"))
     for args in (["modes", "--cauchy", "3", "--n", v, "--out", "mm"] for v in ("0", "201", "x", "2.5")):
         out.append(_cli("cli modes", args, "refuse"))
+    for tail in (["--t-end", "x"], ["--t-end", "-1"], ["--t-end", "1", "--perturbation", "2"],
+                 ["--t-end", "1", "--mode", "0"], ["--t-end", "1"]):
+        out.append(_cli("cli simulate", ["simulate", "--cauchy", "3", *tail] + (["--out", "ss"] if tail != ["--t-end", "1"]
+                                                                               else []), "refuse"))
     for args in (["branch", "--psi0", "90", "--cauchy", a, b, "--out", "bb"] for a, b in
                  (("0", "10"), ("10", "1"), ("x", "10"), ("1", "1e9"))):
         out.append(_cli("cli branch", args, "refuse"))
