@@ -17,6 +17,7 @@ Public names::
     Sensitivity                               their result
     modes, stability, Modes, Stability        vibration modes and stability of an equilibrium
     simulate, Simulation                      the nonlinear motion in time from a perturbed equilibrium
+    flutter, Cycles                           limit cycles past a flutter onset (amplitude, mean drag, Floquet)
     design, DesignResult                      inverse design: where the fibres go
     calibrate, CalibrationResult              a specimen's rigidities and C_D from measurements
     Options, NewtonOptions, ContinuationOptions, StabilityOptions, IpoptOptions
@@ -45,6 +46,7 @@ if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "rodnlp" and "numpy"
 
 from .analysis.bifurcation import arclength, bifurcation_diagram, branch_points, critical_map
 from .analysis.calibration import CalibrationResult, calibrate
+from .analysis.cycles import Cycles, flutter
 from .analysis.design import DesignResult, design
 from .analysis.dynamics import Simulation, simulate
 from .analysis.forward import continue_in, solve, sweep
@@ -64,13 +66,13 @@ from .results import (BifurcationDiagram, Branch, BranchInfo, Equilibrium, Point
 
 __all__ = [
     "AccuracyWarning", "BifurcationDiagram", "Branch", "BranchInfo", "CalibrationResult", "ContinuationOptions",
-    "ContinuationWarning",
+    "ContinuationWarning", "Cycles",
     "DesignResult",
     "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
     "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "Simulation",
     "SolveError",
     "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
     "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
-    "calibrate", "clear_caches", "continue_in", "critical_map", "design", "modes", "sensitivities", "sensitivity_sweep",
+    "calibrate", "clear_caches", "continue_in", "critical_map", "design", "flutter", "modes", "sensitivities", "sensitivity_sweep",
     "simulate", "solve", "specimen", "stability", "sweep",
 ]

@@ -57,7 +57,7 @@ from ..output import Progress
 from ..results import Equilibrium
 from .stability import LIMIT_DAMPING, check_dynamics, linear_modes
 
-__all__ = ["simulate", "Simulation", "fit_mode"]
+__all__ = ["simulate", "Simulation", "Stepper", "fit_mode", "stage_function", "stage_params"]
 
 MAX_SIM_STEPS = 200_000
 """Steps of one simulation."""
@@ -106,7 +106,7 @@ class Simulation:
 # ---------------------------------------------------------------------------
 # The stage terms: inertia, damping, rotary inertia (CasADi, mapped over every stage)
 # ---------------------------------------------------------------------------
-def _stage_function(n: int, L) -> ca.Function:
+def stage_function(n: int, L) -> ca.Function:
     """local(z, ka, kv, c, par) -> (terms (n), d terms / dz (n, n)) of one stage.
 
     z the stage state; q = (positions, e_x, e_z) of z; the step's scheme makes the acceleration
@@ -141,7 +141,25 @@ def _stage_function(n: int, L) -> ca.Function:
     return ca.Function("stage_terms", [z, ka, kv, c, par], [out, ca.jacobian(out, z)])
 
 
-class _Stepper:
+def relative_velocity_scale(cy: float, dyn: Dynamics) -> float:
+    """eps of the drag on the relative velocity ``n(e_X - eps v)``: the fluid damping
+    ``sqrt(C_Y M_a)`` (or the stand-in of the small-damping limit) over C_Y."""
+    damp = LIMIT_DAMPING if dyn.damping_limit else math.sqrt(cy * (dyn.mass_number or 0.0))
+    return damp / cy if cy > 0 else 0.0
+
+
+def stage_params(pb: Problem, p: np.ndarray, cy: float, dyn: Dynamics) -> np.ndarray:
+    """(8, N d) parameters of :func:`stage_function` at every stage: h, C_Y, eps, lam, eta
+    (each interval's own), j_x, j_y, j_z."""
+    d = pb.newton.d
+    P = pb.tr.interval_params(p)                                           # (N, 6)
+    h = np.repeat(pb.tr.h, d)
+    k = h.size
+    return np.vstack([h, np.full(k, cy), np.full(k, relative_velocity_scale(cy, dyn)), np.repeat(P[:, 1], d),
+                      np.repeat(P[:, 2], d), np.full(k, dyn.j_x), np.full(k, dyn.j_y), np.full(k, dyn.j_z)])
+
+
+class Stepper:
     """One simulation's problem, stage function and bookkeeping."""
 
     def __init__(self, pb: Problem, scene, dyn: Dynamics) -> None:
@@ -151,18 +169,11 @@ class _Stepper:
         self.p = pb.params(scene)
         key = ("stage_terms",)
         if key not in pb.memo:            # one per problem (and so per thread: problems are kept per thread)
-            pb.memo[key] = FastFunction(_stage_function(self.n, L).map(self.N * self.d, "serial"))
+            pb.memo[key] = FastFunction(stage_function(self.n, L).map(self.N * self.d, "serial"))
         self.f = pb.memo[key]
-        P = pb.tr.interval_params(self.p)                                  # (N, 6)
         cy = float(scene.cauchy)
-        damp = LIMIT_DAMPING if dyn.damping_limit else math.sqrt(cy * (dyn.mass_number or 0.0))
-        eps = damp / cy if cy > 0 else 0.0
-        lam = np.repeat(P[:, 1], self.d)
-        eta = np.repeat(P[:, 2], self.d)
-        h = np.repeat(pb.tr.h, self.d)
-        k = h.size
-        self.par = np.vstack([h, np.full(k, cy), np.full(k, eps), lam, eta, np.full(k, dyn.j_x),
-                              np.full(k, dyn.j_y), np.full(k, dyn.j_z)])        # (8, N d)
+        self.par = stage_params(pb, self.p, cy, dyn)                         # (8, N d)
+        eps = float(self.par[2, 0])
         self.cy, self.eps, self.dyn, self.weight, self.scene = cy, eps, dyn, float(scene.weight), scene
         self.q_eq, self.tol = None, 1e-12
         self.hb = (pb.tr.h[:, None] * np.asarray(pb.tr.B)[None, :]).ravel()   # quadrature weights per stage
@@ -318,7 +329,7 @@ def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None
     w0, sig, x, pb = linear_modes(eq.problem, scene, np.asarray(eq.w), dyn)
     k = int(np.argmax(sig.real)) if mode is None else whole("mode", mode, lo=1, hi=len(sig)) - 1
     sigma = complex(sig[k])
-    st = _Stepper(pb, scene, dyn)
+    st = Stepper(pb, scene, dyn)
     st.q_eq, st.tol = st.stage_q(w0), 1e-12 * (1.0 + float(np.max(np.abs(w0))))
     # the mode: phase so that its largest displacement (nodes and stages, the tip included) is
     # real, scaled to `perturbation`
@@ -335,7 +346,7 @@ def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None
     return st, got[0], (st.stage_q(got[0]), v0, a0, a0), sigma
 
 
-def _integrate(st: "_Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps, progress, omega):
+def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps, progress, omega):
     """The time loop: (rows of the table, states)."""
     t, w_prev = 0.0, None
     recs = [dict(t=0.0, **st.outputs(w, hist[1], hist[0]), dt=0.0, iterations=0, residual=0.0)]
@@ -379,7 +390,7 @@ def _integrate(st: "_Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_sta
     return recs, states
 
 
-def _newton(st: _Stepper, guess: np.ndarray, ka, kv, c, tol: float, max_iter: int = 12):
+def _newton(st: Stepper, guess: np.ndarray, ka, kv, c, tol: float, max_iter: int = 12):
     """Newton on G + stage terms, chord steps on one factorisation while they contract by 10
     (it is refreshed otherwise): (w, iterations, residual) or None."""
     w = guess.copy()
@@ -414,7 +425,7 @@ def alpha_coefficients(rho: float) -> tuple[float, float, float, float]:
     return am, af, g, 0.25 * (g + 0.5) ** 2
 
 
-def _step(st: _Stepper, guess: np.ndarray, hist, h: float, tol: float, coef, max_iter: int = 12):
+def _step(st: Stepper, guess: np.ndarray, hist, h: float, tol: float, coef, max_iter: int = 12):
     """One generalized-alpha step of size h from hist = (q, v, a, A) (A the algorithmic
     acceleration): the equations of motion hold exactly at the new time (the rod's constraints
     too), q and v are advanced with A.  Returns (w, (q, v, a, A), iterations, residual) or None

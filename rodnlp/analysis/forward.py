@@ -249,7 +249,7 @@ def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
     return arr
 
 
-def _sweep_target(target, cauchy, speed, psi0):
+def sweep_target(target, cauchy, speed, psi0):
     """(specimen or None, C_Y points, base scene) of a sweep's target."""
     if isinstance(target, Specimen):
         if (cauchy is None) == (speed is None):
@@ -425,7 +425,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     """
     opts = check_options(options)
     disc, method = check_disc(disc), check_method(method)
-    spec, pts, base = _sweep_target(target, cauchy, speed, psi0)
+    spec, pts, base = sweep_target(target, cauchy, speed, psi0)
     tol, side, dyn = check_tol(tol), _check_side(side), check_dynamics(dynamics, spec, base)
     error_estimate, stability, omega_1 = (flag("error_estimate", error_estimate), flag("stability", stability),
                                           flag("omega_1", omega_1))
