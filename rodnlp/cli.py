@@ -222,6 +222,25 @@ def _cmd_simulate(args, ap) -> int:
     return 0
 
 
+def _cmd_flutter(args, ap) -> int:
+    from .analysis.cycles import flutter
+    disc = Discretisation(args.degree, args.intervals, args.grading)
+    spec = _target(args, ap)
+    dyn = _dynamics(args, spec)
+    report.check_folder_target(args.out, "--out")
+    t0 = time.perf_counter()
+    rng = dict(speed=tuple(args.speed)) if args.speed is not None else dict(cauchy=tuple(args.cauchy))
+    if spec is None:
+        target = Scene(cauchy=rng["cauchy"][0], **_scene_kwargs(args))
+        cyc = flutter(target, **rng, points=args.points, side=args.side, harmonics=args.harmonics, dynamics=dyn,
+                      stability=not args.no_floquet, disc=disc, progress=args.progress)
+    else:
+        cyc = flutter(spec, **rng, psi0=args.psi0, points=args.points, side=args.side, harmonics=args.harmonics,
+                      dynamics=dyn, stability=not args.no_floquet, disc=disc, progress=args.progress)
+    print(report.cycles_report(cyc, args.out, time.perf_counter() - t0))
+    return 0
+
+
 def _cmd_modes(args, ap) -> int:
     from .analysis.stability import modes
     disc = Discretisation(args.degree, args.intervals, args.grading)
@@ -339,7 +358,7 @@ def main(argv: list[str] | None = None) -> int:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity, "modes": _cmd_modes,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
                 "critical": _cmd_critical, "study": _cmd_study, "calibrate": _cmd_calibrate,
-                "simulate": _cmd_simulate}
+                "simulate": _cmd_simulate, "flutter": _cmd_flutter}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             warnings.simplefilter("always", AccuracyWarning)

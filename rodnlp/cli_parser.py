@@ -169,6 +169,20 @@ def parser() -> argparse.ArgumentParser:
     _dynamics_args(psim)
     psim.add_argument("--out", metavar="DIR", required=True, help="folder for simulation.csv and simulation.png")
     _progress(psim)
+    pf = sub.add_parser("flutter", help="limit cycles past a flutter onset: amplitude, period, mean drag, "
+                        "stability", formatter_class=_Formatter,
+                        epilog="examples:\n  rodnlp flutter --specimen R3 --psi0 0 --cauchy 470 700 --points 12 "
+                               "--out out/flutter/\n  rodnlp flutter --specimen R3 --psi0 85 --speed 57 65 --out out/f85/")
+    _scene_args(pf, 2)
+    pf.add_argument("--points", type=_posint, default=12, help="cycles, equally spaced in the range")
+    pf.add_argument("--harmonics", type=_posint, default=5, help="harmonics in time of the Fourier collocation")
+    pf.add_argument("--no-floquet", action="store_true", help="skip the Floquet exponents (the `stable` column)")
+    pf.add_argument("--side", type=int, choices=(1, -1), default=1,
+                    help="branch taken past a pitchfork (+1: tip to y > 0)")
+    _dynamics_args(pf)
+    pf.add_argument("--out", metavar="DIR", required=True, help="folder for cycles.csv, branch.csv, "
+                    "bifurcation.png and drag.png")
+    _progress(pf)
     pz = sub.add_parser("sensitivity", help="exact derivatives and elasticities of every output",
                         formatter_class=_Formatter, epilog=SENS_EXAMPLES)
     _scene_args(pz, "+")

@@ -17,9 +17,28 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
 import rodnlp  # noqa: E402
 
 OUT = os.path.join(os.path.dirname(__file__), "results", "flutter")
+
+
+def _peak(t, y, sign):
+    """The extreme of sign*y, refined by a parabola through its sample and the two beside it."""
+    i = int(np.argmax(sign * y))
+    i = min(max(i, 1), len(y) - 2)
+    co = np.polyfit(t[i - 1:i + 2], y[i - 1:i + 2], 2)
+    return float(np.polyval(co, -co[1] / (2 * co[0])))
+
+
+def _period(t, y):
+    """Mean spacing of the upward crossings of y's mean (linear interpolation)."""
+    m = y - y.mean()
+    k = np.flatnonzero((m[:-1] < 0) & (m[1:] >= 0))
+    tc = t[k] - m[k] * (t[k + 1] - t[k]) / (m[k + 1] - m[k])
+    return float(np.mean(np.diff(tc)))
 
 
 def main() -> None:
@@ -39,6 +58,21 @@ def main() -> None:
         print(f"{a:3d}-{a + 2:<3d}      {w.x_tip.max() - w.x_tip.min():.4g}       {w.z_tip.max() - w.z_tip.min():.4g}"
               f"       {w.R.mean():.6g}   {w.R.std():.3g}")
     t.iloc[::4].to_csv(os.path.join(OUT, "r3_psi0_0_cy490.csv"), index=False)
+    # the motion settled on the limit cycle: its last 4 T at full resolution (peaks by a parabola
+    # through the three samples around each extreme) against the cycle by collocation in time
+    last = t[t.t >= t.t.iloc[-1] - 4.0]
+    cyc = rodnlp.flutter(r3, cauchy=(490.0, 490.0), points=1, psi0=0.0, progress=False).table.iloc[0]
+    rows = []
+    for c in ("x_tip", "z_tip"):
+        sim_pp = _peak(last.t.to_numpy(), last[c].to_numpy(), 1) - _peak(last.t.to_numpy(), last[c].to_numpy(), -1)
+        rows.append(dict(quantity=f"{c} peak to peak (L)", simulation=sim_pp, cycle=cyc[f"amplitude_{c}"]))
+    rows.append(dict(quantity="mean R", simulation=float(np.mean(last.R)), cycle=cyc.mean_R))
+    rows.append(dict(quantity="period (T)", simulation=_period(last.t.to_numpy(), last.z_tip.to_numpy()),
+                     cycle=cyc.period))
+    cmp_ = pd.DataFrame(rows)
+    cmp_["relative_difference"] = (cmp_.simulation - cmp_.cycle) / cmp_.cycle
+    print(cmp_.to_string(index=False))
+    cmp_.to_csv(os.path.join(OUT, "settled_vs_cycle.csv"), index=False)
     sim.plot()
     plt.savefig(os.path.join(OUT, "r3_psi0_0_cy490.png"), dpi=110)
 

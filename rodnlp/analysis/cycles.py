@@ -20,12 +20,13 @@ at 0 is the phase; ``stable`` if every other has a negative real part).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..checks import flag, real, whole
-from ..errors import InputError, SolveError, Stage
+from ..errors import InputError, SolveError, Stage, StabilityWarning
 from ..lazy import pandas as pd
 from ..model.scene import Dynamics, Scene, Specimen
 from ..numerics.blas import blas_limited
@@ -60,13 +61,13 @@ class Cycles:
         peak-to-peak tip excursions ``amplitude_x_tip, amplitude_y_tip, amplitude_z_tip``
         (units L), ``mean_R`` and ``rms_R`` (the rms of R about its mean), ``static_R`` (the
         unstable equilibrium's), ``mean_root_torque``, ``rms_root_torque``, the mean tip
-        ``x_tip_mean, z_tip_mean``, ``floquet_max`` (the largest real part of the non-trivial
+        ``x_tip_mean, y_tip_mean, z_tip_mean``, ``floquet_max`` (the largest real part of the non-trivial
         Floquet exponents), ``multiplier_max`` (its |mu|), ``stable``, ``kind``
         (supercritical / subcritical) and ``A`` (the continuation amplitude).  A specimen adds
         ``U``, ``period_s``, the amplitudes in mm and the drags in N.
     branch : DataFrame
-        The continuation in amplitude from the Hopf point: ``A, cauchy, period, amplitude_*,
-        mean_R``.
+        The continuation from the Hopf point (its first row the onset, A = 0): the columns of
+        ``table`` without the Floquet ones.
     hopf : dict
         The onset: ``cauchy``, ``omega``, ``period``, ``kind`` and ``slope`` (dC_Y / dA^2).
     folds : tuple of dict
@@ -102,10 +103,13 @@ def _onset(target, cs, psi0, side, dynamics, disc):
     lo = float(pts[0])
     hi = float(pts[-1])
     found = {}
-    sweep_pts = np.unique(np.concatenate([np.geomspace(min(1.0, lo), lo, 12), pts]))
+    sweep_pts = np.unique(np.concatenate([np.geomspace(min(1.0, lo), 0.8 * lo, 10), np.linspace(0.8 * lo, lo, 6),
+                                          pts]))
     kw = dict(psi0=psi0) if spec is not None else {}
-    tab = sweep(spec if spec is not None else base, cauchy=sweep_pts, side=side, disc=disc, dynamics=dynamics,
-                error_estimate=False, progress=False, **kw)
+    with warnings.catch_warnings():          # that the branch flutters is the point here
+        warnings.simplefilter("ignore", StabilityWarning)
+        tab = sweep(spec if spec is not None else base, cauchy=sweep_pts, side=side, disc=disc, dynamics=dynamics,
+                    error_estimate=False, progress=False, **kw)
     hopf = [s for s in tab.attrs.get("special", ()) if s.kind == SpecialKind.FLUTTER and s.value <= hi]
     if not hopf:
         raise SolveError(f"no flutter onset on the equilibrium branch up to C_Y = {hi:g}: it is stable there "
@@ -152,7 +156,7 @@ class _Family:
 
     def outputs(self, W: np.ndarray, om: float, cy: float, want_floquet: bool) -> dict:
         """The cycle's period, excursions, mean and rms drag and torque, Floquet verdict."""
-        stm, st = self.stm, self.step
+        stm = self.stm
         M = stm.M
         st_c = Stepper(self.pb, self.scene.replace(cauchy=cy), self.dyn)
         Q = W[stm.qglob]
@@ -173,7 +177,8 @@ class _Family:
             y = df[c].to_numpy()
             out[f"mean_{c}"] = float(y.mean())
             out[f"rms_{c}"] = float(np.sqrt(np.mean((y - y.mean()) ** 2)))
-        out["x_tip_mean"], out["z_tip_mean"] = float(df.x_tip.mean()), float(df.z_tip.mean())
+        for c in ("x_tip", "y_tip", "z_tip"):
+            out[f"{c}_mean"] = float(df[c].mean())
         out["A"] = float(2.0 / M * np.cos(stm.theta) @ W[self.j])
         if want_floquet:
             # the exponents need more harmonics than the orbit (measured on R3: 5 harmonics give
@@ -358,7 +363,7 @@ def _assemble(fam, pts, rows, states, c_h, static, spec, dyn, stability) -> Cycl
         tab.insert(6, "static_R", np.interp(tab.cauchy, st.cauchy, st.R))
         if not stability:
             tab["stable"] = pd.NA
-    br = pd.DataFrame([dict(A=a, cauchy=c, period=2 * np.pi / om) for a, _, om, c in pts])
+    br = pd.DataFrame([fam.outputs(W, om, c, False) for _, W, om, c in pts])
     if spec is not None:
         for t in (tab, br):
             if len(t):

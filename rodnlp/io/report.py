@@ -274,6 +274,35 @@ def simulation_report(sim, outdir: str, specimen: Specimen | None, seconds: floa
     return "\n".join(lines)
 
 
+def cycles_report(cyc, outdir: str, seconds: float) -> str:
+    """Write cycles.csv, branch.csv (the continuation from the onset), bifurcation.png and
+    drag.png; return the summary with the table."""
+    from .. import plot
+    os.makedirs(outdir, exist_ok=True)
+    h, tab, spec = cyc.hopf, cyc.table, cyc.specimen
+    meta = table_meta(specimen=spec, dynamics=cyc.dynamics, hopf={k: v for k, v in h.items()}, folds=list(cyc.folds))
+    write_table(os.path.join(outdir, "cycles.csv"), tab, meta)
+    write_table(os.path.join(outdir, "branch.csv"), cyc.branch, meta)
+    _save(plot.cycles(cyc, "bifurcation"), os.path.join(outdir, "bifurcation.png"))
+    _save(plot.cycles(cyc, "drag"), os.path.join(outdir, "drag.png"))
+    at = f" (U = {h['U']:.5g} m/s)" if "U" in h else ""
+    lines = [f"rodnlp flutter: {len(tab)} cycles in {seconds:.1f} s ({cyc.dynamics.label})",
+             f"  {h['kind']} flutter onset at C_Y = {h['cauchy']:.7g}{at}, period {h['period']:.5g} T"
+             + (f" = {h['period'] * spec.time_unit:.4g} s" if spec is not None else "")]
+    for f in cyc.folds:
+        lines.append(f"  fold of cycles at C_Y = {f['cauchy']:.6g} (amplitude A = {f['A']:.4g} L)")
+    if len(tab):
+        cols = [c for c in ("cauchy", "U", "period", "amplitude_x_tip", "amplitude_z_tip", "mean_R", "static_R",
+                            "rms_R", "stable") if c in tab]
+        lines.append(_table_text(tab[cols]))
+        gain = (tab.mean_R / tab.static_R - 1).abs().max()
+        lines.append(f"  the mean drag in flutter differs from the static drag by at most {100 * gain:.3g} %")
+    else:
+        lines.append("  no cycle at the requested values (the family from the onset does not reach them)")
+    lines.append(f"written cycles.csv, branch.csv, bifurcation.png, drag.png to {outdir}")
+    return "\n".join(lines)
+
+
 def _table_text(df: pd.DataFrame) -> str:
     """A table as text, numbers to 4 significant digits, no negative zeros."""
     return df.to_string(index=False, float_format=lambda v: _FMT(0.0 if v == 0 else v))

@@ -15,6 +15,7 @@ units; stable parts of a curve are solid, unstable parts dashed, and special poi
     rodnlp.plot.modes(rodnlp.modes(eq, n=6))        # mode shapes, twist shown by the section marks
     rodnlp.plot.sensitivity(rodnlp.sensitivities(eq, r3), "drag_N")   # a tornado chart
     rodnlp.plot.shapes_html([eq1, eq2], "shapes.html")                # interactive (plotly)
+    rodnlp.plot.cycles(rodnlp.flutter(r3, cauchy=(470, 700), psi0=0.0))   # limit cycles
 
 The result objects have ``.plot()`` methods that call these (``eq.plot()``, ``branch.plot()``,
 ``m.plot()``, ``s.plot()``, ``res.plot()``).
@@ -28,7 +29,7 @@ import os
 import numpy as np
 
 __all__ = ["sweep", "branch", "shape", "modes", "sensitivity", "calibration", "critical", "shapes_html", "simulation",
-           "label", "segments", "symbols", "LABELS"]
+           "cycles", "label", "segments", "symbols", "LABELS"]
 
 LABELS = {
     "cauchy": ("$C_Y$", ""), "U": ("$U$", "m/s"), "R": ("\u211b", ""),
@@ -170,7 +171,7 @@ def sweep(df, x: str | None = None, axes=None, title: str | None = None):
     """
     x = x or ("U" if "U" in df else "cauchy")
     if x not in df:
-        from .errors import InputError
+        from ..errors import InputError
         raise InputError(f"`x` must be a column of the sweep ({', '.join(c for c in ('cauchy', 'U') if c in df)}), "
                          f"got {x!r}.", argument="x")
     a, b = axes if axes is not None else _new(2, figsize=(11, 4.2))
@@ -444,7 +445,7 @@ def sensitivity(s, output: str = "R", ax=None, top: int | None = None):
     d ln(output) / d ln(input) of every input, largest magnitude on top (a 1 % change of an
     input changes the output by about that many per cent).  Inputs that act only through C_Y
     (for a specimen: d, rho, C_D) are drawn as one bar, and the chart says so."""
-    from .analysis.ranking import ranked
+    from ..analysis.ranking import ranked
     r = ranked(s, output)
     if top:
         r = r.head(int(top))
@@ -555,10 +556,10 @@ def shapes_html(obj, path: str | os.PathLike, amplitude: float = 0.15, title: st
     try:
         import plotly.graph_objects as go
     except ImportError:
-        from .errors import InputError
+        from ..errors import InputError
         raise InputError("the interactive view needs plotly: pip install 'rodnlp[plotly]' (or plotly).",
                          argument="path") from None
-    from .output import check_file_target, write_text
+    from ..output import check_file_target, write_text
     path = check_file_target(path, "path", (".html", ".htm"))
     fig = go.Figure()
     if hasattr(obj, "vectors") and hasattr(obj, "mode_shape"):          # Modes
@@ -588,3 +589,6 @@ def shapes_html(obj, path: str | os.PathLike, amplitude: float = 0.15, title: st
                                               zaxis_title="Z/L"), margin=dict(l=0, r=0, t=50, b=0))
     write_text(path, fig.to_html(include_plotlyjs=True, full_html=True))
     return path
+
+
+from .cycles import cycles  # noqa: E402  (it draws with the helpers above)

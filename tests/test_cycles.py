@@ -1,0 +1,113 @@
+"""Limit cycles by Fourier collocation in time (rodnlp.flutter): against the Hopf point's normal
+form (amplitude^2 linear in C_Y - C_H, period -> 2 pi / omega), a long time integration that
+settled on the cycle, spectral convergence in the harmonics, the Floquet exponents' trivial
+one, and bad input.
+
+R3 at psi0 = 0 with its own dynamics: supercritical flutter at C_Y = 470.316 (the onset the
+stability issue's three independent codes confirmed)."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import rodnlp
+from rodnlp.analysis import cycles as C
+from rodnlp.analysis.spacetime import floquet
+
+HERE = os.path.dirname(__file__)
+SETTLED = os.path.join(HERE, "..", "studies", "results", "flutter", "settled_vs_cycle.csv")
+
+
+@pytest.fixture(scope="module")
+def r3_cycles():
+    return rodnlp.flutter(rodnlp.specimen("R3"), cauchy=(490.0, 490.0), points=1, psi0=0.0, progress=False)
+
+
+def test_onset_and_normal_form(r3_cycles):
+    h, br = r3_cycles.hopf, r3_cycles.branch
+    assert h["cauchy"] == pytest.approx(470.316, abs=1e-3)          # the located flutter onset
+    assert h["kind"] == "supercritical"
+    # near the onset C - C_H = k A^2 (1 + O(A^2)): the slope from A = 2e-3 and 5e-3 agrees to the
+    # O(A^2) correction (measured 0.4 %); a linear law (C - C_H ~ A) would differ by 2.5x
+    a, c = br.A.to_numpy()[1:3], br.cauchy.to_numpy()[1:3]
+    k1, k2 = (c - h["cauchy"]) / a ** 2
+    assert k1 > 0 and abs(k2 / k1 - 1) < 0.02
+    # the period tends to 2 pi / omega at the onset: the first cycle's is within O(A^2) of it
+    assert br.period.iloc[0] == pytest.approx(2 * np.pi / h["omega"], rel=1e-12)
+    assert abs(br.period.iloc[1] / h["period"] - 1) < 5 * (a[0] / a[1]) ** 2 * abs(br.period.iloc[2] / h["period"] - 1)
+
+
+def test_cycle_is_the_settled_motion(r3_cycles):
+    """studies/flutter_saturation.py integrated the motion for 30 T from the equilibrium
+    perturbed by 1e-3 L; its last 4 T are on the cycle (amplitudes to 1e-3)."""
+    row = r3_cycles.table.iloc[0]
+    ref = pd.read_csv(SETTLED).set_index("quantity").simulation
+    assert row.amplitude_z_tip == pytest.approx(ref["z_tip peak to peak (L)"], rel=1e-3)
+    assert row.amplitude_x_tip == pytest.approx(ref["x_tip peak to peak (L)"], rel=1e-3)
+    assert row.mean_R == pytest.approx(ref["mean R"], rel=1e-4)
+    assert row.period == pytest.approx(ref["period (T)"], rel=1e-3)
+    assert bool(row.stable) and row.multiplier_max < 1.0
+    # the mean drag of the fluttering rod is the static one to O(amplitude^2)
+    assert abs(row.mean_R / row.static_R - 1) < 1e-3
+
+
+def test_spectral_convergence_and_floquet():
+    r3 = rodnlp.specimen("R3")
+    sc = r3.scene(cauchy=480.0, psi0=0.0)
+    eq = rodnlp.solve(sc, check_stability=False)
+    dyn = r3.dynamics()
+    amp = {}
+    for H in (2, 3, 4, 6):
+        fam = C._Family(eq, dyn, H)
+        pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
+        W, om = C._at(fam, pts, 480.0)[0]
+        amp[H] = fam.outputs(W, om, 480.0, False)["amplitude_z_tip"]
+    e = {H: abs(amp[H] / amp[6] - 1) for H in (2, 3, 4)}
+    # spectral: each added harmonic gains more than a factor 10 (measured 2e-4, 4e-6, 8e-8)
+    assert e[3] < e[2] / 10 and e[4] < e[3] / 10 and e[4] < 1e-6
+    # Hill's method: the phase's exponent is 0 (a cycle of the collocated system), the others decay
+    fs = fam.floquet_system()
+    p, par = fs.params(fam.p0, 480.0)
+    sig = floquet(fs, fs.linearise(C.resample(W, fs.M), om, p, par), n=4)
+    sig = sig[np.argsort(np.abs(sig))]
+    assert abs(sig[0]) < 1e-6 * om
+    assert np.all(sig[1:].real < 0)
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(cauchy=5.0), "range"),
+    (dict(cauchy=(500, 400)), "cauchy"),
+    (dict(cauchy=(1, 2), speed=(1, 2)), "exactly one"),
+    (dict(cauchy=(480, 490), points=0), "points"),
+    (dict(cauchy=(480, 490), harmonics=1), "harmonics"),
+    (dict(cauchy=(480, 490), stability="yes"), "stability"),
+])
+def test_bad_input(kw, msg):
+    with pytest.raises(rodnlp.InputError, match=msg):
+        rodnlp.flutter(rodnlp.specimen("R3"), psi0=0.0, **kw)
+
+
+def test_no_onset_is_said():
+    with pytest.raises(rodnlp.SolveError, match="no flutter onset"):
+        rodnlp.flutter(rodnlp.Scene(cauchy=1.0, lam=0.5, eta=1.0, psi0=0.0), cauchy=(5.0, 20.0), points=2)
+
+
+def test_cli(tmp_path):
+    out = tmp_path / "f"
+    p = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--psi0", "0", "--cauchy",
+                        "485", "490", "--points", "2", "--no-floquet", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert "supercritical flutter onset at C_Y = 470.31" in p.stdout
+    tab = pd.read_csv(out / "cycles.csv")
+    for c in ("cauchy", "U", "period", "amplitude_x_tip", "amplitude_y_tip", "mean_R", "rms_R", "stable", "kind"):
+        assert c in tab
+    assert list(tab.cauchy) == [485.0, 490.0]
+    assert (out / "bifurcation.png").stat().st_size > 10_000 and (out / "drag.png").stat().st_size > 10_000
+    bad = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--cauchy", "485",
+                          "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--cauchy" in bad.stderr and "Traceback" not in bad.stderr
