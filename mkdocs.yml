@@ -23,6 +23,7 @@ nav:
       - Graded rods: guide/graded.md
       - Stability and modes: guide/stability.md
       - Motion in time: guide/simulation.md
+      - Limit cycles (flutter): guide/flutter.md
       - Sensitivities: guide/sensitivities.md
       - Design: guide/design.md
       - Continuation and bifurcations: guide/continuation.md

@@ -2,7 +2,7 @@
 
 R3 at psi0 = 0 with its own dynamics flutters from C_Y = 470.3 (the in-plane pair at
 omega ~ 24.5 T^-1).  At C_Y = 490 the equilibrium is perturbed by 1e-3 L along that mode and
-the nonlinear motion integrated to t = 30 T (rodnlp.simulate, rtol 1e-4).  Printed: the
+the nonlinear motion integrated to t = 30 T (rodnlp.simulate, rtol 1e-5).  Printed: the
 peak-to-peak tip excursion, the mean and rms of R over windows of 2 T, against the static
 (unstable) equilibrium's R.  Written: studies/results/flutter/r3_psi0_0_cy490.csv (every 4th
 step) and .png.
@@ -48,7 +48,7 @@ def main() -> None:
     m = rodnlp.modes(eq)
     k = int(m.table.iloc[(m.table.omega - 24.5).abs().argmin()]["mode"])
     t0 = time.process_time()
-    sim = rodnlp.simulate(eq, 30.0, perturbation=1e-3, mode=k, rtol=1e-4, max_steps=60000, progress=True)
+    sim = rodnlp.simulate(eq, 30.0, perturbation=1e-3, mode=k, rtol=1e-5, max_steps=60000, progress=True)
     cpu = time.process_time() - t0
     t = sim.table
     print(f"{len(t)} steps, {cpu:.0f} s CPU; started along sigma = {sim.sigma:.6g}; static R = {eq.R:.6g}")

@@ -27,7 +27,9 @@ HERE = Path(__file__).resolve().parent.parent / "examples"
 ROOT = HERE.parent.parent
 FIGURES = {"assets/fig6_tips.png": "studies/results/report/fig6_tips.png",
            "assets/bifurcation.png": "studies/results/bifurcation/bifurcation.png",
-           "assets/flutter_490.png": "studies/results/flutter/r3_psi0_0_cy490.png"}
+           "assets/flutter_490.png": "studies/results/flutter/r3_psi0_0_cy490.png",
+           "assets/cycles_bifurcation.png": "studies/results/flutter/r3_psi0_0_cycles/bifurcation.png",
+           "assets/cycles_drag.png": "studies/results/flutter/r3_psi0_0_cycles/drag.png"}
 """Committed study figures shown on the home page (taken from studies/results, not copied)."""
 
 

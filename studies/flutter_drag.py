@@ -1,0 +1,80 @@
+"""Study: does flutter prevent drag reduction by reconfiguration?  R3's limit cycles past its
+flutter onsets (psi0 = 0, 75, 85, and the side +1 branch at 90): amplitude and mean drag of
+the fluttering rod against U, beside the (unstable) static drag.
+
+    python studies/flutter_drag.py [--points 6] [--angles 0 75 85 90]
+
+Writes studies/results/flutter/drag_psi0_<angle>.csv (the cycles) as each angle finishes,
+summary.csv (per angle: onset, largest amplitude, largest change of the mean drag) and
+flutter_drag.png.  The ranges start at the onsets the stability issue measured and span
+about 15 m/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+import rodnlp  # noqa: E402
+
+OUT = os.path.join(os.path.dirname(__file__), "results", "flutter")
+RANGES = {0.0: (106.0, 125.0), 75.0: (61.0, 75.0), 85.0: (57.5, 72.0), 90.0: (55.0, 70.0)}
+"""U ranges (m/s), from just past each onset (105.0, ~60, ~57, 54.5 m/s)."""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=6)
+    ap.add_argument("--angles", type=float, nargs="+", default=list(RANGES))
+    args = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    r3 = rodnlp.specimen("R3")
+    summary = []
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for k, psi0 in enumerate(args.angles):
+        t0 = time.process_time()
+        try:
+            cyc = rodnlp.flutter(r3, speed=RANGES[psi0], psi0=psi0, points=args.points, progress=True)
+        except rodnlp.SolveError as e:
+            print(f"psi0 = {psi0:g}: {e}")
+            summary.append(dict(psi0=psi0, note=str(e)))
+            continue
+        cpu = time.process_time() - t0
+        t = cyc.table
+        t.to_csv(os.path.join(OUT, f"drag_psi0_{psi0:g}.csv"), index=False)
+        gain = (t.mean_drag_N / t.static_drag_N - 1)
+        summary.append(dict(psi0=psi0, onset_U=cyc.hopf["U"], kind=cyc.hopf["kind"], cycles=len(t),
+                            stable=int(t.stable.sum()), max_amplitude_z_mm=t.amplitude_z_tip_mm.max(),
+                            max_amplitude_y_mm=t.amplitude_y_tip_mm.max(),
+                            max_mean_drag_change=float(gain.abs().max()), cpu_s=cpu, note=""))
+        print(pd.DataFrame(summary[-1:]).to_string(index=False))
+        colour = f"C{k}"
+        amp = t[["amplitude_x_tip_mm", "amplitude_y_tip_mm", "amplitude_z_tip_mm"]].max(axis=1)
+        a.plot(t.U, amp, "o-", color=colour, label=rf"$\psi_0$ = {psi0:g}$\degree$")
+        b.plot(t.U, t.mean_drag_N, "o-", color=colour, label=rf"$\psi_0$ = {psi0:g}$\degree$: mean in flutter")
+        b.plot(t.U, t.static_drag_N, "--", color=colour, lw=1, label="static (unstable)")
+        pd.DataFrame(summary).to_csv(os.path.join(OUT, "summary.csv"), index=False)
+    a.set_xlabel("$U$ (m/s)")
+    a.set_ylabel("largest peak-to-peak tip excursion (mm)")
+    b.set_xlabel("$U$ (m/s)")
+    b.set_ylabel("drag $F$ (N)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("R3's limit cycles: amplitude, and the mean drag of the fluttering rod beside the static drag")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "flutter_drag.png"), dpi=110)
+    print(pd.DataFrame(summary).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
