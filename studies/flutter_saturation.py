@@ -10,6 +10,7 @@ step) and .png.
     python studies/flutter_saturation.py          # about 140 s of CPU
 """
 
+import math
 import os
 import time
 
@@ -31,6 +32,14 @@ def _peak(t, y, sign):
     i = min(max(i, 1), len(y) - 2)
     co = np.polyfit(t[i - 1:i + 2], y[i - 1:i + 2], 2)
     return float(np.polyval(co, -co[1] / (2 * co[0])))
+
+
+def _tmean(t, y) -> float:
+    """The time average over the steps (trapezoid): the adaptive steps are not uniform along a
+    cycle (dt 3e-4 to 4.5e-3 T at rtol 1e-5), so a plain mean of the rows is biased (by 3e-4 in
+    R, measured)."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    return float(np.trapezoid(y, t) / (t[-1] - t[0]))
 
 
 def _period(t, y):
@@ -56,7 +65,7 @@ def main() -> None:
     for a in range(0, 30, 4):
         w = t[(t.t >= a) & (t.t <= a + 2)]
         print(f"{a:3d}-{a + 2:<3d}      {w.x_tip.max() - w.x_tip.min():.4g}       {w.z_tip.max() - w.z_tip.min():.4g}"
-              f"       {w.R.mean():.6g}   {w.R.std():.3g}")
+              f"       {_tmean(w.t, w.R):.6g}   {math.sqrt(_tmean(w.t, (w.R - _tmean(w.t, w.R)) ** 2)):.3g}")
     t.iloc[::4].to_csv(os.path.join(OUT, "r3_psi0_0_cy490.csv"), index=False)
     # the motion settled on the limit cycle: its last 4 T at full resolution (peaks by a parabola
     # through the three samples around each extreme) against the cycle by collocation in time
@@ -66,7 +75,7 @@ def main() -> None:
     for c in ("x_tip", "z_tip"):
         sim_pp = _peak(last.t.to_numpy(), last[c].to_numpy(), 1) - _peak(last.t.to_numpy(), last[c].to_numpy(), -1)
         rows.append(dict(quantity=f"{c} peak to peak (L)", simulation=sim_pp, cycle=cyc[f"amplitude_{c}"]))
-    rows.append(dict(quantity="mean R", simulation=float(np.mean(last.R)), cycle=cyc.mean_R))
+    rows.append(dict(quantity="mean R", simulation=_tmean(last.t, last.R), cycle=cyc.mean_R))
     rows.append(dict(quantity="period (T)", simulation=_period(last.t.to_numpy(), last.z_tip.to_numpy()),
                      cycle=cyc.period))
     cmp_ = pd.DataFrame(rows)

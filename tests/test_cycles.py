@@ -45,12 +45,12 @@ def test_cycle_is_the_settled_motion(r3_cycles):
     """studies/flutter_saturation.py integrated the motion for 30 T from the equilibrium
     perturbed by 1e-3 L (rtol 1e-5); its last 4 T are on the cycle.  The amplitudes differ by
     1.0e-3 and the period by 1.9e-4: the simulation's own time error (4.0e-3 and 7.5e-4 at
-    rtol 1e-4, second order).  The mean R differs by 3.2e-4 at both rtol (not understood yet)."""
+    rtol 1e-4, second order); the time-averaged R by 1.9e-5."""
     row = r3_cycles.table.iloc[0]
     ref = pd.read_csv(SETTLED).set_index("quantity").simulation
     assert row.amplitude_z_tip == pytest.approx(ref["z_tip peak to peak (L)"], rel=1.5e-3)
     assert row.amplitude_x_tip == pytest.approx(ref["x_tip peak to peak (L)"], rel=1.5e-3)
-    assert row.mean_R == pytest.approx(ref["mean R"], rel=5e-4)
+    assert row.mean_R == pytest.approx(ref["mean R"], rel=1e-4)
     assert row.period == pytest.approx(ref["period (T)"], rel=3e-4)
     assert bool(row.stable) and row.multiplier_max < 1.0
     # the mean drag of the fluttering rod is the static one to O(amplitude^2)
