@@ -168,7 +168,9 @@ def test_stability_constraint_on_the_psi0_free_design():
     # and it costs more than 'stable'.  Started near psi0 = 85: with casadi 3.8.2 / numpy 2.4 here
     # IPOPT from psi0 = 45 (three starts) or from the 'stable' optimum ends "infeasible", and which
     # starts succeed depends on what ran before in the process (issue 20's note); from psi0 = 85
-    # it succeeded in every order tried.
+    # it succeeded in every order tried -- until numpy 2.4.6 / scipy 1.17.1, where IPOPT ends
+    # "infeasible" from exactly 85 (84 and 86 converge): the design now retries such a start
+    # nudged 2 % towards the box's centre (simultaneous.NUDGE), which converges.
     margin = design(r3.scene(U=30.0, psi0=85.0), box, specimen=r3, objective="drag",
                     constraints=["z_tip >= 0.85", "omega_1 >= 2"], disc=SMALL, starts=1)
     row = margin.constraints.set_index("constraint").loc["omega_1 >= 2"]

@@ -70,8 +70,25 @@ def _ipopt(nlp: SimultaneousNLP, x0, P, bounds) -> tuple[SolverStatus, int, dict
     return SolverStatus.parse(st["return_status"]), int(st["iter_count"]), out
 
 
+NUDGE = 0.02
+"""Fraction of the way to the box's centre a start is moved when IPOPT declares it locally
+infeasible (its restoration phase stalled): R3's omega_1 >= 2 design from psi0 = 85 ended so
+with numpy 2.4.6 / scipy 1.17.1 while 84 and 86 converged to the same optimum (measured)."""
+
+
 def solve_start(nlp: SimultaneousNLP, pb: Problem, spec: DesignSpec, x0d, bounds, disc,
                 options: Options) -> list[StartResult]:
+    """One start, and once more from the start nudged towards the box's centre if IPOPT ended
+    it "infeasible" (a local verdict of its restoration phase, not a proof)."""
+    out = _solve_start(nlp, pb, spec, x0d, bounds, disc, options)
+    if out and out[-1].status == SolverStatus.INFEASIBLE:
+        nudged = [x + NUDGE * (0.5 * (spec.vary[k][0] + spec.vary[k][1]) - x) for k, x in zip(spec.names, x0d)]
+        out += _solve_start(nlp, pb, spec, nudged, bounds, disc, options)
+    return out
+
+
+def _solve_start(nlp: SimultaneousNLP, pb: Problem, spec: DesignSpec, x0d, bounds, disc,
+                 options: Options) -> list[StartResult]:
     """One start: the forward solves at the start design, the NLP, and (with a stability
     constraint) the re-tracking of the lowest mode.  Every solve is one StartResult."""
     try:
