@@ -185,6 +185,7 @@ class SpaceTime:
             return x.transpose(2, 0, 1).reshape(M * K, -1)
         dout = (np.einsum("kij,kj->ki", L["Jz"], tm(dW[self.zidx])) + np.einsum("kij,kj->ki", L["Ja"], tm(dA))
                 + np.einsum("kij,kj->ki", L["Jv"], tm(dV)))
+        y = y.astype(np.result_type(y, dout), copy=False)
         y[self.rows] += dout.reshape(M, K, n).transpose(1, 2, 0)
         return y
 
@@ -194,43 +195,54 @@ class SpaceTime:
 
         def tm(x):
             return x.transpose(2, 0, 1).reshape(M * K, -1)
-        out = np.zeros((self.n_w, M))
         dout = np.einsum("kij,kj->ki", L["Ja"], tm(dQ)) + np.einsum("kij,kj->ki", L["Jv"], tm(dQt))
+        out = np.zeros((self.n_w, M), dtype=dout.dtype)
         out[self.rows] = dout.reshape(M, K, n).transpose(1, 2, 0)
         return out
 
-    def preconditioner(self, L: dict, shift: float = 0.0):
+    def preconditioner(self, L: dict, shift: complex = 0.0):
         """The inverse of the cycle-averaged Jacobian, harmonic by harmonic (a function of an
-        (n_w, M) residual); ``shift`` as in :meth:`apply`."""
+        (n_w, M) residual); ``shift`` as in :meth:`apply`.  A real shift keeps the harmonics
+        conjugate (H + 1 factorisations), a complex one needs all M."""
         M, K, n, om = self.M, self.K, self.n, L["om"]
         H = (M - 1) // 2
+        real = np.isreal(shift)
         nzbar = L["nz"].mean(axis=0)
         Jz = L["Jz"].reshape(M, K, n, n).mean(axis=0)
         Ja = L["Ja"].reshape(M, K, n, 9).mean(axis=0)
         Jv = L["Jv"].reshape(M, K, n, 9).mean(axis=0)
         r_st = np.broadcast_to(self.rows[:, :, None], (K, n, n)).ravel()
         c_st = np.broadcast_to(self.zidx[:, None, :], (K, n, n)).ravel()
-        lus = []
-        for k in range(H + 1):
+        ks = np.fft.fftfreq(M, 1.0 / M).astype(int)           # 0, 1, .., H, -H, .., -1
+        lus = {}
+        for k in (ks[:H + 1] if real else ks):
             s = 1j * k * om + shift
-            B = Jz.astype(complex) if k else Jz.copy()
-            B[:, :, self.qloc] += (s * s * Ja + s * Jv) if k else (shift * shift * Ja + shift * Jv)
+            if real and k == 0:
+                s = float(np.real(s))
+            B = Jz.astype(np.result_type(Jz, s))
+            B[:, :, self.qloc] += s * s * Ja + s * Jv
             A = sp.csc_matrix((np.concatenate([nzbar.astype(B.dtype), B.ravel()]),
                                (np.concatenate([self.jr, r_st]), np.concatenate([self.jc, c_st]))),
                               shape=(self.n_w, self.n_w))
-            try:
-                lus.append(spla.splu(A))
+            try:                  # w is ordered along s: the natural order keeps the band
+                lus[int(k)] = spla.splu(A, permc_spec="NATURAL")
             except RuntimeError as e:                 # an exactly singular harmonic block
                 raise np.linalg.LinAlgError(str(e)) from None
 
         def solve(R: np.ndarray) -> np.ndarray:
             X = np.fft.fft(R, axis=1)
             Y = np.empty_like(X)
-            Y[:, 0] = lus[0].solve(np.ascontiguousarray(X[:, 0].real))
-            for k in range(1, H + 1):
-                Y[:, k] = lus[k].solve(np.ascontiguousarray(X[:, k]))
-                Y[:, M - k] = np.conj(Y[:, k])
-            return np.fft.ifft(Y, axis=1).real
+            if real and not np.iscomplexobj(R):
+                Y[:, 0] = lus[0].solve(np.ascontiguousarray(X[:, 0].real))
+                for k in range(1, H + 1):
+                    Y[:, k] = lus[k].solve(np.ascontiguousarray(X[:, k]))
+                    Y[:, M - k] = np.conj(Y[:, k])
+                return np.fft.ifft(Y, axis=1).real
+            if real:                                  # a complex residual, real shift: by parts
+                return solve(R.real) + 1j * solve(R.imag)
+            for i, k in enumerate(ks):
+                Y[:, i] = lus[int(k)].solve(np.ascontiguousarray(X[:, i]))
+            return np.fft.ifft(Y, axis=1)
         return solve
 
 
@@ -248,7 +260,7 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
         cy = b_co / c_co
     M, n_w = stm.M, stm.n_w
     cs, sn = np.cos(stm.theta) * 2 / M, np.sin(stm.theta) * 2 / M
-    gm_total, prev = 0, math.inf
+    gm_total, prev, P = 0, math.inf, None
     size = n_w * M
     for it in range(1, max_iter + 1):
         p, par = stm.params(p0, cy)
@@ -271,9 +283,10 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
             p2, par2 = stm.params(p0, cy + dc)
             Fc = (stm.residual(W, om, p2, par2) - F) / dc
         try:
-            # a small shift keeps the first harmonic's block regular at the onset itself (where
-            # the averaged Jacobian there is singular: the critical mode); GMRES absorbs it
-            P = stm.preconditioner(L, PRECONDITIONER_SHIFT * om)
+            # one per solve (the averaged Jacobian moves little between Newton steps); a small
+            # shift keeps the first harmonic's block regular at the onset itself (where the
+            # averaged Jacobian is singular: the critical mode); GMRES absorbs both
+            P = P if it > 1 else stm.preconditioner(L, PRECONDITIONER_SHIFT * om)
         except np.linalg.LinAlgError:
             break
 
@@ -295,7 +308,10 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
             count[0] += 1
         A = spla.LinearOperator((size + 2, size + 2), matvec=op, dtype=float)
         Pm = spla.LinearOperator((size + 2, size + 2), matvec=pre, dtype=float)
-        x, info = spla.gmres(A, b, M=Pm, rtol=1e-11, atol=0.0, restart=60, maxiter=4, callback=cb,
+        # inexact Newton: the linear solve no finer than the step needs (1e-4 of the residual,
+        # or what reaches tol)
+        eta = min(1e-4, max(1e-11, 0.1 * tol * scale / r))
+        x, info = spla.gmres(A, b, M=Pm, rtol=eta, atol=0.0, restart=60, maxiter=4, callback=cb,
                              callback_type="pr_norm")
         gm_total += count[0]
         dW, dom, dcy = x[:size].reshape(M, n_w).T, float(x[size]), float(x[size + 1])
@@ -311,21 +327,39 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
                      "nearer the flutter onset or use more harmonics.", stage=Stage.NEWTON)
 
 
-def floquet(stm: SpaceTime, L: dict, n: int = 8, shift: float | None = None) -> np.ndarray:
-    """The Floquet exponents sigma of the cycle linearised in ``L`` nearest 0 (Hill's method:
-    perturbations dW(theta) e^{sigma t} of the collocated cycle, a quadratic eigenproblem in
-    sigma solved by shift-invert Arnoldi on its companion form, each application a GMRES solve
-    of the shifted space-time system).  Returns about ``n`` exponents, each reduced to the
-    strip |Im sigma| <= omega / 2; the multipliers are exp(sigma T)."""
+def floquet(stm: SpaceTime, L: dict, n: int = 8, shifts: tuple | None = None) -> np.ndarray:
+    """The Floquet exponents sigma of the cycle linearised in ``L`` with the largest real parts
+    (Hill's method: perturbations dW(theta) e^{sigma t} of the collocated cycle, a quadratic
+    eigenproblem in sigma solved by shift-invert Arnoldi on its companion form, each
+    application a GMRES solve of the shifted space-time system).  Every exponent has copies
+    sigma + i k omega; each is reduced to the strip |Im sigma| <= omega / 2, where its copy is
+    best resolved.  Two shifts cover that strip near the imaginary axis: 0.05 omega (the
+    phase's exponent 0, the real ones) and 0.05 omega + i omega / 4 (the upper half; the lower
+    is its conjugate) -- one real shift alone missed an exponent -0.017 + 4.07i of R3's
+    cycle at C_Y = 490 behind five more damped ones (measured).  About ``n`` per shift."""
+    om = L["om"]
+    shifts = (0.05 * om, 0.05 * om + 0.25j * om) if shifts is None else shifts
+    found: list = []
+    for s0 in shifts:
+        for sg in _exponents(stm, L, n, complex(s0)):
+            if not any(abs(sg - f) < 1e-6 * om for f in found):
+                found.append(sg)
+                if abs(sg.imag) > 1e-9 * om and not any(abs(np.conj(sg) - f) < 1e-6 * om for f in found):
+                    found.append(np.conj(sg))
+    return np.array(found)
+
+
+def _exponents(stm: SpaceTime, L: dict, n: int, s0: complex) -> list:
     M, n_w, om = stm.M, stm.n_w, L["om"]
-    s0 = 0.05 * om if shift is None else shift
+    s0 = s0.real if s0.imag == 0 else s0
+    dt = complex if np.iscomplexobj(s0) else float
     nx, nq = n_w * M, stm.K * 9 * M
     P = stm.preconditioner(L, s0)
 
     def J0(x):
         return stm.apply(L, x.reshape(M, n_w).T, 0.0, s0).T.ravel()
-    Aop = spla.LinearOperator((nx, nx), matvec=J0, dtype=float)
-    Pop = spla.LinearOperator((nx, nx), matvec=lambda x: P(x.reshape(M, n_w).T).T.ravel(), dtype=float)
+    Aop = spla.LinearOperator((nx, nx), matvec=J0, dtype=dt)
+    Pop = spla.LinearOperator((nx, nx), matvec=lambda x: P(x.reshape(M, n_w).T).T.ravel(), dtype=dt)
 
     def qpart(x):                                 # (K, 9, M) stage q of a state (n_w M,)
         return x.reshape(M, n_w).T[stm.qglob]
@@ -340,12 +374,12 @@ def floquet(stm: SpaceTime, L: dict, n: int = 8, shift: float | None = None) -> 
     def shifted_inverse(r):
         r1, r2 = r[:nx], r[nx:].reshape(stm.K, 9, M)
         rhs = r1 - s0 * stm.inertia_terms(L, r2, np.zeros_like(r2)).T.ravel()
-        x, info = spla.gmres(Aop, rhs, M=Pop, rtol=1e-10, atol=0.0, restart=60, maxiter=6)
+        x, info = spla.gmres(Aop, rhs, M=Pop, rtol=1e-9, atol=0.0, restart=60, maxiter=6)
         return np.concatenate([x, (r2 + s0 * qpart(x)).ravel()])
 
-    op = spla.LinearOperator((nx + nq, nx + nq), matvec=lambda z: shifted_inverse(B(z)), dtype=float)
-    v0 = np.random.default_rng(3).standard_normal(nx + nq)
-    nu = spla.eigs(op, k=n, which="LM", v0=v0, ncv=max(2 * n + 1, 20), tol=1e-8, return_eigenvectors=False)
+    op = spla.LinearOperator((nx + nq, nx + nq), matvec=lambda z: shifted_inverse(B(z)), dtype=dt)
+    v0 = np.random.default_rng(3).standard_normal(nx + nq).astype(dt)
+    nu = spla.eigs(op, k=n, which="LM", v0=v0, ncv=max(2 * n + 1, 20), tol=1e-7, return_eigenvectors=False)
     sig = s0 + 1.0 / nu
     im = (sig.imag + 0.5 * om) % om - 0.5 * om
-    return sig.real + 1j * im
+    return list(sig.real + 1j * im)
