@@ -113,3 +113,13 @@ def test_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--cauchy", "485",
                           "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "--cauchy" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_fold_of_cycles_located():
+    """A family whose C_Y turns back (C = 500 - 4e4 (A - 0.05)^2, a fold at A = 0.05, C = 500):
+    the parabola through the three points around the turn finds it exactly."""
+    A = np.linspace(0.02, 0.09, 8)
+    pts = [(a, None, 1.0, 500.0 - 4e4 * (a - 0.05) ** 2) for a in A]
+    (f,) = C._folds(pts)
+    assert f["A"] == pytest.approx(0.05, rel=1e-12) and f["cauchy"] == pytest.approx(500.0, rel=1e-12)
+    assert C._folds(pts[:3]) == []

@@ -327,7 +327,9 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
     except (TypeError, ValueError):
         raise InputError(f"`{name}` must be a range (lo, hi), got {rng!r}.", argument=name) from None
     lo = real(name, lo, lo=0.0, lo_open=True)
-    hi = real(name, hi, lo=lo, hi=1e7)
+    hi = real(name, hi, lo=0.0, lo_open=True, hi=1e7)
+    if hi < lo:
+        raise InputError(f"`{name}` is a range (lo, hi) with lo <= hi, got ({lo:g}, {hi:g}).", argument=name)
     points = whole("points", points, lo=1, hi=1000)
     harmonics = whole("harmonics", harmonics, lo=2, hi=40)
     stability = flag("stability", stability)

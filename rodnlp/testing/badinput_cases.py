@@ -294,6 +294,12 @@ def _cli_cases() -> list:
                  ["--t-end", "1", "--mode", "0"], ["--t-end", "1"]):
         out.append(_cli("cli simulate", ["simulate", "--cauchy", "3", *tail] + (["--out", "ss"] if tail != ["--t-end", "1"]
                                                                                else []), "refuse"))
+    for args in (["flutter", "--cauchy", "3", "--out", "ff"], ["flutter", "--cauchy", "3", "4"],
+                 ["flutter", "--cauchy", "x", "4", "--out", "ff"], ["flutter", "--cauchy", "5", "4", "--out", "ff"],
+                 ["flutter", "--cauchy", "3", "4", "--points", "0", "--out", "ff"],
+                 ["flutter", "--cauchy", "3", "4", "--harmonics", "1", "--out", "ff"],
+                 ["flutter", "--cauchy", "3", "4", "--out", "ff"]):
+        out.append(_cli("cli flutter", args, "refuse"))
     for args in (["branch", "--psi0", "90", "--cauchy", a, b, "--out", "bb"] for a, b in
                  (("0", "10"), ("10", "1"), ("x", "10"), ("1", "1e9"))):
         out.append(_cli("cli branch", args, "refuse"))
