@@ -33,6 +33,7 @@ def run(repeats: int) -> None:
     t_solve, _ = cpu(lambda: rodnlp.solve(nxt, guess=eq, check_stability=False, error_estimate=False, tol=None),
                      repeats)
     fam = C._Family(eq, r3.dynamics(), C.HARMONICS)
+    fam.adaptive = False
     pts = C._continue(fam, 470.316, 490.0, 490.0, C.Progress(1, False, ""))
     near = min(pts[1:], key=lambda q: abs(q[3] - 490.0) if q[3] != 490.0 else np.inf)
     t_cycle, (W, om, _, rep) = cpu(lambda: fam.solve(near[1], near[2], 490.0), repeats)

@@ -65,6 +65,7 @@ def test_spectral_convergence_and_floquet():
     amp = {}
     for H in (2, 3, 4, 6):
         fam = C._Family(eq, dyn, H)
+        fam.adaptive = False
         pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
         W, om = C._at(fam, pts, 480.0)[0]
         amp[H] = fam.outputs(W, om, 480.0, False)["amplitude_z_tip"]

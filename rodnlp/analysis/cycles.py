@@ -40,7 +40,11 @@ from .stability import check_dynamics, linear_modes
 __all__ = ["flutter", "Cycles"]
 
 HARMONICS = 5
-"""Default harmonics in time (M = 11 phases): the cycle's amplitude to 1e-8 relative on R3."""
+"""First harmonics in time (M = 11 phases): R3's cycles at psi0 = 0 to 1e-8."""
+TIME_TOL = 1e-6
+"""The cycle's error estimate in time: its two highest harmonics, relative to the largest first
+harmonic, in the tip's coordinates.  Above it the harmonics are raised (up to H_MAX)."""
+H_MAX = 30
 FLOQUET_HARMONICS = 7
 """Harmonics of the Floquet analysis (at least those of the orbit)."""
 A_START = 2e-3
@@ -137,6 +141,7 @@ class _Family:
         self.pb, self.dyn, self.scene, self.w0 = pb, dyn, eq.scene, w0
         self.step = Stepper(pb, eq.scene, dyn)
         self.stm = SpaceTime(pb, dyn, 2 * harmonics + 1, self.step.q_idx)
+        self.adaptive = True
         tip, L = pb.tr.tip, pb.layout.state
         self.pos = np.arange(tip.start, tip.stop)[L.positions]
         self.j = int(self.pos[np.argmax(np.abs(xk[self.pos]))])
@@ -144,8 +149,21 @@ class _Family:
         self.omega_h = float(s.imag)
         self.p0 = pb.params(eq.scene)
 
+    @property
+    def harmonics(self) -> int:
+        return (self.stm.M - 1) // 2
+
+    def set_harmonics(self, H: int) -> None:
+        self.stm = SpaceTime(self.pb, self.dyn, 2 * H + 1, self.step.q_idx)
+
+    def time_error(self, W: np.ndarray) -> float:
+        """The two highest harmonics of the tip's coordinates over the largest first one."""
+        X = np.abs(np.fft.fft(W[self.pos], axis=1))
+        H = self.harmonics
+        return float(np.max(X[:, H - 1:H + 1]) / max(np.max(X[:, 1]), 1e-300))
+
     def floquet_system(self) -> SpaceTime:
-        M = 2 * max(FLOQUET_HARMONICS, (self.stm.M - 1) // 2) + 1
+        M = 2 * max(FLOQUET_HARMONICS, self.harmonics) + 1
         return self.stm if M == self.stm.M else SpaceTime(self.pb, self.dyn, M, self.step.q_idx)
 
     def start(self, A: float) -> np.ndarray:
@@ -180,6 +198,7 @@ class _Family:
         for c in ("x_tip", "y_tip", "z_tip"):
             out[f"{c}_mean"] = float(df[c].mean())
         out["A"] = float(2.0 / M * np.cos(stm.theta) @ W[self.j])
+        out["harmonics"], out["time_error"] = self.harmonics, self.time_error(W)
         if want_floquet:
             # the exponents need more harmonics than the orbit (measured on R3: 5 harmonics give
             # the orbit to 1e-8 but an exponent wrong in its sign at C_Y = 654; 7, 9 and 12 agree
@@ -221,6 +240,7 @@ def _continue(fam: _Family, c_h: float, c_lo: float, c_hi: float, bar) -> list:
             W = fam.w0[:, None] + (pts[1][1] - fam.w0[:, None]) * (A / pts[1][0])
         W, om, cy, _ = fam.solve(W, om, cy, (1.0, 0.0, A))
         pts.append((A, W, om, cy))
+        _resolve_in_time(fam, pts)
     ds, fails = 0.1, 0
     while len(pts) < 400:
         (A1, W1, om1, c1), (A2, W2, om2, c2) = pts[-2], pts[-1]
@@ -241,9 +261,22 @@ def _continue(fam: _Family, c_h: float, c_lo: float, c_hi: float, bar) -> list:
             continue
         A = float(2.0 / fam.stm.M * np.cos(fam.stm.theta) @ W[fam.j])
         pts.append((A, W, om, cy))
-        bar.update(0, note=f"A = {A:.3g}, C_Y = {cy:.5g}")
+        _resolve_in_time(fam, pts)
+        bar.update(0, note=f"A = {pts[-1][0]:.3g}, C_Y = {pts[-1][3]:.5g}, H = {fam.harmonics}")
         ds = min(ds * (1.5 if rep.iterations <= 3 else 0.8), 0.25)
     return pts
+
+
+def _resolve_in_time(fam: _Family, pts: list) -> None:
+    """Raise the harmonics while the last cycle's error estimate in time exceeds TIME_TOL:
+    every point of the family resampled (the predictor needs one mesh), the last one solved
+    again at its amplitude."""
+    while fam.adaptive and fam.harmonics < H_MAX and fam.time_error(pts[-1][1]) > TIME_TOL:
+        fam.set_harmonics(min(H_MAX, fam.harmonics + max(2, fam.harmonics // 2)))
+        pts[:] = [(a, resample(W, fam.stm.M), om, c) for a, W, om, c in pts]
+        A, W, om, cy = pts[-1]
+        W, om, cy, _ = fam.solve(W, om, cy, (1.0, 0.0, A))
+        pts[-1] = (A, W, om, cy)
 
 
 def _folds(pts) -> list:
@@ -283,7 +316,7 @@ def _at(fam: _Family, pts: list, c: float) -> list:
 
 @blas_limited
 def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | None = None, points: int = 12,
-            side: int = 1, harmonics: int = HARMONICS, dynamics: Dynamics | None = None,
+            side: int = 1, harmonics: int | None = None, dynamics: Dynamics | None = None,
             stability: bool = True, disc=None, progress: bool | None = None) -> Cycles:
     """The limit cycles of the fluttering rod over a range of C_Y (or flow speed U).
 
@@ -297,9 +330,11 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
         onset reaches.
     side : int
         The pitchfork side whose branch is followed (psi0 = 90), as in :func:`rodnlp.sweep`.
-    harmonics : int
-        Harmonics in time of the Fourier collocation (M = 2 harmonics + 1 phases; 5 resolves
-        R3's flutter to 1e-8).
+    harmonics : int, optional
+        Harmonics in time of the Fourier collocation (M = 2 harmonics + 1 phases).  Default:
+        from 5, raised along the family while the cycle's error estimate in time (its two
+        highest harmonics against the first, column ``time_error``) exceeds 1e-6; a number
+        fixes them.
     dynamics : Dynamics, optional
         A specimen's own by default, else ``Dynamics()`` (its small-damping limit simulated
         with the stand-in damping 3e-3).
@@ -331,7 +366,8 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
     if hi < lo:
         raise InputError(f"`{name}` is a range (lo, hi) with lo <= hi, got ({lo:g}, {hi:g}).", argument=name)
     points = whole("points", points, lo=1, hi=1000)
-    harmonics = whole("harmonics", harmonics, lo=2, hi=40)
+    fixed = harmonics is not None
+    harmonics = whole("harmonics", harmonics, lo=2, hi=H_MAX) if fixed else HARMONICS
     stability = flag("stability", stability)
     if isinstance(target, Specimen):
         vals = np.linspace(lo, hi, points)
@@ -343,6 +379,7 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
     spec, base, static, c_h, eq = _onset(target, cs, psi0, side, dynamics, disc)
     dyn = check_dynamics(dynamics, spec, eq.scene)
     fam = _Family(eq, dyn, harmonics)
+    fam.adaptive = not fixed
     with Progress(len(cs) + 1, progress, "rodnlp flutter", unit="cycle") as bar:
         pts = _continue(fam, c_h, float(cs[0]), float(cs[-1]), bar)
         bar.update()
