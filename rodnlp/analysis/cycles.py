@@ -123,8 +123,10 @@ def _onset(target, cs, psi0, side, dynamics, disc):
     def keep(eq):
         found["eq"] = eq
     at = np.unique(np.concatenate([np.geomspace(min(1.0, c_h), c_h, 16)]))
-    sweep(spec if spec is not None else base, cauchy=at, side=side, disc=disc, dynamics=dynamics,
-          error_estimate=False, progress=False, callback=keep, stability=False, **kw)
+    with warnings.catch_warnings():          # with its checks: past a pitchfork it switches to the side branch
+        warnings.simplefilter("ignore", StabilityWarning)
+        sweep(spec if spec is not None else base, cauchy=at, side=side, disc=disc, dynamics=dynamics,
+              error_estimate=False, progress=False, callback=keep, **kw)
     return spec, base, tab, c_h, found["eq"]
 
 
