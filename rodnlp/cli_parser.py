@@ -176,7 +176,7 @@ def parser() -> argparse.ArgumentParser:
     _scene_args(pf, 2)
     pf.add_argument("--points", type=_posint, default=12, help="cycles, equally spaced in the range")
     pf.add_argument("--harmonics", type=_posint, help="harmonics in time of the Fourier collocation (default: from "
-                    "5, raised while the cycle's error estimate in time exceeds 1e-6)")
+                    "5, raised while the cycle's error estimate in time exceeds 1e-5)")
     pf.add_argument("--no-floquet", action="store_true", help="skip the Floquet exponents (the `stable` column)")
     pf.add_argument("--side", type=int, choices=(1, -1), default=1,
                     help="branch taken past a pitchfork (+1: tip to y > 0)")

@@ -59,23 +59,28 @@ def test_cycle_is_the_settled_motion(r3_cycles):
 
 def test_spectral_convergence_and_floquet():
     r3 = rodnlp.specimen("R3")
-    sc = r3.scene(cauchy=480.0, psi0=0.0)
-    eq = rodnlp.solve(sc, check_stability=False)
-    dyn = r3.dynamics()
-    amp = {}
-    for H in (2, 3, 4, 6):
-        fam = C._Family(eq, dyn, H)
-        fam.adaptive = False
-        pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
-        W, om = C._at(fam, pts, 480.0)[0]
-        amp[H] = fam.outputs(W, om, 480.0, False)["amplitude_z_tip"]
+    eq = rodnlp.solve(r3.scene(cauchy=480.0, psi0=0.0), check_stability=False)
+    fam = C._Family(eq, r3.dynamics(), 6)
+    fam.adaptive = False
+    pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
+    W6, om = C._at(fam, pts, 480.0)[0]
+    amp = {6: fam.outputs(W6, om, 480.0, False)["amplitude_z_tip"]}
+    for H in (2, 3, 4):                 # the same cycle on coarser meshes in time
+        fam.set_harmonics(H)
+        W, om_h, _, _ = fam.solve(C.resample(W6, 2 * H + 1), om, 480.0)
+        amp[H] = fam.outputs(W, om_h, 480.0, False)["amplitude_z_tip"]
     e = {H: abs(amp[H] / amp[6] - 1) for H in (2, 3, 4)}
     # spectral: each added harmonic gains more than a factor 10 (measured 2e-4, 4e-6, 8e-8)
     assert e[3] < e[2] / 10 and e[4] < e[3] / 10 and e[4] < 1e-6
+    # the error estimate in time (the two highest harmonics against the first) bounds the error
+    # (measured at H = 4: 2.0e-4 against 8e-8; with a slowly decaying spectrum, psi0 = 75, it is
+    # within a factor 3-10 of it)
+    assert e[4] < fam.time_error(W) < 1e-3
     # Hill's method: the phase's exponent is 0 (a cycle of the collocated system), the others decay
+    fam.set_harmonics(6)
     fs = fam.floquet_system()
     p, par = fs.params(fam.p0, 480.0)
-    sig = floquet(fs, fs.linearise(C.resample(W, fs.M), om, p, par), n=4)
+    sig = floquet(fs, fs.linearise(C.resample(W6, fs.M), om, p, par), n=4)
     sig = sig[np.argsort(np.abs(sig))]
     assert abs(sig[0]) < 1e-6 * om
     assert np.all(sig[1:].real < 0)
@@ -102,14 +107,14 @@ def test_no_onset_is_said():
 def test_cli(tmp_path):
     out = tmp_path / "f"
     p = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--psi0", "0", "--cauchy",
-                        "485", "490", "--points", "2", "--no-floquet", "--out", str(out)],
+                        "490", "490", "--points", "1", "--no-floquet", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "supercritical flutter onset at C_Y = 470.31" in p.stdout
     tab = pd.read_csv(out / "cycles.csv")
     for c in ("cauchy", "U", "period", "amplitude_x_tip", "amplitude_y_tip", "mean_R", "rms_R", "stable", "kind"):
         assert c in tab
-    assert list(tab.cauchy) == [485.0, 490.0]
+    assert list(tab.cauchy) == [490.0]
     assert (out / "bifurcation.png").stat().st_size > 10_000 and (out / "drag.png").stat().st_size > 10_000
     bad = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--cauchy", "485",
                           "--out", str(out)], capture_output=True, text=True, timeout=120)

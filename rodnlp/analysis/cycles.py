@@ -41,9 +41,12 @@ __all__ = ["flutter", "Cycles"]
 
 HARMONICS = 5
 """First harmonics in time (M = 11 phases): R3's cycles at psi0 = 0 to 1e-8."""
-TIME_TOL = 1e-6
+TIME_TOL = 1e-5
 """The cycle's error estimate in time: its two highest harmonics, relative to the largest first
-harmonic, in the tip's coordinates.  Above it the harmonics are raised (up to H_MAX)."""
+harmonic, in the tip's coordinates (two: symmetry may silence every other one).  Above it the
+harmonics are raised (up to H_MAX).  The estimate is conservative: the error is about the next
+harmonics, a factor rho^2 below (rho the spectrum's decay per harmonic: about 0.03 at psi0 = 0,
+0.3-0.5 for R3's large cycles at psi0 = 75), so the outputs hold to about 3e-6 or better."""
 H_MAX = 30
 FLOQUET_HARMONICS = 7
 """Harmonics of the Floquet analysis (at least those of the orbit)."""
@@ -222,7 +225,7 @@ def resample(W: np.ndarray, M: int) -> np.ndarray:
     if M == M0:
         return W
     X = np.fft.fft(W, axis=1)
-    H0 = (M0 - 1) // 2
+    H0 = min((M0 - 1) // 2, (M - 1) // 2)           # down to M: the harmonics above (M - 1)/2 dropped
     Y = np.zeros((W.shape[0], M), complex)
     Y[:, :H0 + 1] = X[:, :H0 + 1]
     Y[:, M - H0:] = X[:, M0 - H0:]
@@ -335,7 +338,7 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
     harmonics : int, optional
         Harmonics in time of the Fourier collocation (M = 2 harmonics + 1 phases).  Default:
         from 5, raised along the family while the cycle's error estimate in time (its two
-        highest harmonics against the first, column ``time_error``) exceeds 1e-6; a number
+        highest harmonics against the first, column ``time_error``) exceeds 1e-5; a number
         fixes them.
     dynamics : Dynamics, optional
         A specimen's own by default, else ``Dynamics()`` (its small-damping limit simulated
