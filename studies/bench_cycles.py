@@ -4,8 +4,9 @@ until it settles (CPU time, median of repeats, same run).
 
     python studies/bench_cycles.py [--repeats 3]
 
-R3 at psi0 = 0 with its own dynamics: the cycle at C_Y = 490 solved from the family's
-neighbouring cycle (as `rodnlp.flutter` does at each requested point), and one period of the
+R3 at psi0 = 0 with its own dynamics: the cycle at C_Y = 490 solved from a guess interpolated
+between the family's cycles around it (as `rodnlp.flutter` does at each requested point) and
+from the nearest one, and one period of the
 simulated motion at rtol 1e-4 (the settling takes about 60 periods).
 """
 
@@ -36,7 +37,8 @@ def run(repeats: int) -> None:
     fam.adaptive = False
     pts = C._continue(fam, 470.316, 490.0, 490.0, C.Progress(1, False, ""))
     near = min(pts[1:], key=lambda q: abs(q[3] - 490.0) if q[3] != 490.0 else np.inf)
-    t_cycle, (W, om, _, rep) = cpu(lambda: fam.solve(near[1], near[2], 490.0), repeats)
+    t_near, (W, om, _, rep) = cpu(lambda: fam.solve(near[1], near[2], 490.0), repeats)
+    t_cycle, _ = cpu(lambda: C._at(fam, pts, 490.0), repeats)       # rodnlp.flutter's path
     fs = fam.floquet_system()
     p, par = fs.params(fam.p0, 490.0)
     t_floq, _ = cpu(lambda: floquet(fs, fs.linearise(C.resample(W, fs.M), om, p, par), n=6), repeats)
@@ -48,7 +50,9 @@ def run(repeats: int) -> None:
     print(f"R3, psi0 = 0, C_Y = 490, {C.HARMONICS} harmonics (Floquet on {C.FLOQUET_HARMONICS}), "
           f"{repeats} repeats, CPU medians")
     print(f"  warm static solve (no error estimate):    {1e3 * t_solve:8.2f} ms")
-    print(f"  one cycle from its neighbour on the family: {1e3 * t_cycle:8.1f} ms = {t_cycle / t_solve:.0f} static "
+    print(f"  one cycle, guess interpolated on the family: {1e3 * t_cycle:8.1f} ms = {t_cycle / t_solve:.0f} static "
+          "solves")
+    print(f"  one cycle from its nearest neighbour:       {1e3 * t_near:8.1f} ms = {t_near / t_solve:.0f} static "
           f"solves ({rep.iterations} Newton, {rep.gmres} GMRES iterations)")
     print(f"  its Floquet exponents (two shifts):         {1e3 * t_floq:8.1f} ms = {t_floq / t_solve:.0f} static solves")
     print(f"  one simulated period (rtol 1e-4):          {1e3 * t_per:8.1f} ms = {t_per / t_cycle:.1f} cycles")
