@@ -347,8 +347,12 @@ def _subparser(ap: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import matplotlib
-    matplotlib.use("Agg")            # the command writes figures to files; it never opens a window
+    # the command writes figures to files and never opens a window; the backend is chosen by the
+    # environment (read when matplotlib loads), so a command that draws nothing never imports it
+    if "matplotlib" in sys.modules:
+        sys.modules["matplotlib"].use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
     import shlex
     from .output import COMMAND
     ap = parser()

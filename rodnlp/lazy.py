@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 import types
 
-__all__ = ["LazyModule", "pandas"]
+__all__ = ["LazyModule", "pandas", "scipy_optimize", "scipy_stats"]
 
 
 class LazyModule(types.ModuleType):
@@ -35,3 +35,7 @@ class LazyModule(types.ModuleType):
 
 pandas = LazyModule("pandas")
 """pandas, imported when first used."""
+scipy_optimize = LazyModule("scipy.optimize")
+"""scipy.optimize (0.1 s), imported when first used."""
+scipy_stats = LazyModule("scipy.stats")
+"""scipy.stats (0.3 s: its distributions), imported when first used."""

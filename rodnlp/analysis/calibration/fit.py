@@ -17,11 +17,10 @@ import time
 import warnings
 
 import numpy as np
-from scipy import optimize, stats
 
 from ...numerics.blas import blas_limited
 from ...errors import InputError, SolveError, StabilityWarning, Stage
-from ...lazy import pandas as pd
+from ...lazy import pandas as pd, scipy_optimize as optimize, scipy_stats as stats
 from ...model.scene import Specimen
 from ...model.scene import specimen as get_specimen
 from ...options import Options, check_options
