@@ -14,3 +14,23 @@ def cpu(fn, repeats: int):
         out = fn()
         times.append(time.process_time() - t0)
     return statistics.median(times), out
+
+
+def r3_fluttering(repeats: int):
+    """R3 at psi0 = 0 with its own dynamics at C_Y = 490 (past its flutter onset): (specimen,
+    equilibrium, median CPU of a warm static solve (no error estimate), the flutter mode's
+    number, its eigenvalue), with the simulation's stage terms built (a first short run)."""
+    import numpy as np
+
+    import rodnlp
+    r3 = rodnlp.specimen("R3")
+    sc = r3.scene(cauchy=490.0, psi0=0.0)
+    eq = rodnlp.solve(sc, check_stability=False)
+    nxt = sc.replace(cauchy=491.0)
+    t_solve, _ = cpu(lambda: rodnlp.solve(nxt, guess=eq, check_stability=False, error_estimate=False, tol=None),
+                     repeats)
+    m = rodnlp.modes(eq)
+    row = m.table.iloc[int(np.argmin(np.abs(m.table.omega - 24.5)))]
+    k = int(row["mode"])
+    rodnlp.simulate(eq, 0.05, perturbation=1e-4, mode=k, rtol=1e-4)          # builds the stage terms
+    return r3, eq, t_solve, k, complex(row["growth"], row["omega"])

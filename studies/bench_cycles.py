@@ -23,16 +23,11 @@ import rodnlp  # noqa: E402
 from rodnlp.analysis import cycles as C  # noqa: E402
 from rodnlp.analysis.spacetime import floquet  # noqa: E402
 
-from _timing import cpu  # noqa: E402  (studies/ is the script folder)
+from _timing import cpu, r3_fluttering  # noqa: E402  (studies/ is the script folder)
 
 
 def run(repeats: int) -> None:
-    r3 = rodnlp.specimen("R3")
-    sc = r3.scene(cauchy=490.0, psi0=0.0)
-    eq = rodnlp.solve(sc, check_stability=False)
-    nxt = sc.replace(cauchy=491.0)
-    t_solve, _ = cpu(lambda: rodnlp.solve(nxt, guess=eq, check_stability=False, error_estimate=False, tol=None),
-                     repeats)
+    r3, eq, t_solve, k, _ = r3_fluttering(repeats)
     fam = C._Family(eq, r3.dynamics(), C.HARMONICS)
     fam.adaptive = False
     pts = C._continue(fam, 470.316, 490.0, 490.0, C.Progress(1, False, ""))
@@ -42,10 +37,7 @@ def run(repeats: int) -> None:
     fs = fam.floquet_system()
     p, par = fs.params(fam.p0, 490.0)
     t_floq, _ = cpu(lambda: floquet(fs, fs.linearise(C.resample(W, fs.M), om, p, par), n=6), repeats)
-    m = rodnlp.modes(eq)
-    k = int(m.table.iloc[np.argmin(np.abs(m.table.omega - 24.5))]["mode"])
     period = 2 * np.pi / om
-    rodnlp.simulate(eq, 0.05, perturbation=1e-4, mode=k, rtol=1e-4)
     t_per, _ = cpu(lambda: rodnlp.simulate(eq, period, perturbation=1e-4, mode=k, rtol=1e-4), repeats)
     print(f"R3, psi0 = 0, C_Y = 490, {C.HARMONICS} harmonics (Floquet on {C.FLOQUET_HARMONICS}), "
           f"{repeats} repeats, CPU medians")

@@ -18,20 +18,12 @@ import numpy as np  # noqa: E402
 
 import rodnlp  # noqa: E402
 
-from _timing import cpu  # noqa: E402  (studies/ is the script folder)
+from _timing import cpu, r3_fluttering  # noqa: E402  (studies/ is the script folder)
 
 
 def run(repeats: int) -> None:
-    r3 = rodnlp.specimen("R3")
-    sc = r3.scene(cauchy=490.0, psi0=0.0)
-    eq = rodnlp.solve(sc, check_stability=False)
-    nxt = sc.replace(cauchy=491.0)
-    m = rodnlp.modes(eq)
-    k = int(m.table.iloc[np.argmin(np.abs(m.table.omega - 24.5))]["mode"])
-    period = 2 * np.pi / float(m.table.omega.iloc[k - 1])
-    rodnlp.simulate(eq, 0.05, perturbation=1e-4, mode=k, rtol=1e-4)          # builds the stage terms
-    t_solve, _ = cpu(lambda: rodnlp.solve(nxt, guess=eq, check_stability=False, error_estimate=False, tol=None),
-                     repeats)
+    r3, eq, t_solve, k, sigma = r3_fluttering(repeats)
+    period = 2 * np.pi / sigma.imag
     t_per, sim = cpu(lambda: rodnlp.simulate(eq, period, perturbation=1e-4, mode=k, rtol=1e-4), repeats)
     steps = len(sim.table) - 1
     print(f"R3, psi0 = 0, C_Y = 490, flutter pair omega = {2 * np.pi / period:.4g} (period {period:.4g} T), "
