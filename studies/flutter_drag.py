@@ -31,38 +31,30 @@ RANGES = {0.0: (106.0, 125.0), 75.0: (61.0, 75.0), 85.0: (57.5, 72.0), 90.0: (55
 """U ranges (m/s), from just past each onset (105.0, ~60, ~57, 54.5 m/s)."""
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--points", type=int, default=6)
-    ap.add_argument("--angles", type=float, nargs="+", default=list(RANGES))
-    args = ap.parse_args()
-    os.makedirs(OUT, exist_ok=True)
-    r3 = rodnlp.specimen("R3")
-    summary = []
+def _merge_summary(row: dict) -> None:
+    """summary.csv keeps one row per angle: this run's replaces an earlier one (runs of other
+    angles may write it too)."""
+    path = os.path.join(OUT, "summary.csv")
+    old = pd.read_csv(path) if os.path.exists(path) else pd.DataFrame()
+    if len(old) and "psi0" in old:
+        old = old[old.psi0 != row["psi0"]]
+    pd.concat([old, pd.DataFrame([row])], ignore_index=True).sort_values("psi0").to_csv(path, index=False)
+
+
+def _figure() -> None:
+    """Amplitude and mean drag against U for every angle whose cycles are in OUT."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for k, psi0 in enumerate(args.angles):
-        t0 = time.process_time()
-        try:
-            cyc = rodnlp.flutter(r3, speed=RANGES[psi0], psi0=psi0, points=args.points, progress=True)
-        except rodnlp.SolveError as e:
-            print(f"psi0 = {psi0:g}: {e}")
-            summary.append(dict(psi0=psi0, note=str(e)))
+    for k, psi0 in enumerate(sorted(RANGES)):
+        path = os.path.join(OUT, f"drag_psi0_{psi0:g}.csv")
+        if not os.path.exists(path):
             continue
-        cpu = time.process_time() - t0
-        t = cyc.table
-        t.to_csv(os.path.join(OUT, f"drag_psi0_{psi0:g}.csv"), index=False)
-        gain = (t.mean_drag_N / t.static_drag_N - 1)
-        summary.append(dict(psi0=psi0, onset_U=cyc.hopf["U"], kind=cyc.hopf["kind"], cycles=len(t),
-                            stable=int(t.stable.sum()), max_amplitude_z_mm=t.amplitude_z_tip_mm.max(),
-                            max_amplitude_y_mm=t.amplitude_y_tip_mm.max(),
-                            max_mean_drag_change=float(gain.abs().max()), cpu_s=cpu, note=""))
-        print(pd.DataFrame(summary[-1:]).to_string(index=False))
+        t = pd.read_csv(path)
         colour = f"C{k}"
         amp = t[["amplitude_x_tip_mm", "amplitude_y_tip_mm", "amplitude_z_tip_mm"]].max(axis=1)
-        a.plot(t.U, amp, "o-", color=colour, label=rf"$\psi_0$ = {psi0:g}$\degree$")
-        b.plot(t.U, t.mean_drag_N, "o-", color=colour, label=rf"$\psi_0$ = {psi0:g}$\degree$: mean in flutter")
+        lab = rf"$\psi_0$ = {psi0:g}$\degree$" + (" (side branch)" if psi0 == 90 else "")
+        a.plot(t.U, amp, "o-", color=colour, label=lab)
+        b.plot(t.U, t.mean_drag_N, "o-", color=colour, label=lab + ": mean in flutter")
         b.plot(t.U, t.static_drag_N, "--", color=colour, lw=1, label="static (unstable)")
-        pd.DataFrame(summary).to_csv(os.path.join(OUT, "summary.csv"), index=False)
     a.set_xlabel("$U$ (m/s)")
     a.set_ylabel("largest peak-to-peak tip excursion (mm)")
     b.set_xlabel("$U$ (m/s)")
@@ -73,7 +65,37 @@ def main() -> None:
     fig.suptitle("R3's limit cycles: amplitude, and the mean drag of the fluttering rod beside the static drag")
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "flutter_drag.png"), dpi=110)
-    print(pd.DataFrame(summary).to_string(index=False))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=6)
+    ap.add_argument("--angles", type=float, nargs="+", default=list(RANGES))
+    ap.add_argument("--plot-only", action="store_true", help="redraw the figure from the tables in OUT")
+    args = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    if args.plot_only:
+        _figure()
+        return
+    r3 = rodnlp.specimen("R3")
+    for psi0 in args.angles:
+        t0 = time.process_time()
+        try:
+            cyc = rodnlp.flutter(r3, speed=RANGES[psi0], psi0=psi0, points=args.points, progress=True)
+        except rodnlp.SolveError as e:
+            print(f"psi0 = {psi0:g}: {e}")
+            _merge_summary(dict(psi0=psi0, note=str(e)))
+            continue
+        t = cyc.table
+        t.to_csv(os.path.join(OUT, f"drag_psi0_{psi0:g}.csv"), index=False)
+        gain = (t.mean_drag_N / t.static_drag_N - 1)
+        row = dict(psi0=psi0, onset_U=cyc.hopf["U"], kind=cyc.hopf["kind"], cycles=len(t),
+                   stable=int(t.stable.sum()), max_amplitude_z_mm=t.amplitude_z_tip_mm.max(),
+                   max_amplitude_y_mm=t.amplitude_y_tip_mm.max(), max_mean_drag_change=float(gain.abs().max()),
+                   max_harmonics=int(t.harmonics.max()), cpu_s=time.process_time() - t0, note="")
+        _merge_summary(row)
+        print(pd.DataFrame([row]).to_string(index=False))
+        _figure()
 
 
 if __name__ == "__main__":
