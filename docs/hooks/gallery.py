@@ -29,7 +29,8 @@ FIGURES = {"assets/fig6_tips.png": "studies/results/report/fig6_tips.png",
            "assets/bifurcation.png": "studies/results/bifurcation/bifurcation.png",
            "assets/flutter_490.png": "studies/results/flutter/r3_psi0_0_cy490.png",
            "assets/cycles_bifurcation.png": "studies/results/flutter/r3_psi0_0_cycles/bifurcation.png",
-           "assets/cycles_drag.png": "studies/results/flutter/r3_psi0_0_cycles/drag.png"}
+           "assets/cycles_drag.png": "studies/results/flutter/r3_psi0_0_cycles/drag.png",
+           "assets/flutter_drag.png": "studies/results/flutter/flutter_drag.png"}
 """Committed study figures shown on the home page (taken from studies/results, not copied)."""
 
 
