@@ -19,6 +19,7 @@ at 0 is the phase; ``stable`` if every other has a negative real part).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -91,6 +92,8 @@ class Cycles:
     dynamics: Dynamics
     specimen: Specimen | None = None
     states: tuple = field(default=(), repr=False)
+    requested: tuple = ()
+    """The C_Y values asked for (a value the family does not reach has no row)."""
 
     def __repr__(self) -> str:
         h = self.hopf
@@ -394,7 +397,8 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
                 rows.append(fam.outputs(W, om, float(c), stability))
                 states.append(W)
             bar.update()
-    return _assemble(fam, pts, rows, states, c_h, static, spec, dyn, stability)
+    return dataclasses.replace(_assemble(fam, pts, rows, states, c_h, static, spec, dyn, stability),
+                               requested=tuple(float(c) for c in cs))
 
 
 def _assemble(fam, pts, rows, states, c_h, static, spec, dyn, stability) -> Cycles:

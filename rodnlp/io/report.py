@@ -286,11 +286,17 @@ def cycles_report(cyc, outdir: str, seconds: float) -> str:
     _save(plot.cycles(cyc, "bifurcation"), os.path.join(outdir, "bifurcation.png"))
     _save(plot.cycles(cyc, "drag"), os.path.join(outdir, "drag.png"))
     at = f" (U = {h['U']:.5g} m/s)" if "U" in h else ""
-    lines = [f"rodnlp flutter: {len(tab)} cycles in {seconds:.1f} s ({cyc.dynamics.label})",
+    lines = [f"rodnlp flutter: {len(tab)} cycle{'' if len(tab) == 1 else 's'} in {seconds:.1f} s ({cyc.dynamics.label})",
              f"  {h['kind']} flutter onset at C_Y = {h['cauchy']:.7g}{at}, period {h['period']:.5g} T"
              + (f" = {h['period'] * spec.time_unit:.4g} s" if spec is not None else "")]
     for f in cyc.folds:
         lines.append(f"  fold of cycles at C_Y = {f['cauchy']:.6g} (amplitude A = {f['A']:.4g} L)")
+    missing = [c for c in cyc.requested if not len(tab) or not np.isclose(tab.cauchy, c, rtol=1e-12).any()]
+    if missing:
+        why = (" (below a supercritical onset the equilibrium is stable: no cycle)"
+               if h["kind"] == "supercritical" and all(c <= h["cauchy"] for c in missing) else "")
+        lines.append(f"  {len(missing)} of the {len(cyc.requested)} requested values have no cycle on the family "
+                     f"from the onset: C_Y = {', '.join(f'{c:.5g}' for c in missing)}{why}")
     if len(tab):
         cols = [c for c in ("cauchy", "U", "period", "amplitude_x_tip", "amplitude_z_tip", "mean_R", "static_R",
                             "rms_R", "stable") if c in tab]
