@@ -286,7 +286,8 @@ def cycles_report(cyc, outdir: str, seconds: float) -> str:
     _save(plot.cycles(cyc, "bifurcation"), os.path.join(outdir, "bifurcation.png"))
     _save(plot.cycles(cyc, "drag"), os.path.join(outdir, "drag.png"))
     at = f" (U = {h['U']:.5g} m/s)" if "U" in h else ""
-    lines = [f"rodnlp flutter: {len(tab)} cycle{'' if len(tab) == 1 else 's'} in {seconds:.1f} s ({cyc.dynamics.label})",
+    n = len(tab)
+    lines = [f"rodnlp flutter: {n} cycle{'' if n == 1 else 's'} in {seconds:.1f} s ({cyc.dynamics.label})",
              f"  {h['kind']} flutter onset at C_Y = {h['cauchy']:.7g}{at}, period {h['period']:.5g} T"
              + (f" = {h['period'] * spec.time_unit:.4g} s" if spec is not None else "")]
     for f in cyc.folds:
