@@ -114,9 +114,13 @@ class SpaceTime:
         memo = pb.memo
         key = ("spacetime", M)
         if key not in memo:
-            jf, jr, jc = _static_jacobian(pb)
+            # the symbolic Jacobians once per problem (each is a large SX graph: rebuilt per M
+            # they held a gigabyte by 15 harmonics, measured), their maps per M
+            if ("spacetime_jacobians",) not in memo:
+                memo[("spacetime_jacobians",)] = (*_static_jacobian(pb), _stage_jacobians(n, pb.layout.state))
+            jf, jr, jc, sf = memo[("spacetime_jacobians",)]
             memo[key] = (FastFunction(tr.G.map(M)), FastFunction(jf.map(M)), jr, jc,
-                         FastFunction(_stage_jacobians(n, pb.layout.state).map(K * M, "serial")))
+                         FastFunction(sf.map(K * M, "serial")))
         self.Gm, self.Jm, self.jr, self.jc, self.stage = memo[key]
         self.nnz = self.jr.size
         # the block-diagonal static Jacobian: CSR structure once, data permuted in at each call
@@ -229,17 +233,22 @@ class SpaceTime:
             except RuntimeError as e:                 # an exactly singular harmonic block
                 raise np.linalg.LinAlgError(str(e)) from None
 
-        def solve(R: np.ndarray) -> np.ndarray:
+        def real_solve(R: np.ndarray) -> np.ndarray:
             X = np.fft.fft(R, axis=1)
             Y = np.empty_like(X)
-            if real and not np.iscomplexobj(R):
-                Y[:, 0] = lus[0].solve(np.ascontiguousarray(X[:, 0].real))
-                for k in range(1, H + 1):
-                    Y[:, k] = lus[k].solve(np.ascontiguousarray(X[:, k]))
-                    Y[:, M - k] = np.conj(Y[:, k])
-                return np.fft.ifft(Y, axis=1).real
+            Y[:, 0] = lus[0].solve(np.ascontiguousarray(X[:, 0].real))
+            for k in range(1, H + 1):
+                Y[:, k] = lus[k].solve(np.ascontiguousarray(X[:, k]))
+                Y[:, M - k] = np.conj(Y[:, k])
+            return np.fft.ifft(Y, axis=1).real
+
+        def solve(R: np.ndarray) -> np.ndarray:
+            # (no closure refers to itself: a reference cycle kept every solve's LU factors alive
+            # until Python's collector ran -- 80 MB per cycle at 15 harmonics, measured)
             if real:                                  # a complex residual, real shift: by parts
-                return solve(R.real) + 1j * solve(R.imag)
+                return real_solve(R) if not np.iscomplexobj(R) else real_solve(R.real) + 1j * real_solve(R.imag)
+            X = np.fft.fft(R, axis=1)
+            Y = np.empty_like(X)
             for i, k in enumerate(ks):
                 Y[:, i] = lus[int(k)].solve(np.ascontiguousarray(X[:, i]))
             return np.fft.ifft(Y, axis=1)
