@@ -71,8 +71,9 @@ class Cycles:
         unstable equilibrium's), ``mean_root_torque``, ``rms_root_torque``, the mean tip
         ``x_tip_mean, y_tip_mean, z_tip_mean``, ``floquet_max`` (the largest real part of the non-trivial
         Floquet exponents), ``multiplier_max`` (its |mu|), ``stable``, ``kind``
-        (supercritical / subcritical) and ``A`` (the continuation amplitude).  A specimen adds
-        ``U``, ``period_s``, the amplitudes in mm and the drags in N.
+        (supercritical / subcritical), ``A`` (the continuation amplitude), ``harmonics`` (the
+        mesh in time) and ``time_error`` (its error estimate).  A specimen adds ``U``,
+        ``period_s``, the amplitudes in mm and the drags in N.
     branch : DataFrame
         The continuation from the Hopf point (its first row the onset, A = 0): the columns of
         ``table`` without the Floquet ones.
@@ -299,11 +300,33 @@ def _folds(pts) -> list:
     return out
 
 
+def _quadratic_guess(pts: list, i: int, c: float):
+    """(A, W, omega) at C_Y = c inside the bracket pts[i], pts[i + 1]: C_Y(A) by the parabola
+    through three points of the family around it, W and omega by Lagrange interpolation in A
+    (linear if no third point; a guess for Newton, measured: one Newton step fewer)."""
+    (a0, W0, om0, c0), (a1, W1, om1, c1) = pts[i], pts[i + 1]
+    f = (c - c0) / (c1 - c0)
+    lin = (a0 + f * (a1 - a0), W0 + f * (W1 - W0), om0 + f * (om1 - om0))
+    j = i + 2 if i + 2 < len(pts) else i - 1
+    if j < 1:
+        return lin
+    tri = [pts[k] for k in sorted((i, i + 1, j))]
+    a = np.array([t[0] for t in tri])
+    co = np.polyfit(a, [t[3] for t in tri], 2)
+    co[2] -= c
+    roots = [r.real for r in np.roots(co) if abs(r.imag) < 1e-12 and min(a0, a1) <= r.real <= max(a0, a1)]
+    if len(roots) != 1:
+        return lin
+    A = roots[0]
+    w = [np.prod([(A - a[m]) / (a[k] - a[m]) for m in range(3) if m != k]) for k in range(3)]
+    return A, sum(wk * t[1] for wk, t in zip(w, tri)), sum(wk * t[2] for wk, t in zip(w, tri))
+
+
 def _at(fam: _Family, pts: list, c: float) -> list:
     """Every cycle of the branch at C_Y = c: [(W, omega)], one per bracket of the branch."""
     found = []
     for i in range(len(pts) - 1):
-        (a0, W0, om0, c0), (a1, W1, om1, c1) = pts[i], pts[i + 1]
+        (_, W0, om0, c0), (a1, W1, om1, c1) = pts[i], pts[i + 1]
         if not min(c0, c1) <= c <= max(c0, c1) or c0 == c1:
             continue
         if i == 0:                                 # from the onset: A ~ sqrt(C - C_H)
@@ -313,8 +336,7 @@ def _at(fam: _Family, pts: list, c: float) -> list:
             f = A / a1
             W, om = W0 + f * (W1 - W0), om0 + f * (om1 - om0)
         else:
-            f = (c - c0) / (c1 - c0)
-            A, W, om = a0 + f * (a1 - a0), W0 + f * (W1 - W0), om0 + f * (om1 - om0)
+            A, W, om = _quadratic_guess(pts, i, c)
         if i == 0:
             W, om, _, _ = fam.solve(W, om, c, (1.0, 0.0, A))
         W, om, cy, _ = fam.solve(W, om, c)
