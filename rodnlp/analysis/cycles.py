@@ -109,31 +109,27 @@ class Cycles:
 
 
 def _onset(target, cs, psi0, side, dynamics, disc):
-    """(specimen, base scene, static table, Hopf SpecialPoint, the equilibrium at it, dynamics)."""
+    """(specimen, base scene, the static branch's table, the flutter onset C_H, the equilibrium
+    at it)."""
     spec, pts, base = sweep_target(target, cs, None, psi0)
-    lo = float(pts[0])
-    hi = float(pts[-1])
-    found = {}
-    sweep_pts = np.unique(np.concatenate([np.geomspace(min(1.0, lo), 0.8 * lo, 10), np.linspace(0.8 * lo, lo, 6),
-                                          pts]))
     kw = dict(psi0=psi0) if spec is not None else {}
-    with warnings.catch_warnings():          # that the branch flutters is the point here
-        warnings.simplefilter("ignore", StabilityWarning)
-        tab = sweep(spec if spec is not None else base, cauchy=sweep_pts, side=side, disc=disc, dynamics=dynamics,
-                    error_estimate=False, progress=False, **kw)
+
+    def quiet_sweep(cauchy, **extra):
+        with warnings.catch_warnings():          # that the branch flutters is the point here
+            warnings.simplefilter("ignore", StabilityWarning)
+            return sweep(spec if spec is not None else base, cauchy=cauchy, side=side, disc=disc,
+                         dynamics=dynamics, error_estimate=False, progress=False, **kw, **extra)
+    lo, hi = float(pts[0]), float(pts[-1])
+    tab = quiet_sweep(np.unique(np.concatenate([np.geomspace(min(1.0, lo), 0.8 * lo, 10),
+                                                np.linspace(0.8 * lo, lo, 6), pts])))
     hopf = [s for s in tab.attrs.get("special", ()) if s.kind == SpecialKind.FLUTTER and s.value <= hi]
     if not hopf:
         raise SolveError(f"no flutter onset on the equilibrium branch up to C_Y = {hi:g}: it is stable there "
                          "(or loses stability otherwise); nothing flutters.", stage=Stage.STABILITY, scene=base)
     c_h = float(hopf[0].value)
-
-    def keep(eq):
-        found["eq"] = eq
-    at = np.unique(np.concatenate([np.geomspace(min(1.0, c_h), c_h, 16)]))
-    with warnings.catch_warnings():          # with its checks: past a pitchfork it switches to the side branch
-        warnings.simplefilter("ignore", StabilityWarning)
-        sweep(spec if spec is not None else base, cauchy=at, side=side, disc=disc, dynamics=dynamics,
-              error_estimate=False, progress=False, callback=keep, **kw)
+    found = {}
+    # to the onset itself, with the stability checks: past a pitchfork it takes the side branch
+    quiet_sweep(np.geomspace(min(1.0, c_h), c_h, 16), callback=lambda eq: found.update(eq=eq))
     return spec, base, tab, c_h, found["eq"]
 
 

@@ -173,7 +173,7 @@ class Stepper:
         self.f = pb.memo[key]
         cy = float(scene.cauchy)
         self.par = stage_params(pb, self.p, cy, dyn)                         # (8, N d)
-        eps = float(self.par[2, 0])
+        eps = relative_velocity_scale(cy, dyn)
         self.cy, self.eps, self.dyn, self.weight, self.scene = cy, eps, dyn, float(scene.weight), scene
         self.q_eq, self.tol = None, 1e-12
         self.hb = (pb.tr.h[:, None] * np.asarray(pb.tr.B)[None, :]).ravel()   # quadrature weights per stage

@@ -280,7 +280,7 @@ def cycles_report(cyc, outdir: str, seconds: float) -> str:
     from .. import plot
     os.makedirs(outdir, exist_ok=True)
     h, tab, spec = cyc.hopf, cyc.table, cyc.specimen
-    meta = table_meta(specimen=spec, dynamics=cyc.dynamics, hopf={k: v for k, v in h.items()}, folds=list(cyc.folds))
+    meta = table_meta(specimen=spec, dynamics=cyc.dynamics, hopf=dict(h), folds=list(cyc.folds))
     write_table(os.path.join(outdir, "cycles.csv"), tab, meta)
     write_table(os.path.join(outdir, "branch.csv"), cyc.branch, meta)
     _save(plot.cycles(cyc, "bifurcation"), os.path.join(outdir, "bifurcation.png"))
