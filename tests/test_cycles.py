@@ -16,7 +16,7 @@ import pytest
 
 import rodnlp
 from rodnlp.analysis import cycles as C
-from rodnlp.analysis.spacetime import floquet
+from rodnlp.analysis.spacetime import floquet, solve_cycle
 
 HERE = os.path.dirname(__file__)
 SETTLED = os.path.join(HERE, "..", "studies", "results", "flutter", "settled_vs_cycle.csv")
@@ -64,6 +64,15 @@ def test_spectral_convergence_and_floquet():
     fam.adaptive = False
     pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
     W6, om = C._at(fam, pts, 480.0)[0]
+    # the family's preconditioner, reused from a neighbour, gives the cycle a fresh one gives
+    # to 1e-9 of the largest entry (both end at the Newton tolerance 1e-10 on the residual,
+    # relative to it; measured 2.5e-10)
+    assert fam._pre is not None
+    (A, Wg, omg), i = next((C._quadratic_guess(pts, i, 480.0), i) for i in range(1, len(pts) - 1)
+                           if min(pts[i][3], pts[i + 1][3]) <= 480.0 <= max(pts[i][3], pts[i + 1][3]))
+    Wf, omf, _, rep = solve_cycle(fam.stm, Wg, omg, 480.0, fam.p0, fam.j)
+    assert rep.iterations >= 1 and np.max(np.abs(Wf - W6)) < 1e-9 * (1 + np.max(np.abs(W6)))
+    assert abs(omf / om - 1) < 1e-10
     amp = {6: fam.outputs(W6, om, 480.0, False)["amplitude_z_tip"]}
     for H in (2, 3, 4):                 # the same cycle on coarser meshes in time
         fam.set_harmonics(H)

@@ -147,6 +147,7 @@ class _Family:
         self.step = Stepper(pb, eq.scene, dyn)
         self.stm = SpaceTime(pb, dyn, 2 * harmonics + 1, self.step.q_idx)
         self.adaptive = True
+        self._pre = None                  # (M, preconditioner, GMRES iterations per Newton step)
         tip, L = pb.tr.tip, pb.layout.state
         self.pos = np.arange(tip.start, tip.stop)[L.positions]
         self.j = int(self.pos[np.argmax(np.abs(xk[self.pos]))])
@@ -175,7 +176,28 @@ class _Family:
         return self.w0[:, None] + A * np.real(self.mode[:, None] * np.exp(1j * self.stm.theta)[None, :])
 
     def solve(self, W, om, cy, closure=None):
-        return solve_cycle(self.stm, W, om, cy, self.p0, self.j, closure)
+        """One cycle, with the preconditioner of an earlier solve on the same mesh in time while
+        it works (measured on R3 at psi0 = 0: one built anywhere on C_Y 470-500 takes a cycle at
+        490 in the same 13-14 GMRES iterations as its own, and the cycle then costs 55 instead
+        of 80 ms); a fresh one if GMRES needs more than half as many iterations again as with
+        the last fresh one, or Newton fails with the old one."""
+        old = self._pre if self._pre is not None and self._pre[0] == self.stm.M else None
+        try:
+            out = solve_cycle(self.stm, W, om, cy, self.p0, self.j, closure,
+                              preconditioner=None if old is None else old[1])
+        except SolveError:
+            if old is None:
+                raise
+            self._pre, old = None, None
+            out = solve_cycle(self.stm, W, om, cy, self.p0, self.j, closure)
+        rep = out[3]
+        if rep.iterations:
+            per_step = rep.gmres / rep.iterations
+            if old is None:
+                self._pre = (self.stm.M, rep.preconditioner, per_step)
+            elif per_step > 1.5 * old[2] + 2:
+                self._pre = None                   # stale: the next solve builds its own
+        return out
 
     def outputs(self, W: np.ndarray, om: float, cy: float, want_floquet: bool) -> dict:
         """The cycle's period, excursions, mean and rms drag and torque, Floquet verdict."""
@@ -365,7 +387,8 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
         A specimen's own by default, else ``Dynamics()`` (its small-damping limit simulated
         with the stand-in damping 3e-3).
     stability : bool
-        Floquet exponents of every cycle (about five times the cycle's own solve).
+        Floquet exponents of every cycle (the expensive part: about 60 times the cycle's own
+        solve at 7 harmonics, measured; more harmonics cost more).
     progress : bool, optional
         A progress bar (default: on a terminal).
 

@@ -29,7 +29,7 @@ the motion's Jacobian hardly varies along the cycle, and GMRES converges in a fe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -68,6 +68,8 @@ class NewtonReport:
     iterations: int
     gmres: int
     residual: float
+    preconditioner: object = field(default=None, repr=False)
+    """The preconditioner used (a function of an (n_w, M) residual), for the next solve."""
 
 
 def _stage_jacobians(n: int, L) -> ca.Function:
@@ -256,12 +258,15 @@ class SpaceTime:
 
 
 def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndarray, j_star: int,
-                closure: tuple | None = None, *, tol: float = 1e-10, max_iter: int = 20) -> tuple:
+                closure: tuple | None = None, *, tol: float = 1e-10, max_iter: int = 20,
+                preconditioner=None) -> tuple:
     """Newton on the bordered space-time system from (W, omega, C_Y).
 
     ``closure`` (a, c, b): the last equation ``a A + c C_Y = b``, A the first harmonic's cosine
     coefficient of the state entry ``j_star`` (the amplitude): (0, 1, C) holds C_Y, (1, 0, A)
     the amplitude, other pairs a pseudo-arclength step in (A, C_Y).  None: C_Y held at ``cy``.
+    ``preconditioner``: one from an earlier solve of the same system (a report's), else one is
+    built at the first iterate.
     Returns (W, omega, C_Y, NewtonReport); raises SolveError if Newton does not converge.
     """
     a_co, c_co, b_co = (0.0, 1.0, cy) if closure is None else (float(v) for v in closure)
@@ -269,7 +274,7 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
         cy = b_co / c_co
     M, n_w = stm.M, stm.n_w
     cs, sn = np.cos(stm.theta) * 2 / M, np.sin(stm.theta) * 2 / M
-    gm_total, prev, P = 0, math.inf, None
+    gm_total, prev, P = 0, math.inf, preconditioner
     size = n_w * M
     for it in range(1, max_iter + 1):
         p, par = stm.params(p0, cy)
@@ -281,9 +286,9 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
             break
         scale = 1.0 + float(np.max(np.abs(W)))
         if r <= tol * scale:
-            return W, om, cy, NewtonReport(it - 1, gm_total, r)
+            return W, om, cy, NewtonReport(it - 1, gm_total, r, P)
         if it > 4 and r > 0.5 * prev and r < 1e3 * tol * scale:      # at the rounding floor
-            return W, om, cy, NewtonReport(it - 1, gm_total, r)
+            return W, om, cy, NewtonReport(it - 1, gm_total, r, P)
         prev = r
         L = stm.linearise(W, om, p, par)
         free_c = a_co != 0.0
@@ -292,10 +297,11 @@ def solve_cycle(stm: SpaceTime, W: np.ndarray, om: float, cy: float, p0: np.ndar
             p2, par2 = stm.params(p0, cy + dc)
             Fc = (stm.residual(W, om, p2, par2) - F) / dc
         try:
-            # one per solve (the averaged Jacobian moves little between Newton steps); a small
+            # one per solve at most (the averaged Jacobian moves little between Newton steps,
+            # and along a family: reused from a neighbour, 14 GMRES iterations either way); a small
             # shift keeps the first harmonic's block regular at the onset itself (where the
             # averaged Jacobian is singular: the critical mode); GMRES absorbs both
-            P = P if it > 1 else stm.preconditioner(L, PRECONDITIONER_SHIFT * om)
+            P = P if P is not None else stm.preconditioner(L, PRECONDITIONER_SHIFT * om)
         except np.linalg.LinAlgError:
             break
 
