@@ -113,6 +113,25 @@ def test_no_onset_is_said():
         rodnlp.flutter(rodnlp.Scene(cauchy=1.0, lam=0.5, eta=1.0, psi0=0.0), cauchy=(5.0, 20.0), points=2)
 
 
+def test_the_onset_of_the_range_is_taken():
+    """R3 at psi0 = 90 (own dynamics: flutter 126.83, restabilised 526.19, flutter 907.38): the
+    cycles at 910-1000 come from the last onset, not the first (they did: a family continued
+    from 126.8 for minutes); a range inside the stable window has none, and says why."""
+    from rodnlp.results import SpecialPoint
+    sc = rodnlp.Scene(psi0=90.0)
+    sp = [SpecialPoint("branch point", "cauchy", 32.557, 32.557, 32.557)] + [
+        SpecialPoint(k, "cauchy", v, v, v) for k, v in
+        (("flutter", 126.829), ("restabilised", 526.192), ("flutter", 907.383))]
+    assert C._pick_onset(sp, 910.0, 1000.0, sc) == 907.383
+    assert C._pick_onset(sp, 130.0, 500.0, sc) == 126.829
+    assert C._pick_onset(sp, 600.0, 1000.0, sc) == 907.383
+    assert C._pick_onset(sp, 100.0, 200.0, sc) == 126.829
+    with pytest.raises(rodnlp.SolveError, match="no flutter onset .* 600 to C_Y = 800"):
+        C._pick_onset(sp, 600.0, 800.0, sc)
+    with pytest.raises(rodnlp.SolveError, match="by divergence, which is not flutter"):
+        C._pick_onset([SpecialPoint("divergence", "cauchy", 50.0, 50.0, 50.0)], 60.0, 80.0, sc)
+
+
 def test_cli(tmp_path):
     out = tmp_path / "f"
     p = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--psi0", "0", "--cauchy",

@@ -122,15 +122,34 @@ def _onset(target, cs, psi0, side, dynamics, disc):
     lo, hi = float(pts[0]), float(pts[-1])
     tab = quiet_sweep(np.unique(np.concatenate([np.geomspace(min(1.0, lo), 0.8 * lo, 10),
                                                 np.linspace(0.8 * lo, lo, 6), pts])))
-    hopf = [s for s in tab.attrs.get("special", ()) if s.kind == SpecialKind.FLUTTER and s.value <= hi]
-    if not hopf:
-        raise SolveError(f"no flutter onset on the equilibrium branch up to C_Y = {hi:g}: it is stable there "
-                         "(or loses stability otherwise); nothing flutters.", stage=Stage.STABILITY, scene=base)
-    c_h = float(hopf[0].value)
+    c_h = _pick_onset(tab.attrs.get("special", ()), lo, hi, base)
     found = {}
     # to the onset itself, with the stability checks: past a pitchfork it takes the side branch
     quiet_sweep(np.geomspace(min(1.0, c_h), c_h, 16), callback=lambda eq: found.update(eq=eq))
     return spec, base, tab, c_h, found["eq"]
+
+
+_CHANGES = (SpecialKind.FLUTTER, SpecialKind.DIVERGENCE, SpecialKind.QUASI_STATIC_TORSION,
+            SpecialKind.RESTABILISED)
+
+
+def _pick_onset(special, lo: float, hi: float, base) -> float:
+    """The flutter onset whose cycles are those at [lo, hi]: the last change of stability at or
+    below lo if it is a flutter (the equilibrium at lo flutters from there), else the first
+    flutter inside the range.  (R3 at psi0 = 90 flutters at C_Y 126.8, restabilises at 526.2
+    and flutters again at 907.4: the cycles at 910-1000 are the last onset's, not the first's.)"""
+    changes = sorted((s for s in special if s.kind in _CHANGES), key=lambda s: s.value)
+    below = [s for s in changes if s.value <= lo]
+    if below and below[-1].kind == SpecialKind.FLUTTER:
+        return float(below[-1].value)
+    inside = [s for s in changes if lo < s.value <= hi and s.kind == SpecialKind.FLUTTER]
+    if inside:
+        return float(inside[0].value)
+    why = (f"; it lost stability at {base.where(below[-1].value)} by {below[-1].kind}, which is not flutter"
+           if below and below[-1].kind != SpecialKind.RESTABILISED else "")
+    raise SolveError(f"no flutter onset on the equilibrium branch for {base.where(lo)} to {base.where(hi)}"
+                     f"{why}: nothing flutters there (it is stable, or loses stability otherwise).",
+                     stage=Stage.STABILITY, scene=base)
 
 
 class _Family:
@@ -375,7 +394,9 @@ def flutter(target: Scene | Specimen, cauchy=None, *, speed=None, psi0: float | 
     cauchy, speed : (lo, hi)
         The range; give exactly one (``speed`` in m/s, for a specimen).  The cycles are solved
         at ``points`` equally spaced values of C_Y (U) in it, wherever the family from the
-        onset reaches.
+        onset reaches.  The onset is the range's: the last change of stability at or below
+        its start if that is a flutter, else the first flutter inside it (a branch that
+        flutters, restabilises and flutters again has one family per onset).
     side : int
         The pitchfork side whose branch is followed (psi0 = 90), as in :func:`rodnlp.sweep`.
     harmonics : int, optional
