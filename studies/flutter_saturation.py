@@ -2,14 +2,16 @@
 
 R3 at psi0 = 0 with its own dynamics flutters from C_Y = 470.3 (the in-plane pair at
 omega ~ 24.5 T^-1).  At C_Y = 490 the equilibrium is perturbed by 1e-3 L along that mode and
-the nonlinear motion integrated to t = 30 T (rodnlp.simulate, rtol 1e-5).  Printed: the
+the nonlinear motion integrated to t = 30 T (rodnlp.simulate, rtol 1e-5; both can be set).  Printed: the
 peak-to-peak tip excursion, the mean and rms of R over windows of 2 T, against the static
 (unstable) equilibrium's R.  Written: studies/results/flutter/r3_psi0_0_cy490.csv (every 4th
 step) and .png.
 
     python studies/flutter_saturation.py          # about 140 s of CPU
+    python studies/flutter_saturation.py --rtol 3e-6 --t-end 40
 """
 
+import argparse
 import math
 import os
 import time
@@ -50,19 +52,19 @@ def _period(t, y):
     return float(np.mean(np.diff(tc)))
 
 
-def main() -> None:
+def main(rtol: float, t_end: float) -> None:
     os.makedirs(OUT, exist_ok=True)
     r3 = rodnlp.specimen("R3")
     eq = rodnlp.solve(r3.scene(cauchy=490.0, psi0=0.0), check_stability=False)
     m = rodnlp.modes(eq)
     k = int(m.table.iloc[(m.table.omega - 24.5).abs().argmin()]["mode"])
     t0 = time.process_time()
-    sim = rodnlp.simulate(eq, 30.0, perturbation=1e-3, mode=k, rtol=1e-5, max_steps=60000, progress=True)
+    sim = rodnlp.simulate(eq, t_end, perturbation=1e-3, mode=k, rtol=rtol, max_steps=200000, progress=True)
     cpu = time.process_time() - t0
     t = sim.table
     print(f"{len(t)} steps, {cpu:.0f} s CPU; started along sigma = {sim.sigma:.6g}; static R = {eq.R:.6g}")
     print("window (T)   x_tip p-p (L)   z_tip p-p (L)   mean R      rms(R - mean)")
-    for a in range(0, 30, 4):
+    for a in range(0, int(t_end), 4):
         w = t[(t.t >= a) & (t.t <= a + 2)]
         print(f"{a:3d}-{a + 2:<3d}      {w.x_tip.max() - w.x_tip.min():.4g}       {w.z_tip.max() - w.z_tip.min():.4g}"
               f"       {_tmean(w.t, w.R):.6g}   {math.sqrt(_tmean(w.t, (w.R - _tmean(w.t, w.R)) ** 2)):.3g}")
@@ -80,6 +82,7 @@ def main() -> None:
                      cycle=cyc.period))
     cmp_ = pd.DataFrame(rows)
     cmp_["relative_difference"] = (cmp_.simulation - cmp_.cycle) / cmp_.cycle
+    cmp_["rtol"], cmp_["t_end"] = rtol, t_end
     print(cmp_.to_string(index=False))
     cmp_.to_csv(os.path.join(OUT, "settled_vs_cycle.csv"), index=False)
     sim.plot()
@@ -87,4 +90,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rtol", type=float, default=1e-5, help="the simulation's local error per step")
+    ap.add_argument("--t-end", type=float, default=30.0, help="its length, in T")
+    a = ap.parse_args()
+    main(a.rtol, a.t_end)
