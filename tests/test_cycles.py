@@ -42,16 +42,17 @@ def test_onset_and_normal_form(r3_cycles):
 
 
 def test_cycle_is_the_settled_motion(r3_cycles):
-    """studies/flutter_saturation.py integrated the motion for 30 T from the equilibrium
-    perturbed by 1e-3 L (rtol 1e-5); its last 4 T are on the cycle.  The amplitudes differ by
-    1.0e-3 and the period by 1.9e-4: the simulation's own time error (4.0e-3 and 7.5e-4 at
-    rtol 1e-4, second order); the time-averaged R by 1.9e-5."""
+    """`studies/flutter_saturation.py --rtol 3e-6 --t-end 40` integrated the motion for 40 T
+    from the equilibrium perturbed by 1e-3 L; its last 4 T are on the cycle.  The amplitudes
+    differ by 5.4e-4 (the issue: 1e-3) and the period by 8.9e-5: the simulation's own time
+    error, second order (1.0e-3 and 1.9e-4 at rtol 1e-5, 4.0e-3 and 7.5e-4 at 1e-4: each
+    ~ rtol^(2/3)); the time-averaged R by 8e-6."""
     row = r3_cycles.table.iloc[0]
     ref = pd.read_csv(SETTLED).set_index("quantity").simulation
-    assert row.amplitude_z_tip == pytest.approx(ref["z_tip peak to peak (L)"], rel=1.5e-3)
-    assert row.amplitude_x_tip == pytest.approx(ref["x_tip peak to peak (L)"], rel=1.5e-3)
-    assert row.mean_R == pytest.approx(ref["mean R"], rel=1e-4)
-    assert row.period == pytest.approx(ref["period (T)"], rel=3e-4)
+    assert row.amplitude_z_tip == pytest.approx(ref["z_tip peak to peak (L)"], rel=1e-3)
+    assert row.amplitude_x_tip == pytest.approx(ref["x_tip peak to peak (L)"], rel=1e-3)
+    assert row.mean_R == pytest.approx(ref["mean R"], rel=3e-5)
+    assert row.period == pytest.approx(ref["period (T)"], rel=1.5e-4)
     assert bool(row.stable) and row.multiplier_max < 1.0
     # the mean drag of the fluttering rod is the static one to O(amplitude^2)
     assert abs(row.mean_R / row.static_R - 1) < 1e-3
