@@ -113,10 +113,15 @@ class ContinuationOptions(_Checked):
     """A cold solve above this C_Y ramps the load up from it."""
     ramp_factor: float = 1.5
     """Ratio of successive C_Y in the ramp of a cold solve."""
+    snap_time: float = 30.0
+    """Past a fold of the branch a solve or sweep follows, the rod is released at rest just past
+    it and its motion simulated for up to this long (units T) to find the stable equilibrium it
+    snaps to (:mod:`rodnlp.analysis.snap`); 0 refuses at the fold without simulating."""
 
     _limits = {"max_halvings": dict(lo=0, hi=60, integer=True), "max_step_iterations": dict(lo=1, hi=1000, integer=True),
                "bp_rtol": dict(lo=0.0, lo_open=True, hi=0.1), "bp_step": dict(lo=0.0, lo_open=True, hi=10.0),
-               "ramp_from": dict(lo=0.0, lo_open=True, hi=1e7), "ramp_factor": dict(lo=1.0, lo_open=True, hi=100.0)}
+               "ramp_from": dict(lo=0.0, lo_open=True, hi=1e7), "ramp_factor": dict(lo=1.0, lo_open=True, hi=100.0),
+               "snap_time": dict(lo=0.0, hi=1e4)}
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,9 @@ class SpecialKind(StrEnum):
     """Stability lost by the twist of the section with no polar inertia (infinite growth)."""
     RESTABILISED = "restabilised"
     """Stability regained."""
+    SNAP = "snap"
+    """A fold of the followed branch past which the rod snapped to another stable equilibrium
+    (the point's ``note`` says from where to where)."""
 
 
 class PointStatus(StrEnum):
@@ -194,10 +197,14 @@ class BranchInfo:
     """C_Y of the pitchfork where the path switched."""
     mirror: bool = True
     """The mirror image (side -side) is an equilibrium too."""
+    snapped: bool = False
+    """Reached by a snap past a fold at C_Y = ``branch_point`` (``side`` is then 0)."""
+    note: str = ""
+    """For a snap: where the rod was released and came to rest, from which tip to which."""
 
     @property
     def label(self) -> str:
-        return f"side {self.side:+d}"
+        return f"snapped at C_Y = {self.branch_point:.6g}" if self.snapped else f"side {self.side:+d}"
 
 
 def _frozen(d: Mapping | None) -> Mapping:
@@ -406,7 +413,9 @@ class Equilibrium:
         lines.append(f"  solved by {st.method} in {st.iterations} iterations, "
                      f"residual {st.residual:.1e}, frame orthonormal to "
                      f"{st.orthonormality:.1e}, {1e3 * st.cpu_s:.1f} ms CPU")
-        if self.branch:
+        if self.branch and self.branch.snapped:
+            lines.append(f"  snapped: {self.branch.note}")
+        elif self.branch:
             lines.append(f"  on the side {self.branch.side:+d} branch past the branch point at C_Y = "
                          f"{self.branch.branch_point:.6g}; its mirror image (side {-self.branch.side:+d}) "
                          "is an equilibrium too")

@@ -37,12 +37,14 @@ def test_returned_equilibria_are_right(campaign):
 
 def test_refusals_give_advice(campaign):
     """The campaign's refusals (none on this seed) and a scene that is refused (the branch
-    connected to the unloaded rod folds at C_Y = 89.19, lam = 0.033, psi0 = 89: natural
-    continuation cannot pass it) are SolveErrors whose message says what to try."""
+    connected to the unloaded rod folds at C_Y = 89.19, lam = 0.033, psi0 = 89, and the rod
+    does not come to rest past it: refused here at the fold, snap_time 0; the simulated
+    refusal is tests/test_hard_cases.py's) are SolveErrors whose message says what to try."""
     ref = campaign[campaign.outcome == "refused"]
     assert len(ref) <= 4
     folded = check_scene(rodnlp.Scene(cauchy=7742.718744486046, lam=0.03279009819808509,
-                                      eta=0.3629637879424604, weight=5.2630945453873395, psi0=89.0))
+                                      eta=0.3629637879424604, weight=5.2630945453873395, psi0=89.0),
+                         rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.0)))
     assert folded["outcome"] == "refused" and "89.1" in folded["message"]
     ref = pd.concat([ref, pd.DataFrame([folded])], ignore_index=True)
     assert ref.advice.all(), ref.message.tolist()

@@ -73,16 +73,76 @@ def test_continue_in_rejects():
         rodnlp.continue_in(rodnlp.Scene(), "root_stiffness", [1, 2])
 
 
+FOLDING = dict(cauchy=7742.718744486046, lam=0.03279009819808509, eta=0.3629637879424604,
+               weight=5.2630945453873395, psi0=89.0)
+
+
 def test_a_folding_branch_is_refused_with_its_fold_located():
     """A fuzz scene (issue 20) whose branch from the unloaded rod folds at C_Y = 89.195 (an S:
     back to 64.41, then on, unstable): solve and sweep say where it folds, located by
-    pseudo-arclength, instead of "continuation failed ... may turn back".  Finding the
-    equilibrium the rod snaps to is not done yet: Newton and IPOPT from the fold state along
-    +-the null vector fail, the S's upper part is unstable, psi0 = 90 folds too (77.94)."""
-    sc = rodnlp.Scene(cauchy=7742.718744486046, lam=0.03279009819808509, eta=0.3629637879424604,
-                      weight=5.2630945453873395, psi0=89.0)
-    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195") as e:
-        rodnlp.solve(sc)
+    pseudo-arclength.  With snap_time 0 they refuse there; with a (short) simulation the rod,
+    released at rest 1 % past the fold, does not come to rest: it moves off at once (measured
+    over 30 T with Dynamics(): the simulation fails at t = 2.3 as the rod swings over; with
+    damping 10 it swings from y_tip -0.37 to 0.38 and back for 120 T), and that is said."""
+    sc = rodnlp.Scene(**FOLDING)
+    never = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.0))
+    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*snap_time") as e:
+        rodnlp.solve(sc, options=never)
     assert e.value.stage == "continuation" and e.value.scene.cauchy == pytest.approx(89.1952, abs=1e-4)
-    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195"):
-        rodnlp.sweep(sc, cauchy=[60.0, 100.0], stability=False)
+    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*snap_time"):
+        rodnlp.sweep(sc, cauchy=[60.0, 100.0], stability=False, options=never)
+    short = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.3))
+    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*released at rest under C_Y = 90\.08.*"
+                                                r"does not come to rest.*y_tip") as e:
+        rodnlp.solve(sc, options=short)
+    assert e.value.stage == "continuation"
+
+
+def test_a_release_comes_to_rest_on_the_new_equilibrium():
+    """The snap's machinery on a case where the answer is known: R3 at psi0 = 45 in its
+    equilibrium at C_Y = 20, released at rest under 25 (its own dynamics), comes to rest on
+    the equilibrium that solve finds at 25 (Newton from the moving rod's state, verified
+    stable, at the first check after t = 1 T)."""
+    from rodnlp.analysis.snap import SNAP_PAST, after_fold
+    r3 = rodnlp.specimen("R3")
+    eq = rodnlp.solve(r3.scene(cauchy=20.0, psi0=45.0))
+    pb, w, snap = after_fold(eq, 25.0 / (1 + SNAP_PAST), r3.dynamics(), rodnlp.Options(), progress=False)
+    ref = rodnlp.solve(r3.scene(cauchy=25.0, psi0=45.0))
+    assert snap.cauchy == pytest.approx(25.0, rel=1e-12) and 1.0 <= snap.t < 3.0
+    tip = np.array(snap.tip_to)
+    assert np.max(np.abs(tip - [ref.values[k] for k in ("x_tip", "y_tip", "z_tip")])) < 1e-8
+    assert snap.tip_from == tuple(eq.values[k] for k in ("x_tip", "y_tip", "z_tip"))
+
+
+def test_a_snap_is_reported_where_the_rod_goes_on(monkeypatch):
+    """The reporting of a snap, with one forced: the ramp of R3 (psi0 = 45) to C_Y = 40 is made
+    to stall once at 30 and to find a 'fold' at 24.75 there, so the rod is released at 25
+    (the equilibrium it comes to rest on is the one of the branch, as above).  The result is
+    the plain solve's, on a branch labelled as snapped, with the snap in the summary, a
+    warning, the sweep's rows after it and its special points."""
+    from rodnlp.analysis import forward
+    from rodnlp.analysis.follow import Follower
+    from rodnlp.results import SpecialPoint
+    r3 = rodnlp.specimen("R3")
+    ref = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0))
+    real_to, stalled = Follower.to, []
+
+    def to(self, value):
+        if value >= 30.0 and not stalled:
+            stalled.append(value)
+            raise rodnlp.SolveError("continuation failed (forced)", stage="continuation")
+        return real_to(self, value)
+    monkeypatch.setattr(Follower, "to", to)
+    monkeypatch.setattr(forward, "_locate_fold", lambda path, target: SpecialPoint(
+        "fold", "cauchy", 24.75, 24.75, 24.75))
+    with pytest.warns(rodnlp.StabilityWarning, match=r"folds at C_Y = 24\.75 .*snaps.*came to rest"):
+        eq = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0))
+    assert eq.branch.snapped and eq.branch.label == "snapped at C_Y = 24.75"
+    assert "snapped: the branch folds at C_Y = 24.75" in eq.summary()
+    assert eq.values["y_tip"] == pytest.approx(ref.values["y_tip"], abs=1e-9)
+    stalled.clear()
+    with pytest.warns(rodnlp.StabilityWarning, match="snaps"):
+        df = rodnlp.sweep(r3.scene(cauchy=1.0, psi0=45.0), cauchy=[10.0, 20.0, 30.0, 40.0])
+    assert list(df.branch) == ["connected", "connected", "snapped at C_Y = 24.75", "snapped at C_Y = 24.75"]
+    assert [s.kind for s in df.attrs["special"]] == ["snap"]
+    assert df.y_tip.iloc[-1] == pytest.approx(ref.values["y_tip"], abs=1e-8)

@@ -77,8 +77,9 @@ def test_resume_after_kill(tmp_path, cluster_client):
 
 
 def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
-    """lam = 0.01, eta = 0.1 at psi0 = 85 has a fold near C_Y = 121: its natural-continuation
-    sweep fails; the psi0 = 45 task of the same grid finishes."""
+    """lam = 0.01, eta = 0.1 at psi0 = 85 has a fold near C_Y = 121 past which the rod does not
+    come to rest: its sweep fails (here at the fold, snap_time = 0: simulating the snap costs
+    20 s); the psi0 = 45 task of the same grid finishes."""
     path = _write(tmp_path, """
         [grid]
         lam = [0.01]
@@ -87,6 +88,7 @@ def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
         [sweep]
         cauchy = [100, 130]
         points = 4
+        snap_time = 0
         """)
     res = run_study(load_study(path), str(tmp_path / "o"), client=cluster_client, progress=False)
     assert res["done"] == 1 and res["failed"] == 1
@@ -105,6 +107,7 @@ def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
     ("[grid]\nlam = [2.0]\n[sweep]\ncauchy = [0.1, 10]\n", r"`grid.lam`: `lam` must lie"),
     ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [10, 1]\n", r"`sweep.cauchy`: expected \[lo, hi\]"),
     ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\npoints = 1\n", r"`sweep.points`"),
+    ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\nsnap_time = -1\n", r"`sweep.snap_time`: expected a number"),
     ("[grid]\npsi0 = [0]\n[sweep]\nspeed = [5, 10]\n", r"a speed sweep needs grid.specimens"),
     ("[grid]\npsi0 = [0]\ncolour = [1]\n[sweep]\ncauchy = [0.1, 10]\n", r"`grid.colour`: unknown key"),
     ("[grid]\npsi0 = [0]\n[sweep]\ncauchy = [0.1, 10]\n[solver]\nx = 1\n", r"`solver`: unknown table"),

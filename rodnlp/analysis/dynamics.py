@@ -80,9 +80,14 @@ class Simulation:
         The equilibrium it started from.
     dynamics : Dynamics
     sigma : complex
-        The eigenvalue of the mode it was started along.
+        The eigenvalue of the mode it was started along (released at rest: the least stable
+        of the equilibrium it was released from).
     states : tuple of ndarray
         The full state of every row (``full_state=True``; empty otherwise).
+    released : float or None
+        The C_Y the rod was released at rest under (``simulate(..., cauchy=...)``), else None.
+    stopped : bool
+        Ended by ``monitor`` before ``t_end``.
     """
 
     table: pd.DataFrame
@@ -91,11 +96,14 @@ class Simulation:
     sigma: complex
     states: tuple = field(default=(), repr=False)
     problem: Problem | None = field(default=None, repr=False)
+    released: float | None = None
+    stopped: bool = False
 
     def __repr__(self) -> str:
         t = self.table
-        return (f"Simulation({len(t)} steps to t = {t.t.iloc[-1]:.4g}, started along sigma = "
-                f"{self.sigma.real:.4g}{self.sigma.imag:+.4g}i; .table, .plot())")
+        how = (f"released at rest under C_Y = {self.released:.6g}" if self.released is not None else
+               f"started along sigma = {self.sigma.real:.4g}{self.sigma.imag:+.4g}i")
+        return f"Simulation({len(t)} steps to t = {t.t.iloc[-1]:.4g}, {how}; .table, .plot())"
 
     def plot(self, axes=None):
         """The tip and the drag against time (:func:`rodnlp.plot.simulation`)."""
@@ -176,6 +184,7 @@ class Stepper:
         eps = relative_velocity_scale(cy, dyn)
         self.cy, self.eps, self.dyn, self.weight, self.scene = cy, eps, dyn, float(scene.weight), scene
         self.q_eq, self.tol = None, 1e-12
+        self.floor = 1e-300               # the step control's least excursion from q_eq
         self.hb = (pb.tr.h[:, None] * np.asarray(pb.tr.B)[None, :]).ravel()   # quadrature weights per stage
         self.q_idx = np.r_[np.arange(L.positions.start, L.positions.stop), np.arange(L.e_x.start, L.e_x.stop),
                            np.arange(L.e_z.start, L.e_z.stop)]
@@ -244,8 +253,10 @@ class Stepper:
 def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode: int | None = None,
              dynamics: Dynamics | None = None, specimen: Specimen | None = None, dt: float | None = None,
              rtol: float = 1e-5, adaptive: bool = True, rho: float = 0.8, full_state: bool = False,
-             max_steps: int = 20_000, progress: bool | None = None) -> Simulation:
-    """The nonlinear motion of the rod from ``eq`` perturbed along one of its modes, to ``t_end``.
+             max_steps: int = 20_000, progress: bool | None = None, cauchy: float | None = None,
+             monitor=None) -> Simulation:
+    """The nonlinear motion of the rod from ``eq`` perturbed along one of its modes, to ``t_end``
+    (or released at rest from ``eq`` under another flow, ``cauchy``).
 
     Parameters
     ----------
@@ -279,6 +290,15 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
     max_steps : int
     progress : bool, optional
         A progress bar over the time (default: on a terminal).
+    cauchy : float, optional
+        Release the rod at rest, in ``eq``'s configuration, under this C_Y (a step change of the
+        flow: past a fold, say, where ``eq`` has no equilibrium near).  ``perturbation`` and
+        ``mode`` are then not used, except that the step control's excursion is at least
+        ``perturbation``.  The start's accelerations are the equations of motion's own (from a
+        first step of 1e-6 of the slowest mode's period).
+    monitor : callable, optional
+        ``monitor(t, w, problem) -> bool`` after every accepted step (``w`` the state on the
+        simulation's ``problem``); True ends the simulation there (``Simulation.stopped``).
 
     Returns
     -------
@@ -304,14 +324,23 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
                          argument="specimen")
     specimen = specimen if specimen is not None else eq.scene.specimen
     dyn = check_dynamics(dynamics, specimen, eq.scene)
-    st, w, hist, sigma = _start(eq, dyn, perturbation, mode)
+    if monitor is not None and not callable(monitor):
+        raise InputError(f"`monitor` must be a callable (t, w, problem) -> bool, got {type(monitor).__name__}.",
+                         argument="monitor")
+    coef = alpha_coefficients(rho)
+    if cauchy is None:
+        st, w, hist, sigma = _start(eq, dyn, perturbation, mode)
+    else:
+        cauchy = real("cauchy", cauchy, lo=0.0, lo_open=True, hi=1e7)
+        st, w, hist, sigma = _release(eq, dyn, cauchy, coef)
+        st.floor = perturbation
     omega = max(abs(sigma.imag), abs(sigma), 1e-3)
     h = real("dt", dt, lo=0.0, lo_open=True) if dt is not None else 2 * math.pi / omega / 40
-    recs, states = _integrate(st, w, hist, h, t_end, alpha_coefficients(rho), rtol, adaptive, full_state,
-                              max_steps, progress, omega)
+    recs, states, stopped = _integrate(st, w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps,
+                                       progress, omega, monitor)
     tab = pd.DataFrame(recs)
     if specimen is not None:
-        U = specimen.speed(eq.scene.cauchy)
+        U = specimen.speed(st.cy)
         tab.insert(1, "t_s", tab.t * specimen.time_unit)
         tab["drag_N"] = [specimen.drag(r, U) for r in tab.R]
         for c in ("x_tip", "y_tip", "z_tip"):
@@ -320,7 +349,7 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
     if not worst <= 1e-6:
         raise SolveError(f"simulate: the frame left orthonormality by {worst:.1e}; refine the mesh (disc) of "
                          "the equilibrium or lower rtol.", stage=Stage.VERIFY, scene=eq.scene)
-    return Simulation(tab, eq, dyn, sigma, tuple(states), st.pb)
+    return Simulation(tab, eq, dyn, sigma, tuple(states), st.pb, cauchy, stopped)
 
 
 def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None):
@@ -346,8 +375,32 @@ def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None
     return st, got[0], (st.stage_q(got[0]), v0, a0, a0), sigma
 
 
-def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps, progress, omega):
-    """The time loop: (rows of the table, states)."""
+def _release(eq: Equilibrium, dyn: Dynamics, cauchy: float, coef):
+    """(stepper, start state, history, sigma) of the rod released at rest in eq's configuration
+    under C_Y = cauchy.  The accelerations at rest are those of the equations of motion: a
+    first short step from zero accelerations (a twentieth of simulate's first), where the
+    balance laws hold exactly with the step's acceleration, gives them to O(that step) (a much
+    shorter step loses them to rounding: its mass terms ~ 1 / dt^2 swamp the residual; at a
+    twentieth of simulate's first step Newton's floor is ~3e-9 on R3, measured)."""
+    w0, sig, _, pb = linear_modes(eq.problem, eq.scene, np.asarray(eq.w), dyn)
+    sigma = complex(sig[int(np.argmax(sig.real))])
+    st = Stepper(pb, eq.scene.replace(cauchy=cauchy), dyn)
+    q0 = st.stage_q(w0)
+    st.q_eq, st.tol = q0, 1e-12 * (1.0 + float(np.max(np.abs(w0))))
+    zero = np.zeros_like(q0)
+    omega = max(abs(sigma.imag), abs(sigma), 1e-3)
+    got = _step(st, w0, (q0, zero, zero, zero), 0.05 * 2 * math.pi / omega / 40, st.tol, coef)
+    if got is None:
+        raise SolveError(f"simulate: the rod could not be released at C_Y = {cauchy:g} (the first step's Newton "
+                         "solve failed); release it nearer the equilibrium's own C_Y.", stage=Stage.NEWTON,
+                         scene=st.scene)
+    a = got[1][2]
+    return st, w0, (q0, zero, a, a), sigma
+
+
+def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps, progress, omega,
+               monitor=None):
+    """The time loop: (rows of the table, states, stopped by the monitor)."""
     t, w_prev = 0.0, None
     recs = [dict(t=0.0, **st.outputs(w, hist[1], hist[0]), dt=0.0, iterations=0, residual=0.0)]
     states = [w.copy()] if full_state else []
@@ -369,7 +422,7 @@ def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_stat
                 h /= 4
                 continue
             w_new, new, its, resid = res
-            excursion = max(float(np.max(np.abs(new[0][:, 0:3] - st.q_eq[:, 0:3]))), 1e-300)
+            excursion = max(float(np.max(np.abs(new[0][:, 0:3] - st.q_eq[:, 0:3]))), st.floor)
             # local error of q ~ h^2 |beta - 1/6| |A_{n+1} - A_n| (A is smooth; a carries the constraint's noise)
             err = float(np.max(np.abs(new[3][:, 0:3] - hist[3][:, 0:3]))) * h * h * abs(coef[3] - 1 / 6) \
                 / (rtol * excursion)
@@ -387,7 +440,9 @@ def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_stat
                 done_pct = pct
             if adaptive:
                 h *= min(2.0, max(0.5, 0.9 * max(err, 1e-12) ** (-1 / 3)))
-    return recs, states
+            if monitor is not None and monitor(t, w, st.pb):
+                return recs, states, True
+    return recs, states, False
 
 
 def _newton(st: Stepper, guess: np.ndarray, ka, kv, c, tol: float, max_iter: int = 12):

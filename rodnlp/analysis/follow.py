@@ -189,7 +189,7 @@ class Follower:
     @property
     def changes(self) -> list[SpecialPoint]:
         """The located changes of stability, in order."""
-        return [s for s in self.special if s.kind not in (SpecialKind.BRANCH_POINT, SpecialKind.FOLD)]
+        return [s for s in self.special if s.kind not in (SpecialKind.BRANCH_POINT, SpecialKind.FOLD, SpecialKind.SNAP)]
 
     # -- walking ---------------------------------------------------------------
     def start(self, value: float, w: np.ndarray, *, check: bool = True) -> None:

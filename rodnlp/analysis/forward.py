@@ -29,9 +29,10 @@ from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, Warm, check_disc, check_
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
 from ..output import RowWriter, check_table_target, progress_bar, table_meta
-from ..results import Branch, Equilibrium, SpecialKind
+from ..results import Branch, BranchInfo, Equilibrium, SpecialKind, SpecialPoint
 from .continuation import Path
 from .follow import with_stability, Follower
+from .snap import MAX_SNAPS, after_fold
 from .stability import check_dynamics, stability_at
 
 __all__ = ["solve", "sweep", "continue_in", "ramp", "finish"]
@@ -66,39 +67,70 @@ def ramp(pb: Problem, scene: Scene, method: str, refine: bool = True, *, side: i
     targets = np.geomspace(c0, scene.cauchy, n + 1)[1:]
     targets[-1] = scene.cauchy
     for c in targets:
-        try:
-            w, stats = fol.to(float(c))
-        except SolveError as e:
-            if e.stage != Stage.CONTINUATION:
-                raise
-            raise _fold_error(fol, scene, float(c), e) from None
+        w, stats = _follow_to(fol, scene, float(c), method, options, "the branch from the unloaded rod")
         iters, cpu = iters + stats.iterations, cpu + stats.cpu_s
     return fol.pb, w, stats.replace(iterations=iters, cpu_s=cpu, ramp_steps=n + fol.path.halvings), fol
 
 
-def _fold_error(fol: Follower, scene: Scene, target: float, err: SolveError,
-                what: str = "the branch from the unloaded rod") -> SolveError:
-    """The error of a ramp that stalled: where a short pseudo-arclength run from the last point
-    finds the branch turning back, say so (a fold: no equilibrium on this branch beyond it),
-    else the continuation's own error."""
-    path = fol.path
-    c_last = path.value_of(path.last.x)
+def _locate_fold(path, target: float):
+    """The fold a stalled natural continuation ran into: a short pseudo-arclength run from the
+    last point finds the branch turning back (None if it does not)."""
     try:
         path.track_sign = True
         path.arclength_to(target, ds=0.002, ds_max=0.02, max_steps=40, first_step=1e-6)
     except (SolveError, np.linalg.LinAlgError):
-        return err
+        return None
     folds = [s for s in path.special if s.kind == SpecialKind.FOLD]
-    if not folds:
-        return err
-    f = folds[0]
-    return SolveError(
-        f"{what} folds at {scene.where(f.value)}: it turns back there (located "
-        f"by pseudo-arclength from {scene.where(c_last)}), so no equilibrium on it is beyond.  A slowly "
-        "loaded rod would snap there to another equilibrium, which rodnlp does not find yet.  Try "
-        f"rodnlp.arclength(scene, 'cauchy', {c_last:.6g}, {scene.cauchy:.6g}) to follow the branch through "
-        "the fold, or solve from a guess on another branch (guess=...).", stage=Stage.CONTINUATION,
-        scene=scene.replace(cauchy=f.value), iterate=path.last.w)
+    return folds[0] if folds else None
+
+
+def _past_fold(fol: Follower, scene: Scene, target: float, err: SolveError, method: str, options: Options,
+               what: str = "the branch from the unloaded rod") -> None:
+    """A ramp or sweep stalled on its way to ``target``.  If the branch folds there, the rod
+    snaps: released at rest just past the fold it comes to rest on another stable equilibrium
+    (:func:`rodnlp.analysis.snap.after_fold`), and ``fol`` goes on from there (its branch
+    ``snapped``, a SNAP special point, a warning).  Raises the fold's error where the rod does
+    not come to rest (or ``snap_time`` is 0), the continuation's own where there is no fold."""
+    path = fol.path
+    c_last, w_last = path.value_of(path.last.x), np.array(path.last.w)
+    fold = _locate_fold(path, target)
+    if fold is None:
+        raise err
+    where = (f"{what} folds at {scene.where(fold.value)}: it turns back there (located by pseudo-arclength from "
+             f"{scene.where(c_last)}), so no equilibrium on it is beyond, and a slowly loaded rod snaps there")
+    if options.continuation.snap_time == 0:
+        raise SolveError(f"{where}; with rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=...)) "
+                         "above 0 its motion is simulated to find where to.  Try rodnlp.arclength(scene, 'cauchy', "
+                         f"{c_last:.6g}, {scene.cauchy:.6g}) to follow the branch through the fold.",
+                         stage=Stage.CONTINUATION, scene=scene.replace(cauchy=fold.value), iterate=w_last)
+    sc_last = scene.replace(cauchy=c_last)
+    w, stats = solve_from(fol.pb, sc_last, w_last, method, options=options)
+    eq = finish(fol.pb, sc_last, w, stats, method=method, error_estimate=False, tol=None, options=options)
+    try:
+        pb_s, w_s, snap = after_fold(eq, fold.value, fol.dynamics, options, t_max=options.continuation.snap_time)
+    except SolveError as e:
+        raise SolveError(f"{where}; {e}", stage=Stage.CONTINUATION, scene=e.scene, iterate=w_last) from None
+    sc = scene.replace(cauchy=snap.cauchy)
+    w2, _ = solve_from(fol.pb, sc, to_variant(pb_s, w_s, fol.pb, scene.psi0), method, options=options)
+    note = snap.describe(scene)
+    fol.start(snap.cauchy, w2, check=True)
+    fol.branch = BranchInfo(0, fold.value, False, True, note)
+    fol.special.append(SpecialPoint(SpecialKind.SNAP, "cauchy", fold.value, fold.lo, fold.hi,
+                                    branch=1, status=fold.status, precision=fold.precision, note=note))
+    warn(f"{note}; the results beyond it are on the branch it snapped to.", StabilityWarning)
+
+
+def _follow_to(fol: Follower, scene: Scene, c: float, method: str, options: Options, what: str):
+    """fol.to(c), snapping past the folds on the way (at most MAX_SNAPS)."""
+    for _ in range(MAX_SNAPS + 1):
+        try:
+            return fol.to(c)
+        except SolveError as e:
+            if e.stage != Stage.CONTINUATION:
+                raise
+            _past_fold(fol, scene, c, e, method, options, what)
+    raise SolveError(f"{what} snapped {MAX_SNAPS} times on its way to {scene.where(c)}; rodnlp.simulate follows "
+                     "the motion.", stage=Stage.CONTINUATION, scene=scene.replace(cauchy=c))
 
 
 def _check_side(side) -> int:
@@ -306,12 +338,8 @@ class _Sweep:
     def point(self, i: int, c: float) -> Equilibrium:
         fol, c = self.fol, float(c)
         sc = fol.base.replace(cauchy=c)
-        try:
-            w, stats = (self.first.w, self.first.stats) if i == 0 else fol.to(c)
-        except SolveError as e:
-            if e.stage != Stage.CONTINUATION:
-                raise
-            raise _fold_error(fol, sc, c, e, "the sweep's branch") from None
+        w, stats = ((self.first.w, self.first.stats) if i == 0 else
+                    _follow_to(fol, sc, c, self.method, self.options, "the sweep's branch"))
         if self.stability and i == len(self.pts) - 1 and i > 0 and fol.last_check.value != c:
             fol.check(c, w)          # the end of a sweep is always checked
         eq = finish(fol.pb, sc, w, stats, method=self.method, error_estimate=self.error_estimate, tol=self.tol,

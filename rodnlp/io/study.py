@@ -35,6 +35,7 @@ from ..errors import InputError, RodnlpError
 from ..lazy import pandas as pd
 from ..model.scene import specimen
 from ..numerics.collocation import Discretisation
+from ..options import ContinuationOptions, Options
 from ..output import TEMP_MARK, check_folder_target, write_bytes
 from .study_file import Study, task_scene
 
@@ -59,11 +60,13 @@ def task_spec(study: Study, fields: dict) -> str:
     comments or layout is still the same study."""
     what = {"fields": fields, "kind": study.kind, "points": [float(x) for x in study.points],
             "columns": list(study.columns) if study.columns else None, "disc": study.disc}
+    if study.snap_time is not None:            # (absent otherwise: the fingerprints of older folders hold)
+        what["snap_time"] = study.snap_time
     return _sha256(json.dumps(what, sort_keys=True, default=str).encode())
 
 
 def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc: dict,
-             outdir: str) -> dict:
+             outdir: str, snap_time: float | None = None) -> dict:
     """Run one sweep and write its part atomically; return a small status record (with the
     part's row count, columns and SHA-256 when it succeeded).
 
@@ -79,13 +82,14 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
     failed = os.path.join(outdir, "failed", f"task_{task_id}.json")
     try:
         d = Discretisation(**disc)
+        opts = None if snap_time is None else Options(continuation=ContinuationOptions(snap_time=snap_time))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StabilityWarning)     # the rows carry `stable`
             if "specimen" in fields:
                 sp = specimen(fields["specimen"])
-                df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False)
+                df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False, options=opts)
             else:
-                df = sweep(task_scene(fields), cauchy=list(points), disc=d, progress=False)
+                df = sweep(task_scene(fields), cauchy=list(points), disc=d, progress=False, options=opts)
         df.attrs = {}
         df.insert(0, "task", task_id)
         df.insert(1, "point", np.arange(len(df)))
@@ -356,7 +360,7 @@ def _run_tasks(client, folder: _Folder, study: Study, todo: list, outdir: str, s
     pending, task_of = {}, {}
     for tid, t in todo:
         f = client.submit(run_task, tid, t, study.kind, study.points, study.columns, study.disc,
-                          outdir, key=f"{study.name}-{tid}", pure=False)
+                          outdir, study.snap_time, key=f"{study.name}-{tid}", pure=False)
         pending[f.key], task_of[f.key] = f, tid
     del f
     n_sub = len(pending)

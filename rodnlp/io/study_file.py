@@ -15,6 +15,7 @@ Study file::
     cauchy = [0.1, 1000]
     points = 20
     spacing = "log"              # or "linear"
+    snap_time = 30               # optional: T simulated past a fold (0: a fold fails the task)
 
     [output]                     # optional: columns to keep (default all)
     columns = ["R", "x_tip", "y_tip", "z_tip", "root_torque"]
@@ -71,6 +72,8 @@ class Study:
     columns: tuple | None
     disc: dict = field(default_factory=dict)
     source: str = ""
+    snap_time: float | None = None
+    """[sweep] snap_time: how long the rod is simulated past a fold (None: the default)."""
 
 
 # ---------------------------------------------------------------------------
@@ -140,10 +143,10 @@ def _table(path, text, cfg, name: str, required: bool = False) -> dict:
 
 def _sweep_points(path, text, sw) -> tuple[str, list, np.ndarray]:
     """(kind, [lo, hi], points) of the [sweep] table."""
-    bad = set(sw) - {"cauchy", "speed", "points", "spacing"}
+    bad = set(sw) - {"cauchy", "speed", "points", "spacing", "snap_time"}
     if bad:
         raise _bad(path, text, f"sweep.{sorted(bad)[0]}",
-                   "unknown key; expected cauchy or speed, points, spacing.")
+                   "unknown key; expected cauchy or speed, points, spacing, snap_time.")
     if ("cauchy" in sw) == ("speed" in sw):
         raise _bad(path, text, "sweep", "give exactly one of cauchy = [lo, hi] and speed = [lo, hi].")
     kind = "cauchy" if "cauchy" in sw else "speed"
@@ -277,6 +280,11 @@ def load_study(path: str) -> Study:
     disc = _discretisation(path, text, cfg)
     width = max(4, len(str(len(tasks) - 1)))
     ids = tuple((f"{i:0{width}d}", t) for i, t in enumerate(tasks))
-    return Study(name, ids, kind, tuple(float(x) for x in pts), cols, disc, text)
+    snap = sw.get("snap_time")
+    if snap is not None and (isinstance(snap, bool) or not isinstance(snap, (int, float)) or not 0 <= snap <= 1e4):
+        raise _bad(path, text, "sweep.snap_time", f"expected a number of time units in [0, 1e4] (0: refuse at a "
+                   f"fold without simulating), got {snap!r}.")
+    return Study(name, ids, kind, tuple(float(x) for x in pts), cols, disc, text,
+                 None if snap is None else float(snap))
 
 

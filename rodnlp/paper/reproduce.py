@@ -138,7 +138,7 @@ def _states(r3, psi: float, **points) -> list:
     increasing load reaches (one ramp per angle, not one per point)."""
     eqs: list = []
     df = sweep(r3, psi0=psi, callback=eqs.append, **FAST, **points)
-    sides = [0 if b == "connected" else int(b.split()[1]) for b in df.branch]
+    sides = [int(b.split()[1]) if b.startswith("side") else 0 for b in df.branch]
     return list(zip(eqs, df.stable.astype(bool), sides))
 
 

@@ -52,16 +52,17 @@ def random_scenes(n: int, seed: int = 0) -> list[Scene]:
     return out
 
 
-def check_scene(scene: Scene) -> dict:
-    """Solve ``scene`` with the defaults and check the answer: residual and frame recorded,
-    relative error against REFERENCE (warm-started from the answer), or, if the solve is
-    refused, that the refusal is a SolveError with advice.  Returns one result row."""
+def check_scene(scene: Scene, options=None) -> dict:
+    """Solve ``scene`` with the defaults (or ``options``) and check the answer: residual and
+    frame recorded, relative error against REFERENCE (warm-started from the answer), or, if
+    the solve is refused, that the refusal is a SolveError with advice.  Returns one result
+    row."""
     row = dict(scene.as_dict())
     t0 = time.process_time()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StabilityWarning)       # recorded as `stable`
-            eq = solve(scene)
+            eq = solve(scene, options=options)
     except SolveError as e:
         row.update(outcome="refused", message=str(e)[:300], advice="try" in str(e).lower(),
                    cpu_s=time.process_time() - t0, error=math.nan)
