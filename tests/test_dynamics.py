@@ -63,7 +63,9 @@ def _static_energy(eq):
 def test_bad_input_is_refused():
     eq = rodnlp.solve(rodnlp.Scene(cauchy=1.0), check_stability=False)
     for kw, arg in ((dict(t_end=-1.0), "t_end"), (dict(t_end=1.0, perturbation=2.0), "perturbation"),
-                    (dict(t_end=1.0, mode=99), "mode"), (dict(t_end=1.0, rho=1.0), "rho")):
+                    (dict(t_end=1.0, mode=99), "mode"), (dict(t_end=1.0, rho=1.0), "rho"),
+                    (dict(t_end=1.0, cauchy=-2.0), "cauchy"), (dict(t_end=1.0, cauchy=float("nan")), "cauchy"),
+                    (dict(t_end=1.0, monitor=3), "monitor")):
         with pytest.raises(rodnlp.InputError, match=arg):
             rodnlp.simulate(eq, **kw)
     with pytest.raises(rodnlp.InputError, match="eq"):
