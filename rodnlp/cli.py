@@ -17,6 +17,7 @@ from .cli_parser import parser
 from .io import report
 from .io.specimen_file import read_specimen
 from .numerics.collocation import Discretisation
+from .options import ContinuationOptions, Options
 from .limits import MAX_GRID, MAX_POINTS
 from .errors import AccuracyWarning, ContinuationWarning, InputError, RodnlpError, SolveError, StabilityWarning
 from .model.scene import Scene, graded_fields, specimen
@@ -72,12 +73,19 @@ def _point(args, ap):
                   else spec.scene(cauchy=args.cauchy[0], psi0=args.psi0))
 
 
+def _snap_options(args, ap) -> Options:
+    if not 0 <= args.snap_time <= 1e4:
+        ap.error(f"--snap-time must lie in [0, 10000] (time units T; 0 refuses at a fold), got {args.snap_time:g}")
+    return Options(continuation=ContinuationOptions(snap_time=args.snap_time))
+
+
 def _cmd_solve(args, ap) -> int:
     disc = Discretisation(args.degree, args.intervals, args.grading)
     spec, sc = _point(args, ap)
     if args.profile is not None:
         report.check_table_target(args.profile, "--profile")
-    eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate)
+    eq = solve(sc, disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
+               options=_snap_options(args, ap))
     print(report.solve_text(eq, spec))
     if args.profile is not None:
         print(report.write_profile(eq, args.profile))
@@ -277,7 +285,8 @@ def _cmd_sweep(args, ap) -> int:
     table, plot = _sweep_targets(args, ap)
     t0 = time.perf_counter()
     common = dict(disc=disc, method=args.method, error_estimate=not args.no_error_estimate,
-                  progress=args.progress, out=table, omega_1=args.omega_1, side=args.side)
+                  progress=args.progress, out=table, omega_1=args.omega_1, side=args.side,
+                  options=_snap_options(args, ap))
     if spec is not None:
         key = "speed" if args.speed is not None else "cauchy"
         df = sweep(spec, psi0=args.psi0, **{key: pts}, **common)

@@ -7,6 +7,7 @@ import argparse
 import math
 
 from .numerics.collocation import Discretisation
+from .options import ContinuationOptions
 from .numerics.point import METHODS
 from .model.scene import SPECIMENS
 from .version import VERSION as __version__
@@ -113,6 +114,12 @@ def _scene_args(p: argparse.ArgumentParser, nvals) -> None:
                    help="skip the degree d+1 solve that estimates the error")
 
 
+def _snap_arg(p) -> None:
+    p.add_argument("--snap-time", type=_float, default=ContinuationOptions.snap_time, metavar="T",
+                   help="past a fold of the branch, how long the rod's snap is simulated to find where it comes "
+                   "to rest (units T; 0 refuses at the fold)")
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rodnlp", epilog=EXAMPLES,
                                  formatter_class=_Formatter,
@@ -124,6 +131,7 @@ def parser() -> argparse.ArgumentParser:
     _scene_args(ps, 1)
     ps.add_argument("--profile", metavar="FILE", help="also write the profile along s to this table (.csv, "
                     ".parquet or .nc, with its metadata)")
+    _snap_arg(ps)
     pw = sub.add_parser("sweep", help="continuation in C_Y or U: a table and a figure",
                         formatter_class=_Formatter, epilog=EXAMPLES)
     _scene_args(pw, 2)
@@ -140,6 +148,7 @@ def parser() -> argparse.ArgumentParser:
                     help="eigenvalue solve at every point: add the lowest frequency omega_1")
     pw.add_argument("--side", type=int, choices=(1, -1), default=1,
                     help="branch taken past a pitchfork (+1: tip to y > 0)")
+    _snap_arg(pw)
     pm = sub.add_parser("modes", help="modes of vibration and stability of one equilibrium",
                         formatter_class=_Formatter,
                         epilog="examples:\n  rodnlp modes --specimen R3 --speed 20 --psi0 45\n"

@@ -62,6 +62,7 @@ def test_bad_values_exit_2_with_message(argv, msg, capsys):
     (["sweep", "--cauchy", "1", "10", "--points", "0"], "expected a whole number >= 1"),
     (["solve", "--cauchy", "nan"], "NaN is not allowed"),
     (["solve", "--cauchy", "1", "--method", "bvp4c"], "invalid choice: 'bvp4c'"),
+    (["sweep", "--cauchy", "1", "10", "--snap-time", "-3"], "--snap-time must lie in [0, 10000]"),
 ])
 def test_malformed_arguments(argv, msg, capsys):
     with pytest.raises(SystemExit) as e:
@@ -167,3 +168,11 @@ def test_a_one_point_solve_imports_no_pandas():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["False", "True", "True"]
+
+
+def test_a_fold_is_said_on_the_command_line(capsys):
+    """issue 20's folding scene: `--snap-time 0` refuses at the fold (exit 1), saying where."""
+    assert main(["solve", "--cauchy", "7742.718744486046", "--lam", "0.03279009819808509", "--eta",
+                 "0.3629637879424604", "--weight", "5.2630945453873395", "--psi0", "89", "--snap-time", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "folds at C_Y = 89.1952" in err and "--snap-time" in err and "Traceback" not in err

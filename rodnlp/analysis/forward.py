@@ -100,7 +100,8 @@ def _past_fold(fol: Follower, scene: Scene, target: float, err: SolveError, meth
              f"{scene.where(c_last)}), so no equilibrium on it is beyond, and a slowly loaded rod snaps there")
     if options.continuation.snap_time == 0:
         raise SolveError(f"{where}; with rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=...)) "
-                         "above 0 its motion is simulated to find where to.  Try rodnlp.arclength(scene, 'cauchy', "
+                         "(rodnlp solve/sweep --snap-time) above 0 its motion is simulated to find where to.  Try "
+                         "rodnlp.arclength(scene, 'cauchy', "
                          f"{c_last:.6g}, {scene.cauchy:.6g}) to follow the branch through the fold.",
                          stage=Stage.CONTINUATION, scene=scene.replace(cauchy=fold.value), iterate=w_last)
     sc_last = scene.replace(cauchy=c_last)
