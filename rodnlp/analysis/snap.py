@@ -6,10 +6,10 @@ last equilibrium before the fold, under a load just past it (``C_fold (1 + SNAP_
 integrates its nonlinear motion (:func:`rodnlp.simulate`, the scene's dynamics) while, every
 ``CHECK_EVERY`` time units, a static Newton solve from the current configuration looks for
 an equilibrium there; one found and verified stable (the same eigenvalue check as every
-verdict) is where the rod snapped to.  If none is reached within ``SNAP_TIME`` the rod keeps
-moving (on the folding scenes met so far it swings from side to side, the tip passing slowly
-near where the fold was: no stable equilibrium is near), and :func:`after_fold` raises a
-:class:`SolveError` that says so, with the motion's extent.
+verdict) is where the rod snapped to.  If none is reached within ``SNAP_TIME`` (or the motion
+is faster than the simulation can follow), :func:`after_fold` raises a :class:`SolveError`
+that says so, with the motion's extent: on the folding scenes met so far the rod does not
+come to rest (docs/guide/forward.md, "Past a fold").
 """
 
 from __future__ import annotations
@@ -92,7 +92,8 @@ def after_fold(eq: Equilibrium, fold: float, dynamics: Dynamics, options: Option
         found.update(w=w_s, t=t, pb=pb)
         return True
 
-    released = f"released at rest under {scene.where()}, 1 % past the fold at {eq.scene.where(fold)} ({dynamics.label}),"
+    released = (f"released at rest under {scene.where()}, 1 % past the fold at {eq.scene.where(fold)} "
+                f"({dynamics.label}),")
     try:
         sim = simulate(eq, t_max, cauchy=c, dynamics=dynamics, rtol=1e-4, progress=progress, monitor=monitor,
                        max_steps=100_000)
