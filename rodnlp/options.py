@@ -113,10 +113,12 @@ class ContinuationOptions(_Checked):
     """A cold solve above this C_Y ramps the load up from it."""
     ramp_factor: float = 1.5
     """Ratio of successive C_Y in the ramp of a cold solve."""
-    snap_time: float = 30.0
+    snap_time: float = 10.0
     """Past a fold of the branch a solve or sweep follows, the rod is released at rest just past
     it and its motion simulated for up to this long (units T) to find the stable equilibrium it
-    snaps to (:mod:`rodnlp.analysis.snap`); 0 refuses at the fold without simulating."""
+    snaps to (:mod:`rodnlp.analysis.snap`); 0 refuses at the fold without simulating.  A
+    damped rod comes to rest within a few T (R3's first mode decays like e^{-0.8 t} near C_Y
+    100); 30 T of a rod that does not, with R3's dynamics, cost 9 minutes of CPU (measured)."""
 
     _limits = {"max_halvings": dict(lo=0, hi=60, integer=True), "max_step_iterations": dict(lo=1, hi=1000, integer=True),
                "bp_rtol": dict(lo=0.0, lo_open=True, hi=0.1), "bp_step": dict(lo=0.0, lo_open=True, hi=10.0),

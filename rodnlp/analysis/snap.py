@@ -30,7 +30,7 @@ __all__ = ["Snap", "after_fold", "SNAP_PAST", "SNAP_TIME", "CHECK_EVERY", "MAX_S
 
 SNAP_PAST = 1e-2
 """The release load past the fold, relative: C_fold (1 + SNAP_PAST)."""
-SNAP_TIME = 30.0
+SNAP_TIME = 10.0
 """Time simulated at most, in units T (``specimen.time_unit`` seconds)."""
 CHECK_EVERY = 1.0
 """Time between the static solves that look for the equilibrium the rod comes to."""

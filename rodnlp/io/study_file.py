@@ -15,7 +15,7 @@ Study file::
     cauchy = [0.1, 1000]
     points = 20
     spacing = "log"              # or "linear"
-    snap_time = 30               # optional: T simulated past a fold (0: a fold fails the task)
+    snap_time = 10               # optional: T simulated past a fold (0: a fold fails the task)
 
     [output]                     # optional: columns to keep (default all)
     columns = ["R", "x_tip", "y_tip", "z_tip", "root_torque"]
