@@ -91,7 +91,7 @@ def test_a_folding_branch_is_refused_with_its_fold_located():
     assert e.value.stage == "continuation" and e.value.scene.cauchy == pytest.approx(89.1952, abs=1e-4)
     with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*snap_time"):
         rodnlp.sweep(sc, cauchy=[60.0, 100.0], stability=False, options=never)
-    short = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.3))
+    short = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.15))
     with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*released at rest under C_Y = 90\.08.*"
                                                 r"does not come to rest.*y_tip") as e:
         rodnlp.solve(sc, options=short)
