@@ -34,7 +34,7 @@ from ..numerics.blas import blas_limited
 from ..output import Progress
 from ..results import SpecialKind
 from .dynamics import Stepper
-from .forward import sweep, sweep_target
+from .forward import solve, sweep, sweep_target
 from .spacetime import SpaceTime, floquet, solve_cycle
 from .stability import check_dynamics, linear_modes
 
@@ -120,13 +120,17 @@ def _onset(target, cs, psi0, side, dynamics, disc):
             return sweep(spec if spec is not None else base, cauchy=cauchy, side=side, disc=disc,
                          dynamics=dynamics, error_estimate=False, progress=False, **kw, **extra)
     lo, hi = float(pts[0]), float(pts[-1])
+    rows: list = []
     tab = quiet_sweep(np.unique(np.concatenate([np.geomspace(min(1.0, lo), 0.8 * lo, 10),
-                                                np.linspace(0.8 * lo, lo, 6), pts])))
+                                                np.linspace(0.8 * lo, lo, 6), pts])), callback=rows.append)
     c_h = _pick_onset(tab.attrs.get("special", ()), lo, hi, base)
-    found = {}
-    # to the onset itself, with the stability checks: past a pitchfork it takes the side branch
-    quiet_sweep(np.geomspace(min(1.0, c_h), c_h, 16), callback=lambda eq: found.update(eq=eq))
-    return spec, base, tab, c_h, found["eq"]
+    # the onset's equilibrium from the sweep's last row below it (on the branch the sweep
+    # followed with its stability checks: past a pitchfork, the side branch), by one Newton
+    # solve -- not a second sweep (measured: 1-2 s less per call)
+    below = max((eq for eq in rows if eq.scene.cauchy <= c_h), key=lambda eq: eq.scene.cauchy)
+    eq_h = solve(below.scene.replace(cauchy=c_h), guess=below, disc=disc, error_estimate=False,
+                 check_stability=False)
+    return spec, base, tab, c_h, eq_h
 
 
 _CHANGES = (SpecialKind.FLUTTER, SpecialKind.DIVERGENCE, SpecialKind.QUASI_STATIC_TORSION,
