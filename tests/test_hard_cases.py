@@ -112,6 +112,11 @@ def test_a_release_comes_to_rest_on_the_new_equilibrium():
     tip = np.array(snap.tip_to)
     assert np.max(np.abs(tip - [ref.values[k] for k in ("x_tip", "y_tip", "z_tip")])) < 1e-8
     assert snap.tip_from == tuple(eq.values[k] for k in ("x_tip", "y_tip", "z_tip"))
+    # a branch followed downwards (from 26): released 1 % below its "fold", at 25 again
+    eq26 = rodnlp.solve(r3.scene(cauchy=26.0, psi0=45.0))
+    _, _, down = after_fold(eq26, 25.0 / (1 - SNAP_PAST), r3.dynamics(), rodnlp.Options(), progress=False)
+    assert down.cauchy == pytest.approx(25.0, rel=1e-12)
+    assert np.max(np.abs(np.array(down.tip_to) - tip)) < 1e-8
 
 
 def test_a_snap_is_reported_where_the_rod_goes_on(monkeypatch):

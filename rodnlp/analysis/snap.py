@@ -68,12 +68,15 @@ def after_fold(eq: Equilibrium, fold: float, dynamics: Dynamics, options: Option
                progress: bool | None = None, t_max: float = SNAP_TIME) -> tuple:
     """Where the rod goes past the fold at C_Y = ``fold``, from ``eq`` (the branch's last
     equilibrium before it): ``(problem, w, Snap)`` with w the stable equilibrium it came to
-    rest on at ``fold (1 + SNAP_PAST)`` (on the simulation's model, with position states).
+    rest on at ``fold (1 + SNAP_PAST)`` (on the simulation's model, with position states) --
+    or ``fold (1 - SNAP_PAST)`` for a branch followed towards smaller C_Y (``eq`` above the
+    fold).
 
     Raises SolveError (stage ``continuation``) if the rod does not come to rest within
     ``t_max``, or its motion leaves what the simulation can follow.
     """
-    c = fold * (1.0 + SNAP_PAST)
+    down = eq.scene.cauchy > fold
+    c = fold * (1.0 - SNAP_PAST if down else 1.0 + SNAP_PAST)
     scene = eq.scene.replace(cauchy=c)
     found: dict = {}
     nxt = [CHECK_EVERY]
@@ -92,7 +95,8 @@ def after_fold(eq: Equilibrium, fold: float, dynamics: Dynamics, options: Option
         found.update(w=w_s, t=t, pb=pb)
         return True
 
-    released = (f"released at rest under {scene.where()}, 1 % past the fold at {eq.scene.where(fold)} "
+    released = (f"released at rest under {scene.where()}, 1 % {'below' if down else 'past'} the fold at "
+                f"{eq.scene.where(fold)} "
                 f"({dynamics.label}),")
     try:
         sim = simulate(eq, t_max, cauchy=c, dynamics=dynamics, rtol=1e-4, progress=progress, monitor=monitor,
