@@ -74,9 +74,10 @@ def _point(args, ap):
 
 
 def _snap_options(args, ap) -> Options:
-    if not 0 <= args.snap_time <= 1e4:
+    try:                                  # the range is ContinuationOptions' own
+        return Options(continuation=ContinuationOptions(snap_time=args.snap_time))
+    except InputError:
         ap.error(f"--snap-time must lie in [0, 10000] (time units T; 0 refuses at a fold), got {args.snap_time:g}")
-    return Options(continuation=ContinuationOptions(snap_time=args.snap_time))
 
 
 def _cmd_solve(args, ap) -> int:

@@ -126,7 +126,7 @@ def _onset(target, cs, psi0, side, dynamics, disc):
     c_h = _pick_onset(tab.attrs.get("special", ()), lo, hi, base)
     # the onset's equilibrium from the sweep's last row below it (on the branch the sweep
     # followed with its stability checks: past a pitchfork, the side branch), by one Newton
-    # solve -- not a second sweep (measured: 1-2 s less per call)
+    # solve -- not a second sweep (measured: about 3 s less per call, the same cycles to 1e-10)
     below = max((eq for eq in rows if eq.scene.cauchy <= c_h), key=lambda eq: eq.scene.cauchy)
     eq_h = solve(below.scene.replace(cauchy=c_h), guess=below, disc=disc, error_estimate=False,
                  check_stability=False)

@@ -295,7 +295,7 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
         flow: past a fold, say, where ``eq`` has no equilibrium near).  ``perturbation`` and
         ``mode`` are then not used, except that the step control's excursion is at least
         ``perturbation``.  The start's accelerations are the equations of motion's own (from a
-        first step of 1e-6 of the slowest mode's period).
+        first short step, a twentieth of the default first step).
     monitor : callable, optional
         ``monitor(t, w, problem) -> bool`` after every accepted step (``w`` the state on the
         simulation's ``problem``); True ends the simulation there (``Simulation.stopped``).
