@@ -190,9 +190,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         (steps of 1.5x, halved on failure, never jumping branches), so that the answer is the
         stable equilibrium a slowly increasing load reaches: the branch that grows from the
         unloaded rod while that is stable, and past a pitchfork where it loses stability the
-        branch that leaves it on ``side``.  Where that branch folds, the rod's snap is simulated
-        (``ContinuationOptions.snap_time``): the ramp goes on from the stable equilibrium it comes
-        to rest on (``eq.branch.snapped``), or the solve is refused if it comes to none.
+        branch that leaves it on ``side``; past a fold, from where the rod's simulated snap
+        comes to rest (``eq.branch.snapped``; ``ContinuationOptions.snap_time``).
     error_estimate : bool
         Also solve with degree d + 1 on the same mesh; the differences are ``eq.error``.
     tol : float or None
@@ -225,8 +224,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     InputError
         Bad arguments.
     SolveError
-        No converged, verified solution; the message says what to try.  Also where the branch
-        folds and the rod, released past the fold, does not come to rest within ``snap_time``.
+        No converged, verified solution (or a snap that comes to no rest); the message says
+        what to try.
 
     Examples
     --------
