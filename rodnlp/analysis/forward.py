@@ -224,8 +224,7 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     InputError
         Bad arguments.
     SolveError
-        No converged, verified solution (or a snap that comes to no rest); the message says
-        what to try.
+        No converged, verified solution (or a snap to no rest); the message says what to try.
 
     Examples
     --------
