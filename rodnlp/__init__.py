@@ -23,8 +23,9 @@ Public names::
     Options, NewtonOptions, ContinuationOptions, StabilityOptions, IpoptOptions
                                               solver tuning, passed per call (``options=``)
     clear_caches                              forget every built solver
+    kernel_status                             the compiled kernels: compiler, disk cache, fallback
     RodnlpError, InputError, SolveError       errors; Stage, SolverStatus their statuses
-    AccuracyWarning, StabilityWarning, ContinuationWarning   warnings
+    AccuracyWarning, StabilityWarning, ContinuationWarning, PerformanceWarning   warnings
 
 The package is laid out as its data flows: ``rodnlp.model`` (scenes, equations, layout) ->
 ``rodnlp.numerics`` (collocation, Newton, one verified point) -> ``rodnlp.results`` ->
@@ -52,12 +53,13 @@ from .analysis.dynamics import Simulation, simulate
 from .analysis.forward import continue_in, solve, sweep
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
 from .analysis.stability import Modes, modes, stability
-from .errors import (AccuracyWarning, ContinuationWarning, InputError, RodnlpError, SolveError, SolverStatus,
-                     StabilityWarning, Stage)
+from .errors import (AccuracyWarning, ContinuationWarning, InputError, PerformanceWarning, RodnlpError,
+                     SolveError, SolverStatus, StabilityWarning, Stage)
 from .model.equations import Variant
 from .model.scene import SPECIMENS, Dynamics, Scene, Segments, Specimen, specimen
 from .numerics.cache import clear_caches
 from .numerics.collocation import Discretisation
+from .numerics.kernels import kernel_status
 from .options import ContinuationOptions, IpoptOptions, NewtonOptions, Options, StabilityOptions
 from .version import VERSION as __version__
 from .results import (BifurcationDiagram, Branch, BranchInfo, Equilibrium, PointStatus, SolveStats,
@@ -69,10 +71,10 @@ __all__ = [
     "ContinuationWarning", "Cycles",
     "DesignResult",
     "Discretisation", "Dynamics", "Equilibrium", "InputError", "IpoptOptions", "Modes", "NewtonOptions",
-    "Options", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "Simulation",
+    "Options", "PerformanceWarning", "PointStatus", "RodnlpError", "SPECIMENS", "Scene", "Segments", "Sensitivity", "Simulation",
     "SolveError",
     "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
     "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
-    "calibrate", "clear_caches", "continue_in", "critical_map", "design", "flutter", "modes", "sensitivities", "sensitivity_sweep",
+    "calibrate", "clear_caches", "continue_in", "critical_map", "design", "flutter", "kernel_status", "modes", "sensitivities", "sensitivity_sweep",
     "simulate", "solve", "specimen", "stability", "sweep",
 ]

@@ -142,6 +142,11 @@ class ContinuationWarning(UserWarning):
     short of ``stop``."""
 
 
+class PerformanceWarning(UserWarning):
+    """The answers are right but slower than they could be (the collocation kernels run in
+    CasADi's virtual machine: no C compiler, say); issued once per process."""
+
+
 class StabilityWarning(UserWarning):
     """The equilibrium returned is unstable (the message names the branch point and the
     stable alternative, where there is one)."""

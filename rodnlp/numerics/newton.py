@@ -36,39 +36,11 @@ from scipy.linalg import lapack
 from ..errors import SolverStatus
 from ..model.layout import LOCAL_PARAMS
 from ..options import NewtonOptions
+from .kernels import CollocationKernels, FastFunction
 
 NEWTON_DEFAULTS = NewtonOptions()
 
 __all__ = ["CondensedNewton", "CondensedLU", "LinearSolution", "NewtonResult", "FastFunction"]
-
-
-class FastFunction:
-    """Evaluate a CasADi Function into preallocated numpy arrays (no DM round trip).
-
-    Converting DM outputs with ``.full()`` cost more than the whole Newton step here
-    (6 ms of 10 at N = 24, d = 5); the Function buffer API writes straight into numpy
-    memory.  Outputs are densified; each result array has the transposed (C-order) shape
-    of the column-major CasADi matrix, i.e. ``(ncol, nrow)``.  The arrays are reused by
-    the next call: copy what must outlive it.
-    """
-
-    def __init__(self, f: ca.Function) -> None:
-        ins = f.mx_in()
-        outs = [ca.densify(o) for o in f.call(ins)]
-        self.f = ca.Function(f.name() + "_dense", ins, outs)
-        self.buf, self.trigger = self.f.buffer()
-        self.args = [np.zeros(self.f.size_in(i)[::-1]) for i in range(self.f.n_in())]
-        self.res = [np.zeros(self.f.size_out(i)[::-1]) for i in range(self.f.n_out())]
-        for i, a in enumerate(self.args):
-            self.buf.set_arg(i, memoryview(a))
-        for i, r in enumerate(self.res):
-            self.buf.set_res(i, memoryview(r))
-
-    def __call__(self, *args) -> list[np.ndarray]:
-        for dst, a in zip(self.args, args):
-            dst[...] = np.reshape(a, dst.shape)
-        self.trigger()
-        return self.res
 
 
 @dataclass(frozen=True)
@@ -232,20 +204,16 @@ class CondensedNewton:
     (:mod:`rodnlp.numerics.cache`).
     """
 
-    def __init__(self, tr) -> None:
+    def __init__(self, tr, *, compile: bool = True) -> None:
         self.tr = tr
         d, N, n = tr.disc.degree, tr.disc.intervals, tr.variant.n_state
         self.d, self.N, self.n = d, N, n
         x = ca.SX.sym("x", n)
-        z = ca.SX.sym("z", d * n)
-        h = ca.SX.sym("h")
         p = ca.SX.sym("p", len(LOCAL_PARAMS))
         a = ca.SX.sym("a")
-        R = tr.collocation(x, z, h, p)
-        interval = ca.Function("interval", [x, z, h, p],
-                               [R, ca.jacobian(R, x), ca.jacobian(R, z)])
-        self.intervals = FastFunction(interval.map(N, "serial"))
-        self.G = FastFunction(tr.G)
+        self.kernels = CollocationKernels(tr, compile=compile)
+        """The residual and the interval Jacobians, compiled (:mod:`rodnlp.numerics.kernels`)."""
+        self.G = self.kernels.G
         spring = tr.variant.spring
         rr = tr.root(x, a, p)
         root = rr[:tr.n_root]
@@ -320,12 +288,9 @@ class CondensedNewton:
         Xn, Z, alpha = self.split(w)
         P = self.tr.interval_params(p)                            # (N, 6)
         jump = self.tr.jumps(p) if self.tr.segments > 1 else None  # (N, n) continuity factors
-        _, JX, JZ = self.intervals(Xn[:N], Z.reshape(N, d * n), self.h, P)
-        # column-major CasADi blocks -> (N, rows, cols)
-        JX = JX.reshape(N, n, d * n).transpose(0, 2, 1)
-        JZ = JZ.reshape(N, d * n, d * n).transpose(0, 2, 1).copy()
+        _, JX, JZ = self.kernels.jacobians(Xn[:N], Z.reshape(N, d * n), P)
         if stage_shift is not None:
-            JZ += stage_shift
+            JZ = JZ + stage_shift
         m = 0 if rhs is None else rhs.shape[1]
         stacked = -JX if rhs is None else np.concatenate([rhs[self.rows_colloc], -JX], axis=2)
         # one dgesv per interval: as fast as numpy's batched solve here, and it keeps the LU

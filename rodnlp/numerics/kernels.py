@@ -1,0 +1,258 @@
+"""Compiled kernels: CasADi functions generated as C, compiled once by the system's C compiler
+and kept on disk, so the next process loads them in milliseconds.
+
+The hot path of every solve evaluates one collocation interval's residual (and its Jacobian
+blocks) over the whole mesh.  CasADi's virtual machine does that in about 85 us (residual) and
+260 us (residual and Jacobian, densified) on the default mesh; the same functions generated as C
+and compiled with ``-O2`` take 15 us and 30 us (plus 40 us to scatter the Jacobian's nonzeros
+into the dense blocks), measured by ``studies/bench_kernels.py``.  The kernels are of **one
+interval** (they depend on the model variant and the collocation degree, not on the number of
+intervals), mapped over the mesh by CasADi: a refined mesh needs no new compilation.
+
+Cache: ``$RODNLP_KERNEL_DIR``, else ``$XDG_CACHE_HOME/rodnlp/kernels``, else
+``~/.cache/rodnlp/kernels``; one shared library per kernel, named by the SHA-256 of its C
+source, the compiler, its flags and CasADi's version (a changed model is a new file; stale
+files are never loaded).  A library is written under a temporary name and renamed into place,
+so processes compiling the same kernel at once (Dask workers, say) are safe.
+
+Where there is no C compiler, or compiling fails, or ``RODNLP_COMPILE=0`` is set, the kernels
+are CasADi's own functions evaluated by its virtual machine (the same arithmetic: the answers
+agree to rounding, ``tests/test_kernels.py``), and a :class:`~rodnlp.errors.PerformanceWarning`
+says so once per process.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pathlib
+import shutil
+import subprocess
+import tempfile
+import threading
+
+import casadi as ca
+import numpy as np
+
+from ..errors import PerformanceWarning, warn
+
+__all__ = ["compiled", "kernel_status", "cache_dir", "FLAGS", "CollocationKernels", "FastFunction"]
+
+FLAGS = ("-O2", "-fPIC", "-shared")
+"""Compiler flags: -O2 (-O3 -march=native was no faster on these kernels, and is not portable
+between the machines a cache directory may be shared by)."""
+COMPILE_TIMEOUT = 300.0
+"""Seconds one compilation may take before the kernel falls back to the virtual machine."""
+
+_LOCK = threading.Lock()
+_LOADED: dict[str, ca.Function] = {}       # key -> the loaded external, once per process
+_STATE = {"compiled": 0, "loaded": 0, "fallback": None, "said": False}
+
+
+def cache_dir() -> pathlib.Path:
+    """The directory of the compiled kernels (see the module docstring)."""
+    env = os.environ.get("RODNLP_KERNEL_DIR")
+    if env:
+        return pathlib.Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "rodnlp" / "kernels"
+
+
+def _compiler() -> str | None:
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc)
+    return shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+
+
+def _enabled() -> bool:
+    return os.environ.get("RODNLP_COMPILE", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def _fall_back(reason: str) -> None:
+    _STATE["fallback"] = reason
+    if not _STATE["said"]:
+        _STATE["said"] = True
+        warn(f"rodnlp runs its collocation kernels in CasADi's virtual machine ({reason}): the "
+             "same answers, each Newton step about 1.3x slower.  Install a C compiler (cc) for "
+             "the compiled kernels.", PerformanceWarning)
+
+
+def _load(name: str, src: str, loader):
+    """``loader(path)`` of the shared library built from C source ``src`` (from the disk cache
+    when it is there); None where kernels are not compiled (the reason said once)."""
+    if not _enabled():
+        _STATE["fallback"] = "RODNLP_COMPILE=0"
+        return None
+    cc = _compiler()
+    if cc is None:
+        _fall_back("no C compiler found")
+        return None
+    key = hashlib.sha256("\n".join([src, cc, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:24]
+    with _LOCK:
+        if key in _LOADED:
+            return _LOADED[key]
+        folder = cache_dir()
+        lib = folder / f"{name}-{key}.so"
+        try:
+            if not lib.exists():
+                _build(cc, name, src, folder, lib)
+                _STATE["compiled"] += 1
+            out = loader(str(lib))
+        except (OSError, RuntimeError, subprocess.SubprocessError) as e:
+            msg = str(e).strip()
+            _fall_back(f"compiling {name} failed: {msg.splitlines()[-1] if msg else repr(e)}")
+            return None
+        _STATE["loaded"] += 1
+        _STATE["fallback"] = None
+        _LOADED[key] = out
+        return out
+
+
+def compiled(f: ca.Function) -> ca.Function:
+    """``f`` generated as C, compiled and loaded (from the disk cache when it is there); ``f``
+    itself where kernels are not compiled (see the module docstring).  Thread-safe."""
+    name = f.name()
+    gen = ca.CodeGenerator(name + ".c", {"with_header": False})
+    gen.add(f)
+    out = _load(name, gen.dump(), lambda path: ca.external(name, path))
+    return f if out is None else out
+
+
+def _build(cc: str, name: str, src: str, folder: pathlib.Path, lib: pathlib.Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        c_file = pathlib.Path(tmp) / f"{name}.c"
+        c_file.write_text(src)
+        out = pathlib.Path(tmp) / lib.name
+        run = subprocess.run([cc, *FLAGS, str(c_file), "-o", str(out)], capture_output=True, text=True,
+                             timeout=COMPILE_TIMEOUT)
+        if run.returncode != 0:
+            raise RuntimeError(f"{cc} exited with {run.returncode}: {run.stderr.strip()[-300:]}")
+        os.replace(out, lib)                 # atomic: another process sees all of it or nothing
+
+
+def kernel_status() -> dict:
+    """What this process did: ``compiler``, ``cache`` (the directory), ``compiled`` (kernels
+    compiled here), ``loaded`` (kernels in use) and ``fallback`` (why the virtual machine is
+    used, or None)."""
+    return {"compiler": _compiler(), "cache": str(cache_dir()), "compiled": _STATE["compiled"],
+            "loaded": _STATE["loaded"], "fallback": _STATE["fallback"]}
+
+
+class FastFunction:
+    """Evaluate a CasADi Function into preallocated numpy arrays (no DM round trip).
+
+    Converting DM outputs with ``.full()`` cost more than the whole Newton step here
+    (6 ms of 10 at N = 24, d = 5); the Function buffer API writes straight into numpy
+    memory.  Outputs are densified; each result array has the transposed (C-order) shape
+    of the column-major CasADi matrix, i.e. ``(ncol, nrow)``.  The arrays are reused by
+    the next call: copy what must outlive it.
+    """
+
+    def __init__(self, f: ca.Function) -> None:
+        ins = f.mx_in()
+        outs = [ca.densify(o) for o in f.call(ins)]
+        self.f = ca.Function(f.name() + "_dense", ins, outs)
+        self.buf, self.trigger = self.f.buffer()
+        self.args = [np.zeros(self.f.size_in(i)[::-1]) for i in range(self.f.n_in())]
+        self.res = [np.zeros(self.f.size_out(i)[::-1]) for i in range(self.f.n_out())]
+        for i, a in enumerate(self.args):
+            self.buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self.buf.set_res(i, memoryview(r))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for dst, a in zip(self.args, args):
+            dst[...] = np.reshape(a, dst.shape)
+        self.trigger()
+        return self.res
+
+
+class CollocationKernels:
+    """The collocation residual G(w, p) of a transcription and every interval's Jacobian
+    blocks, evaluated by kernels of one interval (:func:`compiled`) mapped over the mesh.
+
+    ``G(w, p)`` returns ``[g]`` with g of shape (1, n_w), the rows of
+    :attr:`rodnlp.numerics.collocation.Transcription.G` (root conditions, per interval its d n
+    collocation and n continuity equations, the free end, the spring); ``jacobians(X, Z, P)``
+    returns (R (N, d n), J_X (N, d n, n), J_Z (N, d n, d n)), the interval residuals and their
+    derivatives with respect to the node and the stage states.  The arrays are reused by the
+    next call (copy what must outlive it); one object serves one thread.
+    """
+
+    def __init__(self, tr, *, compile: bool = True) -> None:
+        d, N, n = tr.disc.degree, tr.disc.intervals, tr.variant.n_state
+        self.tr, self.d, self.N, self.n = tr, d, N, n
+        x, z = ca.SX.sym("x", n), ca.SX.sym("z", d * n)
+        h, pk = ca.SX.sym("h"), ca.SX.sym("pk", tr.collocation.size1_in(3))
+        R = tr.collocation(x, z, h, pk)
+        JX, JZ = ca.jacobian(R, x), ca.jacobian(R, z)
+        # the residual of one interval as it stands in G: its d n collocation equations, then
+        # continuity into the next node, X_next - jump * sum_r D_r X_r (jump: a graded rod's
+        # continuity factors, 1 elsewhere)
+        blk, nxt, jk = ca.SX.sym("blk", (d + 1) * n), ca.SX.sym("next", n), ca.SX.sym("jump", n)
+        Xk = [blk[r * n:(r + 1) * n] for r in range(d + 1)]
+        cont = nxt - jk * sum(float(tr.D[r]) * Xk[r] for r in range(d + 1))
+        tag = f"{tr.variant.name.replace('+', '_')}_d{d}"
+        res = ca.Function(f"rodnlp_interval_residual_{tag}", [blk, nxt, h, pk, jk],
+                          [ca.vertcat(tr.collocation(blk[:n], blk[n:], h, pk), cont)])
+        jac = ca.Function(f"rodnlp_interval_jacobian_{tag}", [x, z, h, pk], [R, JX.nz[:], JZ.nz[:]])
+        kres, kjac = (compiled(res), compiled(jac)) if compile else (res, jac)
+        self.compiled = kres is not res and kjac is not jac
+        """Whether the kernels are compiled (else CasADi's virtual machine evaluates them)."""
+        self.residuals = FastFunction(kres.map(N, "serial"))
+        self._jac = FastFunction(kjac.map(N, "serial"))
+        dn = d * n
+        rx, cx = (np.asarray(i) for i in JX.sparsity().get_triplet())
+        rz, cz = (np.asarray(i) for i in JZ.sparsity().get_triplet())
+        k = np.arange(N)[:, None]
+        # J_X is kept as (N, n, d n) and returned transposed, the memory layout of CasADi's
+        # column-major output that the condensation always had: the rounding of its products
+        # depends on it, and so (in the last bits) every solve
+        self._ix = (k * dn * n + cx * dn + rx).ravel()
+        self._iz = (k * dn * dn + rz * dn + cz).ravel()
+        self._JX, self._JZ = np.zeros((N, n, dn)), np.zeros((N, dn, dn))
+        self.h = tr.h.reshape(N, 1)
+        self._free_end = tr.variant.layout.free_end
+        self._g = np.zeros((1, tr.n_w))
+        self._m = N * (d + 1) * n
+        self._root = FastFunction(tr.root)
+        self._n_root = tr.n_root
+        self._p: np.ndarray | None = None          # the last p, its interval parameters and jumps
+        self._P = self._jump = None
+
+    def _params(self, p: np.ndarray):
+        if self._p is None or self._p.shape != np.shape(p) or not np.array_equal(self._p, p):
+            tr = self.tr
+            self._p = np.array(p, float)
+            self._P = tr.interval_params(self._p)
+            self._jump = tr.jumps(self._p) if tr.segments > 1 else np.ones((self.N, self.n))
+        return self._P, self._jump
+
+    def jacobians(self, X: np.ndarray, Z: np.ndarray, P: np.ndarray):
+        """(R, J_X, J_Z) of every interval at node states X (N, n), stage states Z (N, d n) and
+        interval parameters P (N, 6)."""
+        R, jx, jz = self._jac(X, Z, self.h, P)
+        np.put(self._JX, self._ix, jx)
+        np.put(self._JZ, self._iz, jz)
+        return R, self._JX.transpose(0, 2, 1), self._JZ
+
+    def G(self, w: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
+        """[g], the residual of the whole collocation system, shape (1, n_w)."""
+        d, N, n, m = self.d, self.N, self.n, self._m
+        w = np.asarray(w, float).ravel()
+        P, jump = self._params(p)
+        blocks = w[:m].reshape(N, (d + 1) * n)
+        nexts = np.lib.stride_tricks.as_strided(w[(d + 1) * n:], (N, n), (w.strides[0] * (d + 1) * n, w.strides[0]))
+        G_int = self.residuals(blocks, nexts, self.h, P, jump)[0]
+        root = self._root(w[:n], w[-1] if self.tr.variant.spring else 0.0, P[0])[0].ravel()
+        g = self._g[0]
+        nr = self._n_root
+        g[:nr] = root[:nr]
+        g[nr:nr + m] = G_int.ravel()
+        g[nr + m:nr + m + self._free_end] = w[m:m + self._free_end]
+        if self.tr.variant.spring:
+            g[-1] = root[nr]
+        return [self._g]
+
