@@ -1,7 +1,7 @@
 """Benchmark: the compiled collocation kernels against CasADi's virtual machine, in one run.
 
-The same calls twice in one process, first with the compiled kernels (loaded from the disk
-cache, compiled first if absent), then with ``RODNLP_COMPILE=0`` (the solvers rebuilt on the
+The same calls twice in one process, first with the compiled kernels (``RODNLP_COMPILE=now``:
+loaded from the disk cache, compiled first if absent), then with ``RODNLP_COMPILE=0`` (the solvers rebuilt on the
 virtual machine): the residual G, the interval Jacobians, one condensed factorisation, a warm
 solve, and the default sweep (R3 at psi0 = 45, 80 points over C_Y 0.1-200) with and without
 its stability checks.  CPU time, median of repeats; the rows of the two sweeps are compared.
@@ -58,8 +58,9 @@ def measure(repeats: int) -> dict:
 
 def run(repeats: int) -> None:
     warnings.simplefilter("ignore", rodnlp.StabilityWarning)
-    status = rodnlp.kernel_status()
+    os.environ["RODNLP_COMPILE"] = "now"          # the compiled kernels from the first call
     fast = measure(repeats)
+    status = rodnlp.kernel_status()
     os.environ["RODNLP_COMPILE"] = "0"
     rodnlp.clear_caches()
     slow = measure(repeats)

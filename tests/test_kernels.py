@@ -45,7 +45,7 @@ def test_kernels_agree_with_the_virtual_machine_and_the_transcription(variant, s
     p = pb.params(scene)
     rng = np.random.default_rng(3)
     w = rng.standard_normal(tr.n_w)                  # any state: the kernels are pure arithmetic
-    cc, vm = CondensedNewton(tr, compile=True), CondensedNewton(tr, compile=False)
+    cc, vm = CondensedNewton(tr, compile_after=0), CondensedNewton(tr, compile_after=None)
     assert cc.kernels.compiled == HAVE_CC and not vm.kernels.compiled
     g_ref = tr.G(w, p).full().ravel()
     scale = np.max(np.abs(g_ref))
@@ -70,22 +70,24 @@ def test_kernels_agree_with_the_virtual_machine_and_the_transcription(variant, s
                            atol=1e-13 * np.abs(a[2]).max())
 
 
-def test_a_solve_is_the_same_on_both_paths():
-    """A whole sweep: the compiled and the virtual-machine kernels give the same rows to
-    rounding (the Newton iterates differ only in the last bits)."""
+def test_a_sweep_is_bitwise_the_same_on_both_paths_and_compiles_when_hot(monkeypatch):
+    """A whole sweep: the compiled kernels (compiled after the 5th factorisation of a problem,
+    then swapped in mid-sweep) give the virtual machine's rows bit for bit: the generated C does
+    the same operations in the same order, without fused multiply-adds."""
     base = rodnlp.Scene(lam=0.21, eta=1.2, weight=3.716, psi0=45.0)
     c = np.geomspace(1.0, 100.0, 6)
+    monkeypatch.setattr(kernels, "HOT", 5)
+    rodnlp.clear_caches()
     a = rodnlp.sweep(base, cauchy=c, stability=False)
-    old = os.environ.get("RODNLP_COMPILE")
-    os.environ["RODNLP_COMPILE"] = "0"
-    try:
-        rodnlp.clear_caches()
-        b = rodnlp.sweep(base, cauchy=c, stability=False)
-    finally:
-        os.environ.pop("RODNLP_COMPILE") if old is None else os.environ.__setitem__("RODNLP_COMPILE", old)
-        rodnlp.clear_caches()
-    for col in ("R", "x_tip", "y_tip", "z_tip", "root_torque"):
-        assert np.max(np.abs(a[col].to_numpy() - b[col].to_numpy())) <= 1e-11, col
+    pb = get_problem(Variant(), Discretisation())
+    assert pb.newton.kernels.compiled == HAVE_CC
+    monkeypatch.setenv("RODNLP_COMPILE", "0")
+    rodnlp.clear_caches()
+    b = rodnlp.sweep(base, cauchy=c, stability=False)
+    assert not get_problem(Variant(), Discretisation()).newton.kernels.compiled
+    rodnlp.clear_caches()
+    for col in ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist"):
+        assert np.array_equal(a[col].to_numpy(), b[col].to_numpy()), col
 
 
 def test_no_compiler_falls_back_and_says_so_once(monkeypatch):
@@ -105,13 +107,13 @@ def test_no_compiler_falls_back_and_says_so_once(monkeypatch):
 
 @pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler")
 def test_the_disk_cache_is_loaded_by_the_next_process(tmp_path):
-    """A new kernel directory: the first process compiles the kernels of a solve, the second
-    loads them all and compiles none, with the same answer."""
+    """A new kernel directory: the first process compiles the kernels of a solve (at once:
+    ``RODNLP_COMPILE=now``), the second loads them all and compiles none, with the same answer."""
     code = ("import json, rodnlp; eq = rodnlp.solve(rodnlp.Scene(cauchy=5.0, psi0=30.0), "
             "method=\"newton\", check_stability=False, error_estimate=False, "
             "tol=None, disc=rodnlp.Discretisation(degree=2, intervals=4)); "
             "print(json.dumps([rodnlp.kernel_status(), float(eq.R)]))")
-    env = dict(os.environ, RODNLP_KERNEL_DIR=str(tmp_path))
+    env = dict(os.environ, RODNLP_KERNEL_DIR=str(tmp_path), RODNLP_COMPILE="now")
     runs = [json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                                       check=True).stdout.strip().splitlines()[-1]) for _ in range(2)]
     (s1, r1), (s2, r2) = runs

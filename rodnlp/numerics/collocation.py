@@ -32,6 +32,7 @@ from ..model import equations as M
 from ..model.layout import LOCAL_PARAMS, Layout, ParamLayout
 from ..checks import real, reals, whole
 from ..errors import InputError
+from .kernels import FastFunction
 
 __all__ = ["Discretisation", "Transcription", "OUTPUTS", "gauss_coefficients", "param_vector"]
 
@@ -378,15 +379,26 @@ class Transcription:
                               np.abs(np.sum(ex * ez, 1))])
         return float(dev.max())
 
+    @functools.cached_property
+    def _fast(self) -> tuple:
+        # G and the outputs into numpy buffers (a DM round trip costs 4-20x the evaluation);
+        # the transcription belongs to one thread's Problem, so do these buffers
+        return FastFunction(self.G), FastFunction(self.outputs)
+
     def values(self, w: np.ndarray, p: np.ndarray) -> dict:
         """The outputs (:data:`OUTPUTS`) of a solution as a dict of floats."""
-        y = self.outputs(w, p).full().ravel()
+        y = self._fast[1](w, p)[0].ravel()
         return {k: float(v) for k, v in zip(OUTPUTS, y)}
+
+    def residual_vector(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """G(w, p), the residual of every equation (by the transcription's own SX function,
+        independent of the solver's kernels), a new array."""
+        return self._fast[0](w, p)[0].ravel().copy()
 
     def residual(self, w: np.ndarray, p: np.ndarray) -> float:
         """Max collocation residual relative to 1 + max |w| (a scale-free measure; inf if
         not finite)."""
-        g = self.G(w, p).full().ravel()
+        g = self._fast[0](w, p)[0].ravel()
         if not np.all(np.isfinite(g)):
             return math.inf
         return float(np.max(np.abs(g)) / (1.0 + np.max(np.abs(w))))

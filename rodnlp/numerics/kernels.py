@@ -2,23 +2,31 @@
 and kept on disk, so the next process loads them in milliseconds.
 
 The hot path of every solve evaluates one collocation interval's residual (and its Jacobian
-blocks) over the whole mesh.  CasADi's virtual machine does that in about 85 us (residual) and
+blocks) over the whole mesh.  CasADi's virtual machine does that in about 85 us (residual G) and
 260 us (residual and Jacobian, densified) on the default mesh; the same functions generated as C
-and compiled with ``-O2`` take 15 us and 30 us (plus 40 us to scatter the Jacobian's nonzeros
-into the dense blocks), measured by ``studies/bench_kernels.py``.  The kernels are of **one
-interval** (they depend on the model variant and the collocation degree, not on the number of
-intervals), mapped over the mesh by CasADi: a refined mesh needs no new compilation.
+and compiled with ``-O2`` take 40 us and 70 us, most of it the copies around the call and the
+scatter of the Jacobian's nonzeros into dense blocks (``studies/bench_kernels.py``).  The
+kernels are of **one interval** (they depend on the model variant and the collocation degree,
+not on the number of intervals), mapped over the mesh by CasADi: a refined mesh needs no new
+compilation.  The generated C does the virtual machine's operations in the same order, and is
+compiled without fused multiply-adds: the results are bitwise the same (tested).
+
+When: a problem's kernels are loaded when it is built if they are on disk; otherwise they are
+compiled once the problem is hot (:data:`HOT` Jacobian evaluations in this process: a long
+sweep, a design), since compiling a variant costs about 1.3 s of CPU and saves about 0.25 ms
+per Newton factorisation.  ``RODNLP_COMPILE=now`` compiles at once (to fill the cache before a
+cluster run, say); ``RODNLP_COMPILE=0`` never.
 
 Cache: ``$RODNLP_KERNEL_DIR``, else ``$XDG_CACHE_HOME/rodnlp/kernels``, else
 ``~/.cache/rodnlp/kernels``; one shared library per kernel, named by the SHA-256 of its C
 source, the compiler, its flags and CasADi's version (a changed model is a new file; stale
-files are never loaded).  A library is written under a temporary name and renamed into place,
-so processes compiling the same kernel at once (Dask workers, say) are safe.
+files are never loaded; the directory may be deleted at any time).  A library is written under
+a temporary name and renamed into place, so processes compiling the same kernel at once (Dask
+workers, say) are safe.
 
-Where there is no C compiler, or compiling fails, or ``RODNLP_COMPILE=0`` is set, the kernels
-are CasADi's own functions evaluated by its virtual machine (the same arithmetic: the answers
-agree to rounding, ``tests/test_kernels.py``), and a :class:`~rodnlp.errors.PerformanceWarning`
-says so once per process.
+Where there is no C compiler (``$CC``, else ``cc``, ``gcc`` or ``clang`` on the PATH), or
+compiling fails, the kernels stay CasADi's own functions on its virtual machine (the same
+answers) and a :class:`~rodnlp.errors.PerformanceWarning` says so once per process.
 """
 
 from __future__ import annotations
@@ -38,14 +46,23 @@ from ..errors import PerformanceWarning, warn
 
 __all__ = ["compiled", "kernel_status", "cache_dir", "FLAGS", "CollocationKernels", "FastFunction"]
 
-FLAGS = ("-O2", "-fPIC", "-shared")
+FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 """Compiler flags: -O2 (-O3 -march=native was no faster on these kernels, and is not portable
-between the machines a cache directory may be shared by)."""
+between the machines a cache directory may be shared by); no fused multiply-adds, so that the
+compiled arithmetic is the virtual machine's, operation for operation (bitwise the same
+results)."""
+HOT = 200
+"""Jacobian evaluations of one problem in a process after which its kernels are compiled (if
+they are not on disk already: then they are loaded at once).  Compiling one variant's two
+kernels costs about 1.3 s of CPU once per machine and saves about 0.25 ms per factorisation
+and 45 us per residual: a short script or a single solve never pays for a compilation, a long
+sweep or design (and every later process) gets the compiled kernels."""
 COMPILE_TIMEOUT = 300.0
 """Seconds one compilation may take before the kernel falls back to the virtual machine."""
 
 _LOCK = threading.Lock()
 _LOADED: dict[str, ca.Function] = {}       # key -> the loaded external, once per process
+_SOURCES: dict[tuple, tuple[str, str]] = {}  # (memo, compiler) -> (C source, key)
 _STATE = {"compiled": 0, "loaded": 0, "fallback": None, "said": False}
 
 
@@ -74,52 +91,55 @@ def _fall_back(reason: str) -> None:
     if not _STATE["said"]:
         _STATE["said"] = True
         warn(f"rodnlp runs its collocation kernels in CasADi's virtual machine ({reason}): the "
-             "same answers, each Newton step about 1.3x slower.  Install a C compiler (cc) for "
-             "the compiled kernels.", PerformanceWarning)
+             "same answers, a Newton step about 15 % slower.  Install a C compiler (cc) for the "
+             "compiled kernels.", PerformanceWarning)
 
 
-def _load(name: str, src: str, loader):
-    """``loader(path)`` of the shared library built from C source ``src`` (from the disk cache
-    when it is there); None where kernels are not compiled (the reason said once)."""
+def compiled(f: ca.Function, *, build: bool = True, memo: tuple | None = None) -> ca.Function:
+    """``f`` generated as C, compiled and loaded; ``f`` itself where kernels are not compiled
+    (see the module docstring), or where its library is not on disk yet and ``build`` is False.
+    ``memo``: a key that fixes ``f`` within this process (its C source is generated once per
+    key).  Thread-safe."""
     if not _enabled():
         _STATE["fallback"] = "RODNLP_COMPILE=0"
-        return None
+        return f
     cc = _compiler()
     if cc is None:
         _fall_back("no C compiler found")
-        return None
-    key = hashlib.sha256("\n".join([src, cc, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:24]
+        return f
+    name = f.name()
     with _LOCK:
+        if memo is None or (memo, cc) not in _SOURCES:
+            gen = ca.CodeGenerator(name + ".c", {"with_header": False})
+            gen.add(f)
+            src = gen.dump()
+            key = hashlib.sha256("\n".join([src, cc, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:24]
+            if memo is not None:
+                _SOURCES[(memo, cc)] = (src, key)
+        else:
+            src, key = _SOURCES[(memo, cc)]
         if key in _LOADED:
             return _LOADED[key]
-        folder = cache_dir()
-        lib = folder / f"{name}-{key}.so"
+        lib = cache_dir() / f"{name}-{key}.so"
+        if not build and not lib.exists():
+            return f
         try:
             if not lib.exists():
-                _build(cc, name, src, folder, lib)
+                _build(cc, name, src, lib)
                 _STATE["compiled"] += 1
-            out = loader(str(lib))
+            out = ca.external(name, str(lib))
         except (OSError, RuntimeError, subprocess.SubprocessError) as e:
             msg = str(e).strip()
             _fall_back(f"compiling {name} failed: {msg.splitlines()[-1] if msg else repr(e)}")
-            return None
+            return f
         _STATE["loaded"] += 1
         _STATE["fallback"] = None
         _LOADED[key] = out
         return out
 
 
-def compiled(f: ca.Function) -> ca.Function:
-    """``f`` generated as C, compiled and loaded (from the disk cache when it is there); ``f``
-    itself where kernels are not compiled (see the module docstring).  Thread-safe."""
-    name = f.name()
-    gen = ca.CodeGenerator(name + ".c", {"with_header": False})
-    gen.add(f)
-    out = _load(name, gen.dump(), lambda path: ca.external(name, path))
-    return f if out is None else out
-
-
-def _build(cc: str, name: str, src: str, folder: pathlib.Path, lib: pathlib.Path) -> None:
+def _build(cc: str, name: str, src: str, lib: pathlib.Path) -> None:
+    folder = lib.parent
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         c_file = pathlib.Path(tmp) / f"{name}.c"
@@ -181,7 +201,7 @@ class CollocationKernels:
     next call (copy what must outlive it); one object serves one thread.
     """
 
-    def __init__(self, tr, *, compile: bool = True) -> None:
+    def __init__(self, tr, *, compile_after: int | None | str = "hot") -> None:
         d, N, n = tr.disc.degree, tr.disc.intervals, tr.variant.n_state
         self.tr, self.d, self.N, self.n = tr, d, N, n
         x, z = ca.SX.sym("x", n), ca.SX.sym("z", d * n)
@@ -198,11 +218,13 @@ class CollocationKernels:
         res = ca.Function(f"rodnlp_interval_residual_{tag}", [blk, nxt, h, pk, jk],
                           [ca.vertcat(tr.collocation(blk[:n], blk[n:], h, pk), cont)])
         jac = ca.Function(f"rodnlp_interval_jacobian_{tag}", [x, z, h, pk], [R, JX.nz[:], JZ.nz[:]])
-        kres, kjac = (compiled(res), compiled(jac)) if compile else (res, jac)
-        self.compiled = kres is not res and kjac is not jac
+        if compile_after == "hot":
+            compile_after = 0 if os.environ.get("RODNLP_COMPILE", "").strip().lower() == "now" else HOT
+        self._vm, self._memo = (res, jac), (tr.variant, d)
+        self._after, self._calls = compile_after, 0
+        self.compiled = False
         """Whether the kernels are compiled (else CasADi's virtual machine evaluates them)."""
-        self.residuals = FastFunction(kres.map(N, "serial"))
-        self._jac = FastFunction(kjac.map(N, "serial"))
+        self._use(compile_after is not None and compile_after <= 0)
         dn = d * n
         rx, cx = (np.asarray(i) for i in JX.sparsity().get_triplet())
         rz, cz = (np.asarray(i) for i in JZ.sparsity().get_triplet())
@@ -215,7 +237,7 @@ class CollocationKernels:
         self._JX, self._JZ = np.zeros((N, n, dn)), np.zeros((N, dn, dn))
         self.h = tr.h.reshape(N, 1)
         self._free_end = tr.variant.layout.free_end
-        self._g = np.zeros((1, tr.n_w))
+        self._g, self._next = np.zeros((1, tr.n_w)), np.zeros((N, n))
         self._m = N * (d + 1) * n
         self._root = FastFunction(tr.root)
         self._n_root = tr.n_root
@@ -223,16 +245,36 @@ class CollocationKernels:
         self._P = self._jump = None
 
     def _params(self, p: np.ndarray):
-        if self._p is None or self._p.shape != np.shape(p) or not np.array_equal(self._p, p):
+        p = np.asarray(p, float)
+        if self._p is None or self._p.shape != p.shape or self._p.tobytes() != p.tobytes():
             tr = self.tr
-            self._p = np.array(p, float)
+            self._p = p.copy()
             self._P = tr.interval_params(self._p)
             self._jump = tr.jumps(self._p) if tr.segments > 1 else np.ones((self.N, self.n))
         return self._P, self._jump
 
+    def _use(self, build: bool) -> None:
+        """The compiled kernels if they are on disk (or ``build``: compile them), else the
+        virtual machine's."""
+        res, jac = self._vm
+        if self._after is None:
+            kres, kjac = res, jac
+        else:
+            kres = compiled(res, build=build, memo=self._memo + ("residual",))
+            kjac = compiled(jac, build=build, memo=self._memo + ("jacobian",))
+        self.compiled = kres is not res and kjac is not jac
+        if not self.compiled:
+            kres, kjac = res, jac
+        self.residuals = FastFunction(kres.map(self.N, "serial"))
+        self._jac = FastFunction(kjac.map(self.N, "serial"))
+
     def jacobians(self, X: np.ndarray, Z: np.ndarray, P: np.ndarray):
         """(R, J_X, J_Z) of every interval at node states X (N, n), stage states Z (N, d n) and
         interval parameters P (N, 6)."""
+        if not self.compiled and self._after is not None:
+            self._calls += 1
+            if self._calls == self._after:       # a hot problem: compile its kernels now
+                self._use(True)
         R, jx, jz = self._jac(X, Z, self.h, P)
         np.put(self._JX, self._ix, jx)
         np.put(self._JZ, self._iz, jz)
@@ -244,7 +286,9 @@ class CollocationKernels:
         w = np.asarray(w, float).ravel()
         P, jump = self._params(p)
         blocks = w[:m].reshape(N, (d + 1) * n)
-        nexts = np.lib.stride_tricks.as_strided(w[(d + 1) * n:], (N, n), (w.strides[0] * (d + 1) * n, w.strides[0]))
+        nexts = self._next                            # X_{k+1}: the next interval's node, the tip last
+        nexts[:-1] = blocks[1:, :n]
+        nexts[-1] = w[m:m + n]
         G_int = self.residuals(blocks, nexts, self.h, P, jump)[0]
         root = self._root(w[:n], w[-1] if self.tr.variant.spring else 0.0, P[0])[0].ravel()
         g = self._g[0]

@@ -204,15 +204,16 @@ class CondensedNewton:
     (:mod:`rodnlp.numerics.cache`).
     """
 
-    def __init__(self, tr, *, compile: bool = True) -> None:
+    def __init__(self, tr, *, compile_after: int | None | str = "hot") -> None:
         self.tr = tr
         d, N, n = tr.disc.degree, tr.disc.intervals, tr.variant.n_state
         self.d, self.N, self.n = d, N, n
         x = ca.SX.sym("x", n)
         p = ca.SX.sym("p", len(LOCAL_PARAMS))
         a = ca.SX.sym("a")
-        self.kernels = CollocationKernels(tr, compile=compile)
-        """The residual and the interval Jacobians, compiled (:mod:`rodnlp.numerics.kernels`)."""
+        self.kernels = CollocationKernels(tr, compile_after=compile_after)
+        """The residual and the interval Jacobians, compiled once hot (:mod:`rodnlp.numerics.kernels`;
+        ``compile_after`` Jacobian evaluations, 0 at once, None never; "hot": :data:`~.kernels.HOT`)."""
         self.G = self.kernels.G
         spring = tr.variant.spring
         rr = tr.root(x, a, p)

@@ -420,7 +420,7 @@ def g_and_dparam(pb: Problem, scene: Scene, param: str, x: float, w: np.ndarray)
     """G(w) and dG/dx at the continuation coordinate x of ``param``; returns (g, dg, p)."""
     sc = scene.with_value(param, parameter(param, x))
     p = pb.params(sc)
-    g = pb.tr.G(w, p).full().ravel()
+    g = pb.tr.residual_vector(w, p)
     Gp = pb.derivatives(w, p)[0].T                      # (n_w, n_p)
     pl = pb.layout.params
     dg = Gp[:, pl.index(param)] * pl.factor(param, p)
