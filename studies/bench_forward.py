@@ -1,8 +1,9 @@
 """Benchmark: the R3 psi0 = 45 sweep (80 log-spaced points, C_Y 0.1-1000), rodnlp against
 scipy's solve_bvp (tol 1e-8, each point warm-started from the previous solution; with its
 finite-difference Jacobian and with the exact one), in one run.  The default sweep includes
-what it does by default: the d + 1 error estimate and the stability checks (with the
-location of the flutter point it crosses at C_Y = 245.6).
+what it does by default: the d + 1 error estimate and a stability verdict on every row (with
+the location of the flutter point it crosses at C_Y = 245.6); the rows without them give the
+forward solve's own cost.
 
 Reports CPU seconds per point (median over repeats; solver build time apart) and the max
 relative error of R and the tip coordinates against a refined reference (rodnlp with degree
@@ -19,6 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread, as the ro
 
 import argparse
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -45,6 +47,7 @@ def max_rel_err(values: pd.DataFrame | list, ref: pd.DataFrame) -> float:
 
 
 def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.DataFrame:
+    warnings.simplefilter("ignore", rodnlp.StabilityWarning)    # the path crosses its flutter onset
     sc = rodnlp.Scene(psi0=45.0, lam=0.21, eta=1.2, weight=3.716)
     cs = np.geomspace(0.1, 1000.0, points)
     ref_disc = rodnlp.Discretisation(7, 64, 3.0)
@@ -59,7 +62,9 @@ def run(repeats: int = 3, points: int = 80, outdir: str = "studies/out") -> pd.D
 
     rows = []
     configs = [
-        ("rodnlp newton, error estimate + tol 1e-8 (default)", dict()),
+        ("rodnlp newton, error estimate + tol 1e-8 + a verdict on every row (default)", dict()),
+        ("rodnlp newton, error estimate + tol 1e-8, no stability", dict(stability=False)),
+        ("rodnlp newton, no estimate, no stability", dict(error_estimate=False, tol=None, stability=False)),
         ("rodnlp newton, no estimate", dict(error_estimate=False, tol=None)),
         ("rodnlp casadi rootfinder, no estimate", dict(error_estimate=False, tol=None, method="rootfinder")),
         ("rodnlp ipopt, no estimate", dict(error_estimate=False, tol=None, method="ipopt")),

@@ -9,7 +9,8 @@ warm-started from the previous one, both starting from the straight rod at C_Y =
   the largest over 20-80.
 
 Error = largest relative error of R and the tip coordinates against rodnlp at degree 8 on
-96 intervals.  CPU time of the whole path, median of repeats.  rodnlp runs over a grid of
+96 intervals.  Both solve the static problem only (rodnlp with ``stability=False``: solve_bvp
+gives no stability verdicts; a verdict on every row costs rodnlp about 2x, docs/benchmarks.md).  CPU time of the whole path, median of repeats.  rodnlp runs over a grid of
 degree x intervals (fixed mesh, no error estimate) with each solver path; solve_bvp over a
 range of ``tol``.  Writes ``work_precision.csv``, ``work_precision_<case>.png`` and prints
 the table for the README.
@@ -59,16 +60,16 @@ def run(outdir: str, repeats: int) -> pd.DataFrame:
     rows = []
     for case, (sc, pts, sel) in CASES.items():
         ref = rodnlp.sweep(sc, cauchy=pts, disc=rodnlp.Discretisation(8, 96, 3.0),
-                           error_estimate=False, tol=None)
+                           error_estimate=False, tol=None, stability=False)
         for d, N in GRID:
             disc = rodnlp.Discretisation(d, N, 3.0)
             for method in ("newton", "rootfinder", "ipopt"):
                 if method == "ipopt" and (d, N) not in ((5, 12), (5, 24), (4, 24), (6, 48)):
                     continue   # IPOPT is 10x slower; a few points show where it sits
                 try:
-                    rodnlp.sweep(sc, cauchy=pts[:2], disc=disc, method=method,
+                    rodnlp.sweep(sc, cauchy=pts[:2], disc=disc, method=method, stability=False,
                                  error_estimate=False, tol=None)   # build outside the timing
-                    t, df = cpu(lambda: rodnlp.sweep(sc, cauchy=pts, disc=disc, method=method,
+                    t, df = cpu(lambda: rodnlp.sweep(sc, cauchy=pts, disc=disc, method=method, stability=False,
                                                      error_estimate=False, tol=None), repeats)
                     e = err(df.to_dict("records"), ref, sel)
                     note = ""
