@@ -51,7 +51,7 @@ from ..lazy import pandas as pd
 from ..model import equations as M
 from ..model.scene import Dynamics, Specimen
 from ..numerics.blas import blas_limited
-from ..numerics.newton import FastFunction
+from ..numerics.kernels import FastFunction, compiled
 from ..numerics.problem import Problem
 from ..output import Progress
 from ..results import Equilibrium
@@ -146,7 +146,7 @@ def stage_function(n: int, L) -> ca.Function:
     out[kx] = out[kx] - h * lam * jx * (-ca.dot(ey, a_ez))
     out[ky] = out[ky] - h * jy * ca.dot(ex, a_ez)
     out[tz] = out[tz] - h * eta * jz * ca.dot(ey, a_ex)
-    return ca.Function("stage_terms", [z, ka, kv, c, par], [out, ca.jacobian(out, z)])
+    return ca.Function(f"rodnlp_stage_terms_{n}", [z, ka, kv, c, par], [out, ca.jacobian(out, z)])
 
 
 def relative_velocity_scale(cy: float, dyn: Dynamics) -> float:
@@ -177,7 +177,9 @@ class Stepper:
         self.p = pb.params(scene)
         key = ("stage_terms",)
         if key not in pb.memo:            # one per problem (and so per thread: problems are kept per thread)
-            pb.memo[key] = FastFunction(stage_function(self.n, L).map(self.N * self.d, "serial"))
+            # compiled at once (a simulation is thousands of evaluations; rodnlp.numerics.kernels)
+            f = compiled(stage_function(self.n, L), memo=("stage_terms", pb.variant))
+            pb.memo[key] = FastFunction(f.map(self.N * self.d, "serial"))
         self.f = pb.memo[key]
         cy = float(scene.cauchy)
         self.par = stage_params(pb, self.p, cy, dyn)                         # (8, N d)
