@@ -291,6 +291,10 @@ def test_one_dynamics_rule_same_verdict_at_every_entry_point(capsys):
         eq = rodnlp.solve(sc)
     growths = {"solve": eq.stability.growth, "stability": stability(eq).growth,
                "modes": modes(eq).stability.growth, "specimen": stability(eq, specimen=r3).growth}
+    # stability() computes the mode shape of the mode it names only: the same object as modes'
+    # (its least stable row classified, "bending about e_y" here, with the frequency in Hz)
+    assert stability(eq) == modes(eq).stability and stability(eq).least_stable["kind"] != "unclassified"
+    assert "frequency_hz" in stability(eq).least_stable
     row = rodnlp.continue_in(sc, "psi0", [85.0]).table.iloc[0]
     growths["continue_in"] = row.growth
     br = branch_points(sc, [sc.cauchy * 0.999, sc.cauchy]).table.iloc[-1]
@@ -347,4 +351,8 @@ def test_a_plain_scene_gets_the_same_limit_verdict_everywhere():
     with pytest.warns(rodnlp.StabilityWarning):
         g["sweep"] = rodnlp.sweep(sc, cauchy=[484.0, 485.0]).growth.iloc[-1]
     assert all(v == pytest.approx(1.026e-4, rel=1e-3) for v in g.values()), g
+    und = rodnlp.Dynamics(mass_number=0.0)
+    assert stability(eq) == modes(eq).stability
+    assert stability(eq, dynamics=und) == modes(eq, dynamics=und).stability
+    assert stability(eq, dynamics=und).kind == "marginal"
     assert eq.stability.kind == "flutter" and eq.stability.dynamics == rodnlp.Dynamics()

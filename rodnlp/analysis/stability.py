@@ -424,6 +424,13 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     >>> round(float(m.table.omega[0]), 5)          # clamped-free beam, (beta_1 L)^2
     3.51602
     """
+    rows, sig, st, x, pb, dyn = _checked_modes(eq, n, dynamics, specimen, options, True)
+    return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
+
+
+def _checked_modes(eq, n, dynamics, specimen, options, vectors: bool | str):
+    """:func:`_modes` of an equilibrium after the checks of :func:`modes`' arguments; and the
+    dynamics used."""
     if not isinstance(eq, Equilibrium):
         raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.", argument="eq")
     n = whole("n", n, lo=1, hi=MAX_MODES)
@@ -437,21 +444,23 @@ def modes(eq: Equilibrium, n: int = 6, *, dynamics: Dynamics | None = None,
     opts = check_options(options, StabilityOptions)
     dyn = check_dynamics(dynamics, specimen, eq.scene)
     rows, sig, st, x, pb = _modes(eq.problem, eq.scene, np.asarray(eq.w), dyn, int(n),
-                                  specimen.time_unit if specimen is not None else None, opts)
+                                  specimen.time_unit if specimen is not None else None, opts, vectors=vectors)
     if len(rows) < n:
         warn(f"{len(rows)} modes returned of the {n} asked for: the mesh of {eq.problem.disc.intervals} "
              "interval(s) resolves no more; solve on more intervals for higher modes.",
              AccuracyWarning)
-    return Modes(eq, dyn, pd.DataFrame(rows), sig, st, x, pb)
+    return rows, sig, st, x, pb, dyn
 
 
 def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: float | None,
-           opts: StabilityOptions = _DEFAULTS, vectors: bool = True, marginal: bool = True,
+           opts: StabilityOptions = _DEFAULTS, vectors: bool | str = True, marginal: bool = True,
            lin: _Linear | None = None):
     """The modes computation on a raw solution (see :func:`modes`); ``vectors=False`` (a
     verdict only) skips the mode shapes and energy shares (``kind`` "unclassified");
-    ``marginal=False`` skips the small-damping check of a stable undamped verdict; ``lin``: the
-    linearisation at (w, scene) under ``dyn``, if already made."""
+    ``vectors="least"`` computes them for the least stable mode only (the one the verdict
+    names: its row is then as :func:`modes` gives it); ``marginal=False`` skips the
+    small-damping check of a stable undamped verdict; ``lin``: the linearisation at
+    (w, scene) under ``dyn``, if already made."""
     lin = _linearise(src, scene, w, dyn) if lin is None else lin
     ref = _reference_sign(lin.pb)
     gtol = opts.growth_tol * (LIMIT_TOL_FACTOR if dyn.damping_limit else 1.0)
@@ -469,21 +478,22 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
     extra = [i for i in order[n:] if _unstable(sig[i:i + 1], gtol)[0]]
     order = np.concatenate([order[:n], np.array(extra, int)]).astype(int)
     sig, q = sig[order], q[:, order]
-    x = _full_vectors(lin, sig, q) if vectors else None
-    shares = _shares(lin, x, scene) if vectors else None
+    x = _full_vectors(lin, sig, q) if vectors is True else None
     rows = []
     for i, s in enumerate(sig):
         r = dict(mode=i + 1, sigma_re=float(s.real), sigma_im=float(abs(s.imag)), growth=float(s.real),
                  omega=float(abs(s.imag)), damping_ratio=float(-s.real / abs(s)) if s != 0 else math.nan,
                  kind="unclassified", unstable=bool(_unstable(np.array([s]), gtol)[0]))
-        if vectors:
-            sh = shares[i]
-            r.update(kind=MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled",
-                     share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]))
         if T is not None:
             r["frequency_hz"] = r["omega"] / (2 * math.pi * T)
         rows.append(r)
+    if vectors is True:
+        for r, sh in zip(rows, _shares(lin, x, scene)):
+            _classify(r, sh)
     st = _stability(rows, hidden, dyn, gtol)
+    if vectors == "least" and st.least_stable.get("mode", -1) >= 1:
+        i = st.least_stable["mode"] - 1            # its row is the dict st.least_stable holds
+        _classify(rows[i], _shares(lin, _full_vectors(lin, sig[i:i + 1], q[:, i:i + 1]), scene)[0])
     if st.stable and dyn.undamped and marginal:
         # neutrally stable undamped: is it stable under a small damping too? (else marginal)
         lim = _modes(src, scene, w, dyn.with_mass_number(None), n, None, opts, vectors=False,
@@ -491,6 +501,16 @@ def _modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int, T: 
         if not lim.stable:
             st = dataclasses.replace(st, kind="marginal", marginal=True)
     return rows, sig, st, x, lin.pb            # rows, not a DataFrame: checks need no pandas
+
+
+def _classify(row: dict, sh: np.ndarray) -> None:
+    """A mode's kind and energy shares into its row (keys in the modes table's order)."""
+    kind = MODE_KINDS[int(np.argmax(sh))] if sh.max() >= 0.75 else "coupled"
+    unstable = row.pop("unstable")
+    hz = row.pop("frequency_hz", None)
+    row.update(kind=kind, unstable=unstable, share_bx=float(sh[0]), share_by=float(sh[1]), share_t=float(sh[2]))
+    if hz is not None:
+        row["frequency_hz"] = hz
 
 
 def linear_modes(src: Problem, scene: Scene, w: np.ndarray, dyn: Dynamics, n: int = 6):
@@ -548,8 +568,9 @@ def _stability(rows: list[dict], hidden: bool, dyn: Dynamics, gtol: float) -> St
 @blas_limited
 def stability(eq: Equilibrium, *, n: int = 6, dynamics: Dynamics | None = None,
               specimen: Specimen | None = None, options: StabilityOptions | None = None) -> Stability:
-    """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes)."""
-    return modes(eq, n, dynamics=dynamics, specimen=specimen, options=options).stability
+    """Is the equilibrium stable?  The :class:`Stability` of :func:`modes` (``n`` modes; the
+    same object, without the mode shapes of the modes it does not name)."""
+    return _checked_modes(eq, n, dynamics, specimen, options, "least")[2]
 
 
 def lowest_mode(pb: Problem, scene: Scene, w: np.ndarray, dynamics: Dynamics):
