@@ -4,7 +4,6 @@ compiling in a new process; without a compiler the package falls back and says s
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import warnings
@@ -20,7 +19,7 @@ from rodnlp.numerics.collocation import Discretisation
 from rodnlp.numerics.newton import CondensedNewton
 from rodnlp.numerics.problem import get_problem
 
-HAVE_CC = any(shutil.which(c) for c in ("cc", "gcc", "clang"))
+HAVE_CC = rodnlp.kernel_status()["compiler"] is not None     # $CC, else cc, gcc or clang on the PATH
 
 CASES = [
     (Variant(), rodnlp.Scene(cauchy=40.0, lam=0.21, eta=1.2, weight=3.716, psi0=45.0), Discretisation()),
