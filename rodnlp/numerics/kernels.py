@@ -244,7 +244,9 @@ class CollocationKernels:
         self._p: np.ndarray | None = None          # the last p, its interval parameters and jumps
         self._P = self._jump = None
 
-    def _params(self, p: np.ndarray):
+    def interval_params(self, p: np.ndarray):
+        """(each interval's local parameters (N, 6), continuity factors (N, n): ones for an
+        ungraded rod) of the parameter vector p, kept while p is unchanged (read-only)."""
         p = np.asarray(p, float)
         if self._p is None or self._p.shape != p.shape or self._p.tobytes() != p.tobytes():
             tr = self.tr
@@ -284,7 +286,7 @@ class CollocationKernels:
         """[g], the residual of the whole collocation system, shape (1, n_w)."""
         d, N, n, m = self.d, self.N, self.n, self._m
         w = np.asarray(w, float).ravel()
-        P, jump = self._params(p)
+        P, jump = self.interval_params(p)
         blocks = w[:m].reshape(N, (d + 1) * n)
         nexts = self._next                            # X_{k+1}: the next interval's node, the tip last
         nexts[:-1] = blocks[1:, :n]

@@ -227,7 +227,6 @@ class CondensedNewton:
         self.m1 = n + (1 if spring else 0) - self.m0            # rows at s = 1
         self.Dz = np.asarray(tr.D[1:])
         self.D0 = float(tr.D[0])
-        self.h = tr.h.reshape(1, N)
         # layout of the condensed unknowns: [alpha?] + X_0 .. X_N
         self.off = 1 if spring else 0
         self.size = self.off + (N + 1) * n
@@ -287,8 +286,8 @@ class CondensedNewton:
         """
         d, N, n, off = self.d, self.N, self.n, self.off
         Xn, Z, alpha = self.split(w)
-        P = self.tr.interval_params(p)                            # (N, 6)
-        jump = self.tr.jumps(p) if self.tr.segments > 1 else None  # (N, n) continuity factors
+        P, jump = self.kernels.interval_params(p)                 # (N, 6), (N, n) continuity factors
+        jump = jump if self.tr.segments > 1 else None
         _, JX, JZ = self.kernels.jacobians(Xn[:N], Z.reshape(N, d * n), P)
         if stage_shift is not None:
             JZ = JZ + stage_shift
