@@ -22,7 +22,9 @@ Cache: ``$RODNLP_KERNEL_DIR``, else ``$XDG_CACHE_HOME/rodnlp/kernels``, else
 source, the compiler, its flags and CasADi's version (a changed model is a new file; stale
 files are never loaded; the directory may be deleted at any time).  A library is written under
 a temporary name and renamed into place, so processes compiling the same kernel at once (Dask
-workers, say) are safe.
+workers, say) are safe.  The cache is private and checked before anything in it is loaded (who
+owns it, who can write it, whether a library is the one rodnlp compiled):
+:mod:`rodnlp.numerics.kernel_cache`.
 
 Where there is no C compiler (``$CC``, else ``cc``, ``gcc`` or ``clang`` on the PATH), or
 compiling fails, the kernels stay CasADi's own functions on its virtual machine (the same
@@ -35,6 +37,7 @@ import hashlib
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import tempfile
 import threading
@@ -42,7 +45,8 @@ import threading
 import casadi as ca
 import numpy as np
 
-from ..errors import PerformanceWarning, warn
+from ..errors import InputError, PerformanceWarning, warn
+from . import kernel_cache
 
 __all__ = ["compiled", "kernel_status", "cache_dir", "FLAGS", "CollocationKernels", "FastFunction"]
 
@@ -57,13 +61,17 @@ they are not on disk already: then they are loaded at once).  Compiling one vari
 kernels costs about 1.3 s of CPU once per machine and saves about 0.25 ms per factorisation
 and 45 us per residual: a short script or a single solve never pays for a compilation, a long
 sweep or design (and every later process) gets the compiled kernels."""
-COMPILE_TIMEOUT = 300.0
-"""Seconds one compilation may take before the kernel falls back to the virtual machine."""
+COMPILE_TIMEOUT = 60.0
+"""Seconds one compilation may take (it takes about 1 s) before the compiler is stopped and the
+kernel falls back to the virtual machine, saying so."""
+COMPILE_CHOICES = {"1": "hot", "on": "hot", "hot": "hot", "yes": "hot", "true": "hot", "now": "now",
+                   "0": "never", "off": "never", "no": "never", "false": "never", "never": "never"}
+"""The values ``RODNLP_COMPILE`` may take (any case); unset means ``hot``."""
 
 _LOCK = threading.Lock()
 _LOADED: dict[str, ca.Function] = {}       # key -> the loaded external, once per process
 _SOURCES: dict[tuple, tuple[str, str]] = {}  # (memo, compiler) -> (C source, key)
-_STATE = {"compiled": 0, "loaded": 0, "fallback": None, "said": False}
+_STATE = {"compiled": 0, "loaded": 0, "rebuilt": 0, "fallback": None, "said": False}
 
 
 def cache_dir() -> pathlib.Path:
@@ -82,17 +90,28 @@ def _compiler() -> str | None:
     return shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 
 
+def compile_mode() -> str:
+    """``RODNLP_COMPILE`` read and checked: "hot" (the default), "now" or "never"."""
+    raw = os.environ.get("RODNLP_COMPILE")
+    if raw is None or not raw.strip():
+        return "hot"
+    mode = COMPILE_CHOICES.get(raw.strip().lower())
+    if mode is None:
+        raise InputError(f"RODNLP_COMPILE={raw!r} in the environment: expected now, hot (or 1, on) "
+                         "or never (or 0, off)", argument="RODNLP_COMPILE")
+    return mode
+
+
 def _enabled() -> bool:
-    return os.environ.get("RODNLP_COMPILE", "1").strip().lower() not in ("0", "false", "no", "off")
+    return compile_mode() != "never"
 
 
-def _fall_back(reason: str) -> None:
+def _fall_back(reason: str, advice: str = "Install a C compiler (cc) for the compiled kernels.") -> None:
     _STATE["fallback"] = reason
     if not _STATE["said"]:
         _STATE["said"] = True
         warn(f"rodnlp runs its collocation kernels in CasADi's virtual machine ({reason}): the "
-             "same answers, a Newton step about 15 % slower.  Install a C compiler (cc) for the "
-             "compiled kernels.", PerformanceWarning)
+             f"same answers, a Newton step about 15 % slower.  {advice}", PerformanceWarning)
 
 
 def compiled(f: ca.Function, *, build: bool = True, memo: tuple | None = None) -> ca.Function:
@@ -120,11 +139,22 @@ def compiled(f: ca.Function, *, build: bool = True, memo: tuple | None = None) -
             src, key = _SOURCES[(memo, cc)]
         if key in _LOADED:
             return _LOADED[key]
-        lib = cache_dir() / f"{name}-{key}.so"
-        if not build and not lib.exists():
+        folder = cache_dir()
+        unsafe = kernel_cache.private_dir(folder) if build else (
+            kernel_cache.unsafe_reason(folder) if folder.is_dir() else "")
+        if unsafe == "":                          # no cache folder yet, and none to be made now
             return f
+        if unsafe is not None:
+            _fall_back(f"nothing is loaded from a kernel cache others can write: {unsafe}",
+                       "Set RODNLP_KERNEL_DIR to a folder only you can write (rodnlp makes it mode 0700).")
+            return f
+        lib = pathlib.Path(os.path.realpath(folder)) / f"{name}-{key}.so"
         try:
-            if not lib.exists():
+            if not kernel_cache.verified(lib):
+                if not build:
+                    return f
+                if lib.exists():
+                    _STATE["rebuilt"] += 1        # truncated, or not the library rodnlp compiled
                 _build(cc, name, src, lib)
                 _STATE["compiled"] += 1
             out = ca.external(name, str(lib))
@@ -139,25 +169,37 @@ def compiled(f: ca.Function, *, build: bool = True, memo: tuple | None = None) -
 
 
 def _build(cc: str, name: str, src: str, lib: pathlib.Path) -> None:
-    folder = lib.parent
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+    with tempfile.TemporaryDirectory(dir=lib.parent, prefix=".build-") as tmp:   # mode 0700
         c_file = pathlib.Path(tmp) / f"{name}.c"
         c_file.write_text(src)
         out = pathlib.Path(tmp) / lib.name
-        run = subprocess.run([cc, *FLAGS, str(c_file), "-o", str(out)], capture_output=True, text=True,
-                             timeout=COMPILE_TIMEOUT)
-        if run.returncode != 0:
-            raise RuntimeError(f"{cc} exited with {run.returncode}: {run.stderr.strip()[-300:]}")
-        os.replace(out, lib)                 # atomic: another process sees all of it or nothing
+        _run_compiler([cc, *FLAGS, str(c_file), "-o", str(out)])
+        kernel_cache.record(out, lib)
+
+
+def _run_compiler(cmd: list[str]) -> None:
+    """Run the compiler in its own process group; stop all of it after :data:`COMPILE_TIMEOUT`
+    seconds (a compiler's children keep its pipes open: killing the parent alone would hang)."""
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=COMPILE_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise RuntimeError(f"{cmd[0]} did not finish within {COMPILE_TIMEOUT:g} s and was stopped") from None
+    if proc.returncode != 0:
+        last = (out or "").strip().splitlines()
+        raise RuntimeError(f"{cmd[0]} exited with {proc.returncode}: {last[-1][:300] if last else 'no output'}")
 
 
 def kernel_status() -> dict:
     """What this process did: ``compiler``, ``cache`` (the directory), ``compiled`` (kernels
-    compiled here), ``loaded`` (kernels in use) and ``fallback`` (why the virtual machine is
-    used, or None)."""
+    compiled here), ``rebuilt`` (of those, how many replaced a library that failed its digest
+    check), ``loaded`` (kernels in use) and ``fallback`` (why the virtual machine is used, or
+    None)."""
     return {"compiler": _compiler(), "cache": str(cache_dir()), "compiled": _STATE["compiled"],
-            "loaded": _STATE["loaded"], "fallback": _STATE["fallback"]}
+            "rebuilt": _STATE["rebuilt"], "loaded": _STATE["loaded"], "fallback": _STATE["fallback"]}
 
 
 class FastFunction:
@@ -219,7 +261,7 @@ class CollocationKernels:
                           [ca.vertcat(tr.collocation(blk[:n], blk[n:], h, pk), cont)])
         jac = ca.Function(f"rodnlp_interval_jacobian_{tag}", [x, z, h, pk], [R, JX.nz[:], JZ.nz[:]])
         if compile_after == "hot":
-            compile_after = 0 if os.environ.get("RODNLP_COMPILE", "").strip().lower() == "now" else HOT
+            compile_after = 0 if compile_mode() == "now" else HOT
         self._vm, self._memo = (res, jac), (tr.variant, d)
         self._after, self._calls = compile_after, 0
         self.compiled = False
