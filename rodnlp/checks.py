@@ -64,6 +64,8 @@ def real(name: str, value: object, *, lo: float | None = None, hi: float | None 
         raise _fail(name, f"must be a real number, got the string {value!r}.")
     if isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real):
         raise _fail(name, f"must be a real number, got the complex number {value!r}.")
+    if isinstance(value, (np.timedelta64, np.datetime64)) or type(value).__module__ == "datetime":
+        raise _fail(name, f"must be a real number, got a time {show(value)} (give the number itself).")
     try:
         v = float(value)  # type: ignore[arg-type]
     except OverflowError:
@@ -161,6 +163,42 @@ def arclengths(name: str, s: object, default=None):
     return out
 
 
+INPUT_WAIT = 5.0
+"""Seconds an input that is a pipe or a device (a FIFO, ``<(command)``) may stay silent before
+it is refused: a FIFO nobody writes to is never waited on forever."""
+
+
+def _read_input(p: str, limit: int) -> bytes:
+    """At most ``limit`` bytes of the file ``p``; a pipe or device is read without blocking,
+    each wait for data bounded by :data:`INPUT_WAIT` (TimeoutError)."""
+    import os
+    import select
+    import stat
+    import time
+    if stat.S_ISREG(os.stat(p).st_mode) or not hasattr(os, "O_NONBLOCK"):
+        with open(p, "rb") as fh:
+            return fh.read(limit)
+    fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)    # a FIFO with no writer opens at once
+    try:
+        chunks, n = [], 0
+        while n < limit:
+            ready, _, _ = select.select([fd], [], [], INPUT_WAIT)
+            if not ready:
+                raise TimeoutError
+            try:
+                b = os.read(fd, min(1 << 16, limit - n))
+            except BlockingIOError:
+                time.sleep(0.01)
+                continue
+            if not b:
+                break                                # the writer closed: the end
+            chunks.append(b)
+            n += len(b)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
 def input_text(path: object, what: str, argument: str) -> str:
     """The text of the input file ``path`` (``what``: "study", "measurements", ...) read at
     most :data:`~rodnlp.limits.MAX_INPUT_BYTES` at a time, without a leading byte-order mark;
@@ -174,10 +212,16 @@ def input_text(path: object, what: str, argument: str) -> str:
     if os.path.isdir(p):
         raise InputError(f"the {what} file {p!r} is a folder.", argument=argument)
     try:
-        with open(p, "rb") as fh:
-            data = fh.read(MAX_INPUT_BYTES + 1)
+        data = _read_input(p, MAX_INPUT_BYTES + 1)
+    except TimeoutError:                     # (an OSError: first)
+        raise InputError(f"the {what} file {p!r} is a pipe or a device that sent nothing for "
+                         f"{INPUT_WAIT:g} s; give a plain file (or start the writer first).", argument=argument) from None
     except OSError as e:
         raise InputError(f"cannot read the {what} file {p!r}: {e.strerror or e}.", argument=argument) from None
+    from .output import INPUTS, file_id
+    seen = INPUTS.get()
+    if seen is not None and (fid := file_id(p)) is not None:
+        seen.add(fid)
     if len(data) > MAX_INPUT_BYTES:
         raise InputError(f"the {what} file {p!r} is larger than {MAX_INPUT_BYTES // 2 ** 20} MiB (or endless); "
                          "is it the right file?", argument=argument)

@@ -77,7 +77,8 @@ def _snap_options(args, ap) -> Options:
     try:                                  # the range is ContinuationOptions' own
         return Options(continuation=ContinuationOptions(snap_time=args.snap_time))
     except InputError:
-        ap.error(f"--snap-time must lie in [0, 10000] (time units T; 0 refuses at a fold), got {args.snap_time:g}")
+        ap.error(f"--snap-time must be 0 (refuse at a fold) or lie in [0.01, 10000] (time units T), "
+                 f"got {args.snap_time:g}")
 
 
 def _cmd_solve(args, ap) -> int:
@@ -319,7 +320,7 @@ def _sweep_targets(args, ap) -> tuple[str | None, str | None]:
         report.check_folder_target(out, "--out")
         table, plot = os.path.join(out, "sweep.csv"), os.path.join(out, "sweep.png")
     if table is not None:
-        report.check_table_target(table, "--table")
+        report.check_table_target(table, "--table", twins=("meta", "diagnostics"))
     if plot is not None:
         report.check_figure_target(plot, "--plot")
         if table is not None and os.path.realpath(table) == os.path.realpath(plot):
@@ -350,6 +351,70 @@ def _cmd_calibrate(args, ap) -> int:
     return 0
 
 
+OUT_FILES = {
+    "sweep": ("sweep.csv", "sweep.png"),
+    "sensitivity": ("sensitivity.csv", "ranked.csv", "tornado.png", "report.md", "sweep.csv", "sensitivity_sweep.csv",
+                    "sensitivity.png"),
+    "branch": ("branches.csv", "special_points.csv", "bifurcation.png"),
+    "critical": ("critical.csv", "critical.png"),
+    "modes": ("modes.csv", "shapes.csv", "modes.png", "modes.html"),
+    "simulate": ("simulation.csv", "simulation.png"),
+    "flutter": ("cycles.csv", "branch.csv", "bifurcation.png", "drag.png"),
+    "design": ("equilibria.csv", "constraints.csv", "bounds.csv", "design.json"),
+    "calibrate": ("estimates.csv", "residuals.csv", "curves.csv", "calibration.svg", "calibration.png",
+                  "specimen.json", "report.md"),
+    "study": ("manifest.json", "done.jsonl"),
+}
+"""The files each command writes in its ``--out`` folder (tables also get ``.meta.json``
+beside them): checked against the command's inputs before any work."""
+INPUT_ARGS = (("data", "--data"), ("specimen_file", "--specimen-file"), ("config", "--config"), ("file", "file"))
+
+
+def _files(args) -> tuple[list, list, list]:
+    """(outputs, inputs, locked) of a command line: the files it will write (argument, path),
+    the files it reads, and the outputs locked for the time of the run."""
+    inputs = [(name, getattr(args, key)) for key, name in INPUT_ARGS if isinstance(getattr(args, key, None), str)]
+    outputs, locked = [], []
+    out = getattr(args, "out", None) if args.command != "study" or args.study_command == "run" else None
+    if isinstance(out, str):
+        locked.append(("--out", out))
+        names = OUT_FILES.get(args.command, ())
+        for n in names:
+            outputs += [("--out", os.path.join(out, n))] + ([("--out", os.path.join(out, n + ".meta.json"))]
+                                                          if n.endswith(".csv") else [])
+        if args.command == "sweep" or (args.command == "sensitivity" and "sweep.csv" in names):
+            outputs.append(("--out", os.path.join(out, "sweep.diagnostics.csv")))
+        if args.command == "reproduce":                  # many files: no input inside the folder at all
+            real = os.path.realpath(out)
+            for arg, path in inputs:
+                if os.path.realpath(path).startswith(real + os.sep):
+                    raise InputError(f"`--out` {out!r} holds the `{arg}` input {path!r}, and reproduce writes "
+                                     "its many files there; choose another --out.", argument="--out")
+    for key, name in (("table", "--table"), ("table_out", "--table"), ("plot", "--plot"), ("profile", "--profile")):
+        v = getattr(args, key, None)
+        if isinstance(v, str):
+            outputs.append((name, v))
+            locked.append((name, v))
+    return outputs, inputs, locked
+
+
+def _run_command(cmd, args, ap) -> int:
+    """Run one command with its outputs apart from its inputs and locked against other runs,
+    and every input it reads protected from being written over."""
+    from .output import INPUTS, check_apart
+    from .output_lock import OutputLock
+    outputs, inputs, locked = _files(args)
+    check_apart(outputs, inputs)
+    token = INPUTS.set(set())
+    try:
+        with contextlib.ExitStack() as stack:
+            for arg, path in locked:
+                stack.enter_context(OutputLock([path], arg))
+            return cmd(args, ap)
+    finally:
+        INPUTS.reset(token)
+
+
 def _subparser(ap: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
     """The parser of the command being run (``study run`` included), so that an error found
     after parsing prints that command's usage, not the top-level one."""
@@ -377,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("always", StabilityWarning)
             warnings.simplefilter("always", AccuracyWarning)
             warnings.simplefilter("always", ContinuationWarning)
-            code = cmds[args.command](args, _subparser(ap, args))
+            code = _run_command(cmds[args.command], args, _subparser(ap, args))
         for w in caught:
             if issubclass(w.category, (StabilityWarning, AccuracyWarning, ContinuationWarning)):
                 print(f"rodnlp: warning: {w.message}", file=sys.stderr)

@@ -125,6 +125,16 @@ class ContinuationOptions(_Checked):
                "ramp_from": dict(lo=0.0, lo_open=True, hi=1e7), "ramp_factor": dict(lo=1.0, lo_open=True, hi=100.0),
                "snap_time": dict(lo=0.0, hi=1e4)}
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if 0.0 < self.snap_time < MIN_SNAP_TIME:
+            raise InputError(f"ContinuationOptions.snap_time must be 0 (refuse at a fold) or in [{MIN_SNAP_TIME:g}, "
+                             f"10000] (units T), got {self.snap_time:g}.", argument="snap_time")
+
+
+MIN_SNAP_TIME = 0.01
+"""The shortest release simulation past a fold (units T): a first natural period is about 1.8 T."""
+
 
 @dataclass(frozen=True)
 class StabilityOptions(_Checked):

@@ -34,7 +34,8 @@ from .lazy import pandas as pd
 __all__ = ["check_file_target", "check_table_target", "check_figure_target", "check_folder_target", "RowWriter", "progress_bar",
            "FIGURE_SUFFIXES", "write_bytes", "write_text", "write_table", "write_json", "save_figure",
            "is_regular_target", "TEMP_MARK", "table_meta", "split_diagnostics", "diagnostics_path",
-           "write_split_table", "COMMAND", "TABLE_FORMATS", "Progress"]
+           "write_split_table", "COMMAND", "TABLE_FORMATS", "Progress", "INPUTS", "check_apart",
+           "check_twins", "twin_paths", "file_id", "CSV_SUFFIXES"]
 
 TEMP_MARK = ".rodnlp-tmp-"
 """The mark of rodnlp's temporary files (``.<name>.rodnlp-tmp-<pid>-<thread>``): a study folder's
@@ -45,14 +46,24 @@ COMMAND: ContextVar[str | None] = ContextVar("rodnlp_command", default=None)
 """The command line being run (set by ``rodnlp``), recorded in every table's metadata."""
 
 
-def _make_folder(folder: str, argument: str) -> None:
-    try:
+def _check_folder_chain(folder: str, argument: str) -> None:
+    """The folder ``folder`` can be made and written: it is a writable folder, or the nearest
+    part of its path that exists is one (nothing is created here: a refused input leaves no
+    trace; :func:`write_bytes` creates missing folders when it writes)."""
+    p = os.path.abspath(folder)
+    while not os.path.lexists(p):
+        p = os.path.dirname(p)
+    if not os.path.isdir(p):
+        what = "exists and is not a folder" if p == os.path.abspath(folder) else f"is below {p!r}, a file"
+        raise InputError(f"`{argument}`: {folder!r} {what}.", argument=argument)
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"`{argument}` {folder!r} cannot be written (no permission in {p!r}).", argument=argument)
+
+
+def _make_folder(folder: str) -> None:
+    """Create ``folder`` (and the folders above it) for a file about to be written."""
+    if folder and not os.path.isdir(folder):
         os.makedirs(folder, exist_ok=True)
-    except FileExistsError:
-        raise InputError(f"`{argument}`: {folder!r} exists and is not a folder.", argument=argument) from None
-    except OSError as e:
-        raise InputError(f"`{argument}`: cannot create the folder {folder!r} ({e.strerror}).",
-                         argument=argument) from None
 
 
 def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = None) -> str:
@@ -70,9 +81,10 @@ def check_file_target(path, argument: str, suffixes: tuple[str, ...] | None = No
         raise InputError(f"`{argument}` {p!r} is a folder; give a file name.", argument=argument)
     if suffixes is not None and not p.lower().endswith(suffixes):
         raise InputError(f"`{argument}` {p!r} must end with one of {', '.join(suffixes)}.", argument=argument)
-    folder = os.path.dirname(os.path.abspath(p))
-    _make_folder(folder, argument)
-    if not os.access(folder, os.W_OK) or (os.path.exists(p) and not os.access(p, os.W_OK)):
+    if p.endswith(os.sep) or (os.altsep and p.endswith(os.altsep)):
+        raise InputError(f"`{argument}` {p!r} ends with a folder separator; give a file name.", argument=argument)
+    _check_folder_chain(os.path.dirname(os.path.abspath(p)), argument)
+    if os.path.exists(p) and not os.access(p, os.W_OK):
         raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
     return p
 
@@ -85,23 +97,108 @@ OTHER_TABLE_FORMATS = (".pq", ".feather", ".arrow", ".xlsx", ".xls", ".ods", ".j
 """Suffixes that name a format rodnlp does not write tables in."""
 
 
-def check_table_target(path, argument: str) -> str:
-    """:func:`check_file_target` for a table: CSV text, or Parquet (``.parquet``) or netCDF
-    (``.nc``) by the suffix when their package is installed; a suffix of another format
-    (``x.xlsx``, ``x.png``) is refused rather than given CSV text."""
+CSV_SUFFIXES = (".csv", ".txt", ".dat", "")
+"""Names a CSV table may have (no suffix: ``/dev/stdout``, a FIFO)."""
+
+
+def check_table_target(path, argument: str, twins: tuple[str, ...] = ("meta",)) -> str:
+    """:func:`check_file_target` for a table: CSV text (``.csv``, ``.txt``, ``.dat`` or no
+    suffix), or Parquet (``.parquet``) or netCDF (``.nc``) by the suffix when their package is
+    installed; any other suffix (``x.xlsx``, ``x.png``, ``study.toml``) is refused rather than
+    given CSV text.  ``twins``: the files written beside it ("meta": ``<path>.meta.json``,
+    "diagnostics": :func:`diagnostics_path`), checked like it (:func:`check_twins`)."""
     p = check_file_target(path, argument)
     suffix = os.path.splitext(p)[1].lower()
     if suffix in TABLE_FORMATS:
         name, package = TABLE_FORMATS[suffix]
-        try:
-            __import__(package)
-        except ImportError:
-            raise InputError(f"`{argument}` {p!r}: writing {name} needs {package}: pip install "
-                             "'rodnlp[formats]' (or give a name ending in .csv).", argument=argument) from None
-    elif suffix in OTHER_TABLE_FORMATS:
-        raise InputError(f"`{argument}` {p!r}: tables are written as CSV text, Parquet (.parquet) or netCDF (.nc), "
-                         f"not {suffix}; give a name ending in .csv, .parquet or .nc.", argument=argument)
+        _check_format_package(p, argument, name, package)
+    elif suffix not in CSV_SUFFIXES and is_regular_target(p):      # a FIFO or a device: CSV text, any name
+        raise InputError(f"`{argument}` {p!r}: tables are written as CSV text (.csv), Parquet (.parquet) or netCDF "
+                         f"(.nc), not {suffix}; give a name ending in .csv, .parquet or .nc.", argument=argument)
+    check_twins(p, argument, twins)
     return p
+
+
+def _check_format_package(p: str, argument: str, name: str, package: str) -> None:
+    """The package that writes ``name`` works (imported, and for netCDF its engine too): found
+    before the work, not after it."""
+    try:
+        __import__(package)
+        if package == "xarray":
+            import netCDF4  # noqa: F401  (xarray's engine for .nc; a broken install fails here)
+    except Exception as e:                      # ImportError, or a broken binary install
+        raise InputError(f"`{argument}` {p!r}: writing {name} needs {package} and netCDF4, which do not load "
+                         f"({type(e).__name__}: {str(e)[:120]}): pip install 'rodnlp[formats]' (or give a name "
+                         "ending in .csv).", argument=argument) from None
+
+
+def twin_paths(path: str, twins: tuple[str, ...]) -> list[str]:
+    """The files rodnlp writes beside the table ``path`` (a plain file's only)."""
+    out = []
+    if "diagnostics" in twins:
+        d = diagnostics_path(path)
+        out += [d] + ([d + ".meta.json"] if not d.lower().endswith(tuple(TABLE_FORMATS)) else [])
+    if "meta" in twins and not path.lower().endswith(tuple(TABLE_FORMATS)):
+        out.append(path + ".meta.json")
+    return out
+
+
+def _ours(path: str) -> bool:
+    """Whether the existing plain file ``path`` was written by rodnlp: a metadata file that
+    says so, a table whose metadata file (or embedded metadata) says so."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(1 << 20)
+    except OSError:
+        return False
+    if path.endswith(".meta.json"):
+        return b'"rodnlp_version"' in head
+    if path.lower().endswith(tuple(TABLE_FORMATS)):
+        try:
+            with open(path, "rb") as fh:
+                return b"rodnlp_version" in fh.read(64 << 20)
+        except OSError:
+            return False
+    return os.path.isfile(path + ".meta.json") and _ours(path + ".meta.json")
+
+
+def check_twins(path: str, argument: str, twins: tuple[str, ...] = ("meta",)) -> None:
+    """The files written beside ``path`` (:func:`twin_paths`) are checked like it, and named:
+    none may be a folder, a FIFO or a device (rodnlp would wait on it), and one that exists
+    must have been written by rodnlp (a file of the user's that happens to have a twin's name
+    is never replaced)."""
+    if not is_regular_target(path):
+        return                                    # a FIFO or device table is written alone
+    for t in twin_paths(path, twins):
+        if not os.path.lexists(t):
+            continue
+        why = None
+        if os.path.isdir(t):
+            why = "a folder"
+        elif not is_regular_target(t):
+            why = "a FIFO or a device (rodnlp would wait on it)"
+        elif not _ours(t):
+            why = "a file rodnlp did not write"
+        if why:
+            raise InputError(f"`{argument}` {path!r}: rodnlp also writes {t!r} beside it, and that is {why}; "
+                             f"move it or choose another name for `{argument}`.", argument=argument)
+
+
+def check_apart(outputs: list[tuple[str, str]], inputs: list[tuple[str, object]]) -> None:
+    """No output is an input: each output path (argument, path), and the files written beside
+    it, against each input file (argument, path); an InputError naming both otherwise."""
+    ids = {}
+    for arg, path in inputs:
+        if isinstance(path, (str, os.PathLike)):
+            fid = file_id(path)
+            if fid is not None:
+                ids[fid] = (arg, os.fspath(path))
+    for arg, path in outputs:
+        fid = file_id(path)
+        if fid in ids:
+            iarg, ipath = ids[fid]
+            raise InputError(f"`{arg}` would write {os.fspath(path)!r}, which is the `{iarg}` input {ipath!r}; "
+                             f"choose another `{arg}`.", argument=arg)
 
 
 def check_figure_target(path, argument: str) -> str:
@@ -110,8 +207,9 @@ def check_figure_target(path, argument: str) -> str:
 
 
 def check_folder_target(path, argument: str) -> str:
-    """A folder that will be written into: created if missing; refused if it is a file or
-    cannot be written.  Returns the path; InputError otherwise."""
+    """A folder that will be written into (created when the first file is written, not here);
+    refused if it is a file, below a file, or cannot be written.  Returns the path;
+    InputError otherwise."""
     if path is None or not isinstance(path, (str, os.PathLike)):
         raise InputError(f"`{argument}` must be a folder path, got {path!r}.", argument=argument)
     p = os.fspath(path)
@@ -120,9 +218,7 @@ def check_folder_target(path, argument: str) -> str:
     if os.path.exists(p) and not os.path.isdir(p):
         raise InputError(f"`{argument}` {p!r} is a file; give a folder (it is created if missing).",
                          argument=argument)
-    _make_folder(p, argument)
-    if not os.access(p, os.W_OK):
-        raise InputError(f"`{argument}` {p!r} cannot be written (no permission).", argument=argument)
+    _check_folder_chain(p, argument)
     return p
 
 
@@ -140,14 +236,38 @@ def _fail(path: str, e: OSError) -> InputError:
     return InputError(f"cannot write {path!r}: {e.strerror or e}.", argument=path)
 
 
+INPUTS: ContextVar[set | None] = ContextVar("rodnlp_inputs", default=None)
+"""The files (device, inode) the running command has read (``rodnlp`` sets a set; the input
+reader, :func:`rodnlp.checks.input_text`, adds to it): :func:`write_bytes` never writes over
+one of them, whatever the command's own checks missed."""
+
+
+def file_id(path) -> tuple[int, int] | None:
+    """(device, inode) of the file ``path`` names (links followed), or None if there is none."""
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return st.st_dev, st.st_ino
+
+
 def write_bytes(path, data: bytes) -> str:
-    """Write ``data`` to ``path`` by what it is (module docstring); returns the path."""
+    """Write ``data`` to ``path`` by what it is (module docstring); returns the path.  A file
+    that is replaced keeps its mode (and its owner and group where this user may set them); a
+    file with other hard links is written in place, so that every link sees the new content."""
     p = os.fspath(path)
     if os.path.isdir(p):
         raise InputError(f"cannot write {p!r}: it is a folder.", argument=p)
-    if not is_regular_target(p):
+    protected = INPUTS.get()
+    if protected and file_id(p) in protected:
+        raise InputError(f"refused to write {p!r}: it is an input of this command.", argument=p)
+    try:
+        st = os.stat(p)
+    except OSError:
+        st = None
+    if st is not None and (not stat.S_ISREG(st.st_mode) or st.st_nlink > 1):
         try:
-            with open(p, "wb") as fh:           # a FIFO or a device: write through, never replace
+            with open(p, "wb") as fh:           # a FIFO, a device, a hard-linked file: write through
                 fh.write(data)
         except OSError as e:
             raise _fail(p, e) from None
@@ -156,9 +276,15 @@ def write_bytes(path, data: bytes) -> str:
     folder, name = os.path.split(real)
     tmp = os.path.join(folder, f".{name}{TEMP_MARK}{os.getpid()}-{threading.get_ident()}")
     try:
-        with open(tmp, "wb") as fh:
+        _make_folder(folder)
+        # a new file gets the umask's mode; a replacement is private while written, then the old mode
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0),
+                     0o666 if st is None else 0o600)
+        with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            if st is not None:
+                _keep_owner_and_mode(fh.fileno(), st)
             os.fsync(fh.fileno())
         os.replace(tmp, real)
     except OSError as e:
@@ -168,6 +294,20 @@ def write_bytes(path, data: bytes) -> str:
             pass
         raise _fail(p, e) from None
     return p
+
+
+def _keep_owner_and_mode(fd: int, st: os.stat_result) -> None:
+    """Give the new file (``fd``) the replaced file's owner and group where allowed, then its
+    mode (after chown, which clears set-id bits)."""
+    if hasattr(os, "fchown"):
+        try:
+            os.fchown(fd, st.st_uid, st.st_gid)
+        except OSError:
+            try:
+                os.fchown(fd, -1, st.st_gid)       # a group the user is in
+            except OSError:
+                pass
+    os.fchmod(fd, stat.S_IMODE(st.st_mode))
 
 
 def write_text(path, text: str) -> str:
@@ -406,3 +546,4 @@ class Progress:
 
     def __exit__(self, *exc) -> None:
         self.close()
+

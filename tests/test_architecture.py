@@ -13,7 +13,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "checks", "limits", "lazy", "options", "output", "version", "columns"},
+    {"errors", "checks", "limits", "lazy", "options", "output", "output_lock", "private", "version", "columns"},
     {"model"},
     {"numerics"},
     {"results"},
@@ -120,7 +120,9 @@ def test_layers_point_down():
 
 
 def test_no_import_cycles_between_modules():
-    graph = {_name(p): {m for m, _, line in _imports(p) if line not in _plot_methods(p)} for p in _modules()}
+    # each module's plot-method lines parsed once (not once per import: that took 5 s of CPU)
+    graph = {_name(p): {m for m, _, line in _imports(p) if line not in lazy}
+             for p in _modules() for lazy in [_plot_methods(p)]}
     seen, stack = set(), []
 
     def visit(m):

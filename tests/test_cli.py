@@ -62,7 +62,7 @@ def test_bad_values_exit_2_with_message(argv, msg, capsys):
     (["sweep", "--cauchy", "1", "10", "--points", "0"], "expected a whole number >= 1"),
     (["solve", "--cauchy", "nan"], "NaN is not allowed"),
     (["solve", "--cauchy", "1", "--method", "bvp4c"], "invalid choice: 'bvp4c'"),
-    (["sweep", "--cauchy", "1", "10", "--snap-time", "-3"], "--snap-time must lie in [0, 10000]"),
+    (["sweep", "--cauchy", "1", "10", "--snap-time", "-3"], "or lie in [0.01, 10000] (time units T)"),
 ])
 def test_malformed_arguments(argv, msg, capsys):
     with pytest.raises(SystemExit) as e:
@@ -76,6 +76,7 @@ def test_console_script_runs():
     assert r.returncode == 0 and r.stdout.startswith("rodnlp ")
 
 
+@pytest.mark.slow
 def test_sensitivity_point_report(tmp_path, capsys):
     out = tmp_path / "sens"
     assert main(["sensitivity", "--specimen", "R3", "--speed", "20", "--psi0", "45", "--out", str(out)]) == 0
@@ -93,6 +94,7 @@ def test_sensitivity_point_report(tmp_path, capsys):
     assert (out / "report.md").read_text().startswith("# Sensitivity report")
 
 
+@pytest.mark.slow
 def test_sensitivity_sweep_report(tmp_path, capsys):
     out = tmp_path / "sw"
     assert main(["sensitivity", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
@@ -109,6 +111,7 @@ def test_sensitivity_needs_out(capsys):
     assert "--out" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_branch_command(tmp_path, capsys):
     out = tmp_path / "w0"
     assert main(["branch", "--lam", "0.21", "--eta", "1.2", "--weight", "0", "--psi0", "90",
@@ -121,6 +124,7 @@ def test_branch_command(tmp_path, capsys):
     assert "branch point" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_critical_command(tmp_path, capsys):
     out = tmp_path / "map"
     assert main(["critical", "--psi0", "90", "--lam", "0.05", "0.2", "--eta", "1", "4",
@@ -170,6 +174,7 @@ def test_a_one_point_solve_imports_no_pandas():
     assert out == ["False", "True", "True"]
 
 
+@pytest.mark.slow
 def test_a_fold_is_said_on_the_command_line(capsys):
     """issue 20's folding scene: `--snap-time 0` refuses at the fold (exit 1), saying where."""
     assert main(["solve", "--cauchy", "7742.718744486046", "--lam", "0.03279009819808509", "--eta",

@@ -63,7 +63,7 @@ def _plant(folder, name, marker, owner=None):
     src = folder.parent / f"planted-{uuid.uuid4().hex[:6]}.c"
     src.write_text(PLANTED % marker)
     lib = folder / name
-    subprocess.run([kernels._compiler(), "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
+    subprocess.run([kernels.compiler(), "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
     digest = lib.with_name(lib.name + kernel_cache.DIGEST_SUFFIX)
     import hashlib
     digest.write_text(hashlib.sha256(lib.read_bytes()).hexdigest() + "\n")

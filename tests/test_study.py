@@ -33,6 +33,8 @@ def _write(tmp_path, text, name="s.toml"):
     return str(p)
 
 
+# the tests that run a study on a real Dask cluster (this one, or the CLI's own LocalCluster) are
+# end to end: the slow tier (pytest -m slow, CI's second step)
 @pytest.fixture(scope="module")
 def cluster_client():
     from dask.distributed import Client, LocalCluster
@@ -44,6 +46,7 @@ def cluster_client():
     cluster.close()
 
 
+@pytest.mark.slow
 def test_resume_after_kill(tmp_path, cluster_client):
     """Kill the study process after some parts exist; running again finishes the rest, and
     the joined table equals serial sweeps of every task (no duplicate or missing rows)."""
@@ -76,6 +79,7 @@ def test_resume_after_kill(tmp_path, cluster_client):
     # the values equal serial sweeps: tests/test_cluster.py
 
 
+@pytest.mark.slow
 def test_failing_task_is_reported_and_others_go_on(tmp_path, cluster_client):
     """lam = 0.01, eta = 0.1 at psi0 = 85 has a fold near C_Y = 121 past which the rod does not
     come to rest: its sweep fails (here at the fold, snap_time = 0: simulating the snap costs
@@ -117,6 +121,7 @@ def test_malformed_study_files(tmp_path, text, msg):
         load_study(_write(tmp_path, text))
 
 
+@pytest.mark.slow
 def test_cli_study_run_and_collect(tmp_path, capsys):
     from rodnlp.cli import main
     path = _write(tmp_path, """
@@ -156,6 +161,7 @@ def _part(out, tid):
     return out / "parts" / f"task_{tid}.csv"
 
 
+@pytest.mark.slow
 def test_damaged_parts_are_found_left_out_and_repaired(tmp_path, cluster_client):
     """A truncated part, one with swapped column names, one holding another task's rows, an empty
     one and random bytes: collect leaves each out with its reason (no traceback), and the next
@@ -186,6 +192,7 @@ def test_damaged_parts_are_found_left_out_and_repaired(tmp_path, cluster_client)
     pd.testing.assert_frame_equal(again[keys], whole[keys])
 
 
+@pytest.mark.slow
 def test_manifest_damage_lock_and_stale_temporaries(tmp_path, cluster_client):
     study = load_study(_write(tmp_path, TINY))
     out = tmp_path / "o"
@@ -244,16 +251,16 @@ def test_write_failure_is_a_failed_task_not_a_traceback(tmp_path, monkeypatch):
     study = load_study(_write(tmp_path, TINY))
     out = tmp_path / "o"
     S._Folder(str(out)).prepare(study)
-    real_open = open
+    real_fdopen = os.fdopen
 
-    def full_open(path, mode="r", *a, **k):
-        if "rodnlp-tmp" in str(path) and ".csv" in str(path) and "w" in mode:
-            fh = real_open(path, mode, *a, **k)
-            fh.close()
+    def full_fdopen(fd, mode="r", *a, **k):                  # the writer's temporary file: a full disk
+        path = os.readlink(f"/proc/self/fd/{fd}")
+        if "rodnlp-tmp" in path and ".csv" in path and "w" in mode:
+            os.close(fd)
             raise OSError(errno.ENOSPC, "No space left on device")
-        return real_open(path, mode, *a, **k)
+        return real_fdopen(fd, mode, *a, **k)
 
-    monkeypatch.setattr("builtins.open", full_open)
+    monkeypatch.setattr("os.fdopen", full_fdopen)
     tid, fields = study.tasks[0]
     rec = S.run_task(tid, fields, study.kind, study.points, None, {}, str(out))
     assert not rec["ok"] and "No space left on device" in rec["message"]
@@ -346,7 +353,7 @@ def test_a_study_folder_is_never_mixed_with_other_files(tmp_path, capsys):
     out = tmp_path / "o"
     _finish_in_process(study, out)
     log = (out / "done.jsonl").read_bytes()
-    for own, why in (("done.jsonl", "one of the study folder's own files"),
+    for own, why in (("done.jsonl", "not .jsonl"),
                      ("parts/task_0000.csv", "one of the study folder's own files"),
                      ("manifest.json", "not .json")):
         assert main(["study", "collect", str(out), "--table", str(out / own)]) == 2
@@ -365,7 +372,7 @@ def test_a_study_folder_is_never_mixed_with_other_files(tmp_path, capsys):
     with pytest.raises(rodnlp.InputError, match="not a rodnlp study manifest .* left alone"):
         run_study(study, str(mine), progress=False)
     assert (mine / "manifest.json").read_text() == '{"my": "own file"}'
-    with pytest.raises(rodnlp.InputError, match="cannot create the folder"):      # --out under a file
+    with pytest.raises(rodnlp.InputError, match="is below .*, a file"):      # --out under a file
         run_study(study, str(mine / "manifest.json" / "sub"), progress=False)
     for name, make in (("parts", "file"), ("done.jsonl", "folder"), (".lock", "folder")):
         bad = tmp_path / f"bad_{name.strip('.')}"

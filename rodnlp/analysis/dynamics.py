@@ -315,16 +315,13 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
     """
     if not isinstance(eq, Equilibrium):
         raise InputError(f"`eq` must be a rodnlp.Equilibrium, got {type(eq).__name__}.", argument="eq")
-    t_end = real("t_end", t_end, lo=0.0, lo_open=True, hi=1e7)
+    t_end = real("t_end", t_end, lo=1e-6, hi=1e7, what="units T; shorter than a millionth of T is no motion")
     perturbation = real("perturbation", perturbation, lo=0.0, hi=0.5, lo_open=True)
     rtol = real("rtol", rtol, lo=1e-12, hi=0.1)
     rho = real("rho", rho, lo=0.5, hi=1.0, hi_open=True)
     adaptive, full_state = flag("adaptive", adaptive), flag("full_state", full_state)
     max_steps = whole("max_steps", max_steps, lo=1, hi=MAX_SIM_STEPS)
-    if specimen is not None and not isinstance(specimen, Specimen):
-        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.",
-                         argument="specimen")
-    specimen = specimen if specimen is not None else eq.scene.specimen
+    specimen = _check_specimen(specimen, eq)
     dyn = check_dynamics(dynamics, specimen, eq.scene)
     if monitor is not None and not callable(monitor):
         raise InputError(f"`monitor` must be a callable (t, w, problem) -> bool, got {type(monitor).__name__}.",
@@ -352,6 +349,17 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
         raise SolveError(f"simulate: the frame left orthonormality by {worst:.1e}; refine the mesh (disc) of "
                          "the equilibrium or lower rtol.", stage=Stage.VERIFY, scene=eq.scene)
     return Simulation(tab, eq, dyn, sigma, tuple(states), st.pb, cauchy, stopped)
+
+
+def _check_specimen(specimen, eq: Equilibrium):
+    """The specimen whose units a simulation's table uses: the one given, which must be the rod
+    that was solved (its units of time, length and force), else the scene's own."""
+    if specimen is None:
+        return eq.scene.specimen
+    if not isinstance(specimen, Specimen):
+        raise InputError(f"`specimen` must be a rodnlp.Specimen, got {type(specimen).__name__}.", argument="specimen")
+    specimen.check_solved(eq.scene, fields=("weight",))
+    return specimen
 
 
 def _start(eq: Equilibrium, dyn: Dynamics, perturbation: float, mode: int | None):

@@ -29,6 +29,7 @@ from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, Warm, check_disc, check_
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
 from ..output import RowWriter, check_table_target, progress_bar, table_meta
+from ..output_lock import OutputLock
 from ..results import Branch, BranchInfo, Equilibrium, SpecialKind, SpecialPoint
 from .continuation import Path
 from .follow import with_stability, Follower
@@ -48,16 +49,26 @@ def finish(pb: Problem, scene: Scene, w: np.ndarray, stats, *, method: str, erro
 
 
 def ramp(pb: Problem, scene: Scene, method: str, refine: bool = True, *, side: int = 1,
-         dynamics: Dynamics | None = None, follow: str = "stable", options: Options = DEFAULT):
-    """Reach a scene by continuation from C_Y = ``ramp_from`` (the cold start of :func:`solve`),
-    following the stable branch (:class:`rodnlp.analysis.follow.Follower`): the rod near
-    C_Y = 1 is taken as stable (it hangs in tension, nearly straight), stability is checked after
-    every branch point crossed, and past a pitchfork the ``side`` branch is taken.  Returns
-    (pb, w, stats, follower)."""
+         dynamics: Dynamics | None = None, follow: str = "stable", options: Options = DEFAULT,
+         start: float | None = None):
+    """Reach a scene by continuation from C_Y = ``ramp_from`` (the cold start of :func:`solve`;
+    ``start``: from that C_Y instead), following the stable branch
+    (:class:`rodnlp.analysis.follow.Follower`): the rod at a small load is taken as stable (it
+    hangs in tension, nearly straight), stability is checked after every branch point crossed,
+    and past a pitchfork the ``side`` branch is taken.  Where Newton from the straight rod fails
+    at the first load (a very soft spring root swings far at once), the ramp starts ten, then a
+    hundred times lower.  Returns (pb, w, stats, follower)."""
     co = options.continuation
-    c0 = min(co.ramp_from, scene.cauchy)
-    start = scene.replace(cauchy=c0)
-    w, stats = solve_from(pb, start, straight_guess(pb, pb.params(start)), method, options=options)
+    c0 = min(co.ramp_from, scene.cauchy) if start is None else start
+    for lower in range(3):
+        start_scene = scene.replace(cauchy=c0)
+        try:
+            w, stats = solve_from(pb, start_scene, straight_guess(pb, pb.params(start_scene)), method, options=options)
+            break
+        except SolveError:
+            if lower == 2:
+                raise
+            c0 /= 10.0
     fol = Follower(pb, scene, method=method, refine=refine, side=side, dynamics=dynamics, check_every=0,
                    switch=follow == "stable", options=options)
     fol.start(c0, w, check=False)
@@ -70,6 +81,18 @@ def ramp(pb: Problem, scene: Scene, method: str, refine: bool = True, *, side: i
         w, stats = _follow_to(fol, scene, float(c), method, options, "the branch from the unloaded rod")
         iters, cpu = iters + stats.iterations, cpu + stats.cpu_s
     return fol.pb, w, stats.replace(iterations=iters, cpu_s=cpu, ramp_steps=n + fol.path.halvings), fol
+
+
+def _from_straight(pb: Problem, scene: Scene, method: str, refine: bool, options: Options):
+    """(pb, w, stats) of the small-load ``scene`` by Newton from the straight rod, or None where
+    that fails on a spring root (a very soft one swings far at once): :func:`solve` then ramps up
+    to it from a tenth of its load, as a sweep would."""
+    try:
+        return solve_verified(pb, scene, straight_guess(pb, pb.params(scene)), method, refine=refine, options=options)
+    except SolveError:
+        if scene.cauchy == 0.0 or math.isinf(scene.root_stiffness):
+            raise                                 # a clamped rod at a small load: nothing to ramp
+        return None
 
 
 def _locate_fold(path, target: float):
@@ -251,15 +274,14 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
         pb, w, stats = solve_verified(pb, scene, w0, method, refine=refine_mesh, options=opts)
         context = ("it was reached from the given guess; a cold solve (no guess) follows the "
                    "stable branch from the unloaded rod")
-    elif scene.cauchy <= opts.continuation.ramp_from:
-        pb, w, stats = solve_verified(pb, scene, straight_guess(pb, pb.params(scene)), method,
-                                      refine=refine_mesh, options=opts)
+    elif scene.cauchy <= opts.continuation.ramp_from and (sol := _from_straight(pb, scene, method, refine_mesh, opts)):
+        pb, w, stats = sol
     else:
-        # Above small loads the equations have other, unphysical solutions (a soft spring
-        # root wound round, say) that Newton from the straight rod can land on; ramping the
-        # load keeps to the branch that grows from the unloaded rod.
+        # Above small loads the equations have other, unphysical solutions (a soft spring root
+        # wound round, say) that Newton from the straight rod can land on; ramping keeps to the branch.
         pb, w, stats, fol = ramp(pb, scene, method, refine=refine_mesh, side=side, dynamics=dyn, follow=follow,
-                                 options=opts)
+                                 options=opts, start=scene.cauchy / 10.0 if scene.cauchy <= opts.continuation.ramp_from
+                                 else None)
         branch = fol.branch
         lost = [c for c in fol.changes if c.kind != SpecialKind.RESTABILISED]
         if lost:
@@ -465,10 +487,18 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
         raise InputError(f"`out` must be a file path (str or os.PathLike), got {type(out).__name__}.",
                          argument="out")
     if out is not None:
-        check_table_target(out, "out")
+        check_table_target(out, "out", twins=("meta", "diagnostics"))
     if callback is not None and not callable(callback):
         raise InputError(f"`callback` must be callable (called with each Equilibrium), got "
                          f"{type(callback).__name__}.", argument="callback")
+    with OutputLock([out], "out"):
+        return _run_sweep(spec, pts, base, disc=disc, method=method, error_estimate=error_estimate, tol=tol, side=side,
+                          dyn=dyn, stability=stability, omega_1=omega_1, opts=opts, out=out, progress=progress,
+                          callback=callback)
+
+
+def _run_sweep(spec, pts, base, *, disc, method, error_estimate, tol, side, dyn, stability, omega_1, opts, out,
+               progress, callback):
     first = solve(base, disc=disc, method=method, error_estimate=False, tol=DEFAULT_TOL if tol is not None else None,
                   side=side, dynamics=dyn, check_stability=False, follow="stable" if stability else "connected",
                   options=opts)

@@ -422,7 +422,11 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
         except (OSError, TimeoutError) as e:
             raise RodnlpError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Nothing was "
                               "written; start the scheduler or drop --scheduler for a local cluster.") from None
-    check_folder_target(outdir, "out")           # created; a path under a file is an InputError
+    check_folder_target(outdir, "out")           # a path under a file is an InputError
+    try:
+        os.makedirs(outdir, exist_ok=True)       # checked: the study's work starts here
+    except OSError as e:
+        raise InputError(f"cannot create the study folder {outdir!r}: {e.strerror or e}.", argument="out") from None
     folder = _Folder(outdir)
     folder.lock()
     try:

@@ -22,7 +22,7 @@ import functools
 import os
 import threading
 
-__all__ = ["blas_limited", "wanted_threads"]
+__all__ = ["blas_limited", "wanted_threads", "blas_threads_setting"]
 
 _lock = threading.Lock()
 _depth = 0
@@ -30,11 +30,24 @@ _limiter = None
 _controller = None
 
 
+def blas_threads_setting() -> int | None:
+    """``RODNLP_BLAS_THREADS`` read and checked: a whole number >= 1, or None when unset."""
+    raw = os.environ.get("RODNLP_BLAS_THREADS")
+    if raw is None or not raw.strip():
+        return None
+    n = raw.strip()
+    if not n.isdigit() or not 1 <= int(n) <= 1024:
+        from ..errors import InputError
+        raise InputError(f"RODNLP_BLAS_THREADS={raw!r} in the environment: expected a whole number of threads, "
+                         "1 to 1024 (or unset it).", argument="RODNLP_BLAS_THREADS")
+    return int(n)
+
+
 def wanted_threads() -> int | None:
     """BLAS threads inside rodnlp's calls (module docstring); None: leave BLAS alone."""
-    n = os.environ.get("RODNLP_BLAS_THREADS", "").strip()
-    if n.isdigit() and int(n) > 0:
-        return int(n)
+    n = blas_threads_setting()
+    if n is not None:
+        return n
     if any(os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")):
         return None
     return 1
@@ -42,11 +55,11 @@ def wanted_threads() -> int | None:
 
 def _enter() -> None:
     global _depth, _limiter, _controller
+    n = wanted_threads()                        # a bad RODNLP_BLAS_THREADS is refused before entering
     with _lock:
         _depth += 1
         if _depth > 1:
             return
-        n = wanted_threads()
         if n is None:
             return
         try:

@@ -72,9 +72,12 @@ class ThreadCache:
 
 
 def clear_caches() -> None:
-    """Empty every cache of built solvers (every thread's); the next call builds afresh."""
+    """Empty every cache of built solvers (every thread's) and forget the compiled kernels loaded
+    in this process (:func:`rodnlp.numerics.kernels.forget`); the next call builds afresh."""
+    from .kernels import forget
     for cache in list(_REGISTRY):
         cache.clear()
+    forget()
 
 
 def cache_info() -> dict:

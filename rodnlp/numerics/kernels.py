@@ -48,7 +48,7 @@ import numpy as np
 from ..errors import InputError, PerformanceWarning, warn
 from . import kernel_cache
 
-__all__ = ["compiled", "kernel_status", "cache_dir", "FLAGS", "CollocationKernels", "FastFunction"]
+__all__ = ["compiled", "kernel_status", "cache_dir", "compiler", "forget", "FLAGS", "CollocationKernels", "FastFunction"]
 
 FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 """Compiler flags: -O2 (-O3 -march=native was no faster on these kernels, and is not portable
@@ -83,7 +83,8 @@ def cache_dir() -> pathlib.Path:
     return pathlib.Path(base) / "rodnlp" / "kernels"
 
 
-def _compiler() -> str | None:
+def compiler() -> str | None:
+    """The C compiler the kernels are compiled with: ``$CC``, else cc, gcc or clang on the PATH."""
     cc = os.environ.get("CC")
     if cc:
         return shutil.which(cc)
@@ -122,7 +123,7 @@ def compiled(f: ca.Function, *, build: bool = True, memo: tuple | None = None) -
     if not _enabled():
         _STATE["fallback"] = "RODNLP_COMPILE=0"
         return f
-    cc = _compiler()
+    cc = compiler()
     if cc is None:
         _fall_back("no C compiler found")
         return f
@@ -193,12 +194,21 @@ def _run_compiler(cmd: list[str]) -> None:
         raise RuntimeError(f"{cmd[0]} exited with {proc.returncode}: {last[-1][:300] if last else 'no output'}")
 
 
+def forget() -> None:
+    """Forget the kernels loaded and the C sources generated in this process (the libraries stay
+    on disk; the next problem built loads them again, checked again).  Part of
+    :func:`rodnlp.clear_caches`."""
+    with _LOCK:
+        _LOADED.clear()
+        _SOURCES.clear()
+
+
 def kernel_status() -> dict:
     """What this process did: ``compiler``, ``cache`` (the directory), ``compiled`` (kernels
     compiled here), ``rebuilt`` (of those, how many replaced a library that failed its digest
     check), ``loaded`` (kernels in use) and ``fallback`` (why the virtual machine is used, or
     None)."""
-    return {"compiler": _compiler(), "cache": str(cache_dir()), "compiled": _STATE["compiled"],
+    return {"compiler": compiler(), "cache": str(cache_dir()), "compiled": _STATE["compiled"],
             "rebuilt": _STATE["rebuilt"], "loaded": _STATE["loaded"], "fallback": _STATE["fallback"]}
 
 

@@ -21,7 +21,13 @@ class Case:
     """'refuse', 'accept' or 'either'."""
     group: str
     setup: tuple = ()
-    """Files to create in the sandbox first: (name, text) pairs."""
+    """Files to create in the sandbox first: (name, text) pairs (:func:`~.badinput.make_sandbox`)."""
+    env: tuple = ()
+    """Environment variables of a command line: (name, value) pairs."""
+    must: str = ""
+    """A Python expression over ``result`` (an API case's), ``folder`` and ``os`` that must be true
+    after the case ran; else the case ends as ``fails_as``."""
+    fails_as: str = ""
 
 
 # ---------------------------------------------------------------------------
@@ -37,12 +43,12 @@ SC = "rodnlp.Scene(cauchy=5.0, lam=0.3, eta=2.0, psi0=45.0)"
 GR = "rodnlp.Scene(cauchy=5.0, lam=rodnlp.Segments([0.5], [0.2, 0.4]), eta=2.0, psi0=45.0)"
 
 
-def _api(group: str, body: str, expect: str, setup: tuple = ()) -> dict:
-    return dict(kind="api", body=body, expect=expect, group=group, setup=setup)
+def _api(group: str, body: str, expect: str, setup: tuple = (), **more) -> dict:
+    return dict(kind="api", body=body, expect=expect, group=group, setup=setup, **more)
 
 
-def _cli(group: str, argv: list, expect: str, setup: tuple = ()) -> dict:
-    return dict(kind="cli", body=tuple(argv), expect=expect, group=group, setup=setup)
+def _cli(group: str, argv: list, expect: str, setup: tuple = (), **more) -> dict:
+    return dict(kind="cli", body=tuple(argv), expect=expect, group=group, setup=setup, **more)
 
 
 def _scene_cases() -> list:
@@ -418,8 +424,10 @@ def _template_cases() -> list:
 
 def cases(seed: int = 2026) -> list[Case]:
     """Every case, in a seeded order (ids are stable: group and index)."""
+    from .hostile import hostile_cases
     raw = (_scene_cases() + _solve_cases() + _sweep_cases() + _path_cases() + _eq_cases() + _design_cases()
-           + _calibration_cases() + _template_cases() + _cli_cases() + _file_cases() + _folder_cases())
+           + _calibration_cases() + _template_cases() + _cli_cases() + _file_cases() + _folder_cases()
+           + hostile_cases(_api, _cli))
     counts = itertools.count()
     out = [Case(id=f"{next(counts):04d}", **c) for c in raw]
     random.Random(seed).shuffle(out)

@@ -24,6 +24,8 @@ __all__ = ["QUANTITIES", "COLUMNS", "read_measurements"]
 QUANTITIES = ("drag_N", "x_tip_mm", "y_tip_mm", "z_tip_mm", "torque_Nm")
 """What can be measured: the SI columns of a specimen's sweep."""
 COLUMNS = ("psi0", "U", "quantity", "value", "std")
+MIN_RELATIVE_STD = 1e-9
+"""A std below this fraction of the largest |value| of its quantity is refused."""
 MAX_ROWS = 100_000
 
 
@@ -90,6 +92,14 @@ def read_measurements(data, source: str | None = None) -> pd.DataFrame:
             out["std"] = _number(source, row, "std", s, lo=0.0, lo_open=True)
         rows.append(out)
     out = pd.DataFrame(rows, columns=list(COLUMNS))
+    if has_std:                       # 1/std weights the residuals: it must be a plausible precision
+        scale = out.groupby("quantity")["value"].transform(lambda v: v.abs().max())
+        tiny = np.flatnonzero((out["std"] < MIN_RELATIVE_STD * scale).to_numpy() & (scale > 0).to_numpy())
+        if len(tiny):
+            i = int(tiny[0])
+            raise _fail(source, i + 2, "std", f"{out['std'][i]:g} is below {MIN_RELATIVE_STD:g} of the largest "
+                        f"|value| of {out['quantity'][i]} ({scale[i]:g}): no measurement is that precise (the "
+                        "model itself is accurate to about 1e-8); give the measurement's real standard deviation.")
     dup = out.duplicated(["psi0", "U", "quantity"], keep=False)
     if dup.any():
         i = int(np.flatnonzero(dup.to_numpy())[1])

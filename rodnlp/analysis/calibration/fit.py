@@ -15,10 +15,12 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Mapping
 
 import numpy as np
 
 from ...numerics.blas import blas_limited
+from ...checks import flag, real, show
 from ...errors import InputError, SolveError, StabilityWarning, Stage
 from ...lazy import pandas as pd, scipy_optimize as optimize, scipy_stats as stats
 from ...model.scene import Specimen
@@ -46,6 +48,9 @@ def _check(specimen, fit, bounds, level, loss, n_data):
     known = specimen.rigidities()
     if isinstance(fit, str):
         fit = tuple(f.strip() for f in fit.split(",") if f.strip())
+    if not isinstance(fit, (tuple, list)) or not all(isinstance(f, str) for f in fit):
+        raise InputError(f"`fit` must be parameter names (a sequence of str, or one comma-separated str) among "
+                         f"{', '.join(known)}, got {fit!r}.", argument="fit")
     fit = tuple(fit)
     if not fit or len(set(fit)) != len(fit):
         raise InputError(f"`fit` must name distinct parameters among {', '.join(known)}, got {fit!r}.",
@@ -58,10 +63,12 @@ def _check(specimen, fit, bounds, level, loss, n_data):
                              f"{', '.join(known)}{why}.", argument="fit")
     if n_data <= len(fit):
         raise InputError(f"{n_data} measurement(s) cannot determine {len(fit)} parameters.", argument="data")
-    if not (isinstance(level, float) and 0.5 <= level < 1.0):
-        raise InputError(f"`level` must be a number in [0.5, 1), got {level!r}.", argument="level")
+    level = real("level", level, lo=0.5, hi=1.0, hi_open=True, what="the confidence level of the intervals")
     if loss not in LOSSES:
         raise InputError(f"`loss` must be one of {', '.join(LOSSES)}, got {loss!r}.", argument="loss")
+    if bounds is not None and not isinstance(bounds, Mapping):
+        raise InputError(f"`bounds` must be a dict {{name: (lower, upper)}}, got {type(bounds).__name__} "
+                         f"{show(bounds)}.", argument="bounds")
     bounds = dict(bounds or {})
     lo, hi = [], []
     for k in fit:
@@ -77,7 +84,7 @@ def _check(specimen, fit, bounds, level, loss, n_data):
         hi.append(math.log(c))
     if bounds:
         raise InputError(f"`bounds` names {sorted(bounds)[0]!r}, which is not fitted.", argument="bounds")
-    return specimen, fit, np.array(lo), np.array(hi)
+    return specimen, fit, np.array(lo), np.array(hi), level
 
 
 class _Objective:
@@ -224,16 +231,29 @@ def _covariance(Jw: np.ndarray, fit: tuple, data: pd.DataFrame, sigma: float):
     return s, notes, cov, var
 
 
-def _estimates(specimen: Specimen, fit: tuple, x: np.ndarray, var: np.ndarray, q: float) -> pd.DataFrame:
-    """The estimates table: Wald intervals exp(ln value +- q sd) (asymmetric in the value)."""
-    est = []
+AT_BOUND = 1e-6
+"""A fitted ln(parameter) within this of a bound is at the bound: the data pull it further."""
+
+
+def _estimates(specimen: Specimen, fit: tuple, x: np.ndarray, var: np.ndarray, q: float, lo, hi) -> tuple:
+    """(the estimates table, notes): Wald intervals exp(ln value +- q sd) (asymmetric in the
+    value), clipped to the bounds (0 to inf where the data do not determine the value).  A value at a bound is not determined (the optimum lies
+    beyond it): ``at_bound`` names the bound, and a note says so."""
+    est, notes = [], []
     for j, k in enumerate(fit):
         v, sd = math.exp(x[j]), math.sqrt(var[j])
-        fin = math.isfinite(sd)
-        est.append(dict(parameter=k, value=v, std_error=v * sd, ci_low=v * math.exp(-q * sd) if fin else 0.0,
-                        ci_high=v * math.exp(q * sd) if fin else math.inf, initial=specimen.rigidities()[k],
-                        determined=fin))
-    return pd.DataFrame(est)
+        side = "lower" if x[j] - lo[j] <= AT_BOUND else "upper" if hi[j] - x[j] <= AT_BOUND else ""
+        fin = math.isfinite(sd) and not side
+        b_lo, b_hi = math.exp(lo[j]), math.exp(hi[j])
+        est.append(dict(parameter=k, value=v, std_error=v * sd,
+                        ci_low=max(v * math.exp(-q * sd), b_lo) if math.isfinite(sd) else 0.0,
+                        ci_high=min(v * math.exp(q * sd), b_hi) if math.isfinite(sd) else math.inf,
+                        initial=specimen.rigidities()[k], determined=fin, at_bound=side))
+        if side:
+            notes.append(f"{k} = {v:.6g} is at its {side} bound ({b_lo if side == 'lower' else b_hi:.6g}): the data "
+                         f"pull it beyond, so it is not determined; check the data's units and sign, or widen "
+                         f"`bounds[{k!r}]`.")
+    return pd.DataFrame(est), notes
 
 
 @blas_limited
@@ -283,7 +303,10 @@ def calibrate(specimen, data, fit=("EI_x", "GJ", "C_D"), *, bounds: dict | None 
     t0 = time.process_time()
     opts = check_options(options)
     data = read_measurements(data)
-    specimen, fit, lo, hi = _check(specimen, fit, bounds, level, loss, len(data))
+    profile = flag("profile", profile)
+    if progress is not None:
+        progress = flag("progress", progress)
+    specimen, fit, lo, hi, level = _check(specimen, fit, bounds, level, loss, len(data))
     weighted = bool(data["std"].notna().all())
     show = sys.stderr.isatty() if progress is None else bool(progress)
     model = SpecimenModel(specimen, data, fit, opts, disc)
@@ -306,7 +329,8 @@ def calibrate(specimen, data, fit=("EI_x", "GJ", "C_D"), *, bounds: dict | None 
     s, notes, cov, var = _covariance(obj.jacobian(sol.x), fit, data, sigma)
     q = float(stats.norm.ppf(0.5 + level / 2) if weighted else stats.t.ppf(0.5 + level / 2, dof))
     cal = model.specimen(sol.x)
-    estimates = _estimates(specimen, fit, sol.x, var, q)
+    estimates, bound_notes = _estimates(specimen, fit, sol.x, var, q, lo, hi)
+    notes = tuple(bound_notes) + tuple(notes)
     if profile:
         thr = q * q * sigma ** 2 if weighted else q * q * chi2 / dof
         prof = [_profile_bounds(obj, sol.x, j, lo, hi, loss, thr, chi2, q * math.sqrt(var[j])

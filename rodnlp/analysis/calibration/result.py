@@ -42,8 +42,10 @@ class CalibrationResult:
         The specimen the fit started from.
     estimates : DataFrame
         One row per fitted parameter: parameter, value, std_error, ci_low, ci_high (Wald
-        intervals at ``level``; with ``profile=True`` also profile_low, profile_high), initial,
-        determined (False where the data do not determine it).
+        intervals at ``level``, clipped to the bounds; with ``profile=True`` also profile_low,
+        profile_high), initial, determined (False where the data do not determine it, or where
+        the value is at a bound) and at_bound ("lower", "upper" or "": the data pull the value
+        beyond that bound, and ``identifiability`` says so).
     correlation : DataFrame
         Correlations of the estimates (of their logarithms).
     covariance : DataFrame
@@ -117,7 +119,9 @@ class CalibrationResult:
                  f"{self.stats.cpu_s:.2f} s CPU"]
         pct = f"{100 * self.level:g} %"
         for r in self.estimates.itertuples():
-            ci = f"[{r.ci_low:.6g}, {r.ci_high:.6g}]" if r.determined else "not determined"
+            at = getattr(r, "at_bound", "")
+            ci = (f"[{r.ci_low:.6g}, {r.ci_high:.6g}]" if r.determined else
+                  f"at its {at} bound, not determined" if at else "not determined")
             prof = (f", profile [{r.profile_low:.6g}, {r.profile_high:.6g}]"
                     if "profile_low" in self.estimates and r.determined else "")
             lines.append(f"  {r.parameter:<16s} = {r.value:.6g} +- {r.std_error:.3g}  ({pct}: {ci}{prof}; "
