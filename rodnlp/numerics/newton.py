@@ -247,7 +247,6 @@ class CondensedNewton:
         kk, mm = np.meshgrid(np.arange(N), np.arange(n), indexing="ij")
         self._eye_rows = (i0 + kk * n + mm).ravel()
         self._eye_cols = (self.off + (kk + 1) * n + mm).ravel()
-        self._g_last: np.ndarray | None = None
 
     # -- helpers ------------------------------------------------------------
     def split(self, w: np.ndarray):
@@ -260,10 +259,11 @@ class CondensedNewton:
         alpha = float(w[-1]) if self.off else 0.0
         return Xn, Z, alpha
 
-    def _residual_norm(self, w, p) -> float:
-        g = self.G(w, p)[0]
-        self._g_last = g.ravel().copy()
-        return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
+    def _residual(self, w, p) -> tuple[float, np.ndarray]:
+        """(max-norm, a copy of the residual G(w)): the iterate's record is the caller's, so a
+        refused trial point never stands in for the iterate (the kernels reuse their arrays)."""
+        g = self.G(w, p)[0].ravel().copy()
+        return (float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf), g
 
     # -- the linear algebra -------------------------------------------------
     def factorise(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray | None = None, *,
@@ -401,7 +401,7 @@ class CondensedNewton:
         """
         w = np.array(w0, dtype=float)
         p = np.asarray(p, dtype=float)
-        res = self._residual_norm(w, p)
+        res, g = self._residual(w, p)    # the iterate's residual: every fresh step solves J(w) dw = -G(w)
         sign = None
         fac, last = start, None         # factors kept for chord steps; |dw| of the last step
         stale = start is not None
@@ -414,7 +414,7 @@ class CondensedNewton:
         while it < options.max_iter:
             if res <= options.abstol:
                 return done(True, SolverStatus.SUCCESS)
-            rhs = -self._g_last.reshape(-1, 1)
+            rhs = -g.reshape(-1, 1)
             chord = fac is not None
             try:
                 if chord:
@@ -438,12 +438,12 @@ class CondensedNewton:
             if chord:
                 w_new = w + dw
                 if stale:                   # factors from elsewhere: judged by the residual
-                    res_new = self._residual_norm(w_new, p)
+                    res_new, g_new = self._residual(w_new, p)
                     theta = res_new / res if res > 0 else np.inf
                     stale = False
                 else:
                     theta = size / last if last else np.inf
-                    res_new = self._residual_norm(w_new, p) if theta <= theta_max else np.inf
+                    res_new, g_new = self._residual(w_new, p) if theta <= theta_max else (np.inf, None)
                 if not (res_new < res and theta <= theta_max):
                     fac = None              # refactorise here; the chord step is dropped
                     continue
@@ -452,13 +452,13 @@ class CondensedNewton:
                 t = 1.0
                 while True:
                     w_new = w + t * dw
-                    res_new = self._residual_norm(w_new, p)
+                    res_new, g_new = self._residual(w_new, p)
                     if res_new < (1.0 - 1e-4 * t) * res or t < 1e-3 or \
                             t * size <= options.steptol * scale:
                         break
                     t *= 0.5
             it += 1
-            w, res_old, res = w_new, res, res_new
+            w, res_old, res, g = w_new, res, res_new, g_new
             scale = 1.0 + np.max(np.abs(w))
             small = t * size
             if small <= options.steptol * scale:
