@@ -182,7 +182,9 @@ class _Folder:
 
     # -- layout ------------------------------------------------------------------
     def prepare(self, study: Study) -> None:
-        """Create the layout, remove stale temporary files, check or (re)write the manifest."""
+        """Check the manifest (:meth:`check_study`), then create the layout, remove stale temporary
+        files and (re)write the manifest."""
+        want = self.check_study(study)
         try:
             os.makedirs(self.parts, exist_ok=True)
             os.makedirs(self.failed, exist_ok=True)
@@ -196,6 +198,12 @@ class _Folder:
                 os.remove(f)
         if stale:
             self.notes.append(f"removed {len(stale)} stale temporary file(s) of an interrupted run")
+        if want is not None:
+            write_bytes(self.manifest, json.dumps(want).encode())
+
+    def check_study(self, study: Study) -> dict | None:
+        """Refuse a folder that holds another study (or a manifest.json that is not a study's);
+        nothing is created.  Returns the manifest to write, None where it is already right."""
         self.specs = specs = {tid: task_spec(study, t) for tid, t in study.tasks}
         want = {"format": 3, "name": study.name, "tasks": dict(study.tasks), "specs": specs,
                 "kind": study.kind, "points": list(study.points), "columns": study.columns,
@@ -209,7 +217,7 @@ class _Folder:
                 raise InputError(f"{self.dir} holds results of a different study file; use another "
                                  "--out.", argument="out")
             if old == want:
-                return
+                return None
         else:                                            # no manifest: the records tell who made the parts
             foreign = [tid for tid, rec in self.records().items()
                        if "spec" in rec and rec["spec"] != specs.get(tid)]
@@ -217,7 +225,7 @@ class _Folder:
                 raise InputError(f"{self.dir} holds parts of a different study (task {foreign[0]} and "
                                  f"{len(foreign) - 1} more were made by other scenes or sweeps) and its "
                                  "manifest is gone; use another --out.", argument="out")
-        write_bytes(self.manifest, json.dumps(want).encode())
+        return want
 
     def _read_manifest(self) -> dict | None:
         """The folder's manifest, or None when there is none or it is damaged (noted).  A
@@ -423,11 +431,14 @@ def run_study(study: Study, outdir: str, *, scheduler: str | None = None, worker
             raise RodnlpError(f"cannot reach the Dask scheduler at {scheduler}: {e}. Nothing was "
                               "written; start the scheduler or drop --scheduler for a local cluster.") from None
     check_folder_target(outdir, "out")           # a path under a file is an InputError
+    folder = _Folder(outdir)
+    if os.path.isdir(outdir):
+        folder.check_layout()
+        folder.check_study(study)                # another study's folder: refused before anything is made
     try:
         os.makedirs(outdir, exist_ok=True)       # checked: the study's work starts here
     except OSError as e:
         raise InputError(f"cannot create the study folder {outdir!r}: {e.strerror or e}.", argument="out") from None
-    folder = _Folder(outdir)
     folder.lock()
     try:
         folder.prepare(study)

@@ -142,7 +142,7 @@ def _security(api) -> list:
                        must="result is False", fails_as="security"))
     out.append(api("crash", "import subprocess, sys, json\n"
                             "env = dict(os.environ, RODNLP_KERNEL_DIR=os.path.abspath('k'), RODNLP_COMPILE='now')\n"
-                            "code = ('import json, rodnlp; eq = rodnlp.solve(rodnlp.Scene(cauchy=5.0, psi0=30.0), '\n"
+                            "code = ('import json, rodnlp; eq = rodnlp.solve(rodnlp.Scene(cauchy=5.0, psi0=30.0), method=\"newton\", '\n"
                             "        'check_stability=False, error_estimate=False, tol=None, '\n"
                             "        'disc=rodnlp.Discretisation(degree=2, intervals=4)); print(json.dumps(eq.R))')\n"
                             "runs = []\n"
