@@ -122,6 +122,9 @@ class SolveError(RodnlpError, RuntimeError):
         The last iterate of the solver that failed (the NLP unknowns w, in the layout of the
         problem it was solving), or the last accepted state of a continuation that stalled;
         None where nothing was iterated.
+    partial : object or None
+        What was computed before the failure, where it is worth keeping (a
+        :class:`rodnlp.Simulation` to the time its step limit was reached), else None.
     """
 
     def __init__(self, message: str, *, stage: Stage | str, scene: object = None,
@@ -131,6 +134,7 @@ class SolveError(RodnlpError, RuntimeError):
         self.scene = scene
         self.details = dict(details or {})
         self.iterate = iterate
+        self.partial = None
 
 
 class AccuracyWarning(UserWarning):

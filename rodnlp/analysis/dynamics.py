@@ -255,7 +255,7 @@ class Stepper:
 def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode: int | None = None,
              dynamics: Dynamics | None = None, specimen: Specimen | None = None, dt: float | None = None,
              rtol: float = 1e-5, adaptive: bool = True, rho: float = 0.8, full_state: bool = False,
-             max_steps: int = 20_000, progress: bool | None = None, cauchy: float | None = None,
+             max_steps: int | None = None, progress: bool | None = None, cauchy: float | None = None,
              monitor=None) -> Simulation:
     """The nonlinear motion of the rod from ``eq`` perturbed along one of its modes, to ``t_end``
     (or released at rest from ``eq`` under another flow, ``cauchy``).
@@ -289,7 +289,10 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
         (the tension) from ringing; the resolved motion is second-order accurate.
     full_state : bool
         Keep the state of every step (``Simulation.states``).
-    max_steps : int
+    max_steps : int, optional
+        The most steps; default as many as the motion needs (:func:`steps_needed`, with a margin
+        of 1.5), refused before it starts where that is over 200,000.  Reached anyway, the
+        :class:`SolveError` keeps what was computed (``partial``, a Simulation to that time).
     progress : bool, optional
         A progress bar over the time (default: on a terminal).
     cauchy : float, optional
@@ -320,7 +323,8 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
     rtol = real("rtol", rtol, lo=1e-12, hi=0.1)
     rho = real("rho", rho, lo=0.5, hi=1.0, hi_open=True)
     adaptive, full_state = flag("adaptive", adaptive), flag("full_state", full_state)
-    max_steps = whole("max_steps", max_steps, lo=1, hi=MAX_SIM_STEPS)
+    if max_steps is not None:
+        max_steps = whole("max_steps", max_steps, lo=1, hi=MAX_SIM_STEPS)
     specimen = _check_specimen(specimen, eq)
     dyn = check_dynamics(dynamics, specimen, eq.scene)
     if monitor is not None and not callable(monitor):
@@ -335,8 +339,50 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
         st.floor = perturbation
     omega = max(abs(sigma.imag), abs(sigma), 1e-3)
     h = real("dt", dt, lo=0.0, lo_open=True) if dt is not None else 2 * math.pi / omega / 40
-    recs, states, stopped = _integrate(st, w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps,
-                                       progress, omega, monitor)
+    max_steps = _step_budget(max_steps, omega, t_end, rtol, rho, h, adaptive)
+    try:
+        recs, states, stopped = _integrate(st, w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps,
+                                           progress, omega, monitor)
+    except _Stopped as e:
+        err = SolveError(str(e), stage=Stage.CONTINUATION, scene=eq.scene)
+        err.partial = _simulation(e.recs, e.states, eq, dyn, sigma, st, cauchy, specimen, True, check=False)
+        raise err from None
+    return _simulation(recs, states, eq, dyn, sigma, st, cauchy, specimen, stopped)
+
+
+STEP_FACTOR = 1.25
+"""The steps an adaptive run takes over the local error model's count (measured 1.07 on R3 at
+C_Y 430 excited in its least stable mode, omega = 77.3; 1.29 and 1.33 on R3's scene at C_Y 20,
+psi0 30, at omega = 44.9 and 7.09: the error control sees the other modes too)."""
+
+
+def steps_needed(omega: float, t_end: float, rtol: float, rho: float = 0.8) -> int:
+    """Steps an adaptive simulation takes to ``t_end`` while its motion oscillates at ``omega``
+    (rad per T): the local error of the scheme, |beta - 1/6| (omega h)^3 of the amplitude, meets
+    ``rtol`` at omega h = (rtol / |beta - 1/6|)^(1/3) (0.041 at rtol 1e-5), times
+    :data:`STEP_FACTOR`.  What limits the step is the motion itself: a default run is excited
+    in the least stable mode, which on R3 at C_Y 430, psi0 0 is a weakly damped one at 77 rad/T
+    (a period of 0.08 T), so 16 T take about 32,000 steps, not a stiffness of the scheme."""
+    beta = alpha_coefficients(rho)[3]
+    wh = (rtol / max(abs(beta - 1.0 / 6.0), 1e-3)) ** (1.0 / 3.0)
+    return int(math.ceil(STEP_FACTOR * t_end * omega / wh))
+
+
+def _step_budget(max_steps, omega, t_end, rtol, rho, h, adaptive) -> int:
+    """The step limit: the caller's, else 1.5 times what the motion needs (refused before it
+    starts where that is over :data:`MAX_SIM_STEPS`)."""
+    if max_steps is not None:
+        return max_steps
+    need = steps_needed(omega, t_end, rtol, rho) if adaptive else int(math.ceil(t_end / h))
+    if 1.5 * need > MAX_SIM_STEPS:
+        raise InputError(f"simulate: t_end = {t_end:g} T needs about {need} steps (the motion oscillates at "
+                         f"{omega:.4g} rad/T, resolved at rtol = {rtol:g}), over the limit of {MAX_SIM_STEPS}; "
+                         "lower t_end, raise rtol, or pass max_steps to run part of it.", argument="t_end")
+    return max(1000, int(1.5 * need))
+
+
+def _simulation(recs, states, eq, dyn, sigma, st, cauchy, specimen, stopped, check: bool = True) -> "Simulation":
+    """The Simulation of the steps taken (its table in the specimen's units too)."""
     tab = pd.DataFrame(recs)
     if specimen is not None:
         U = specimen.speed(st.cy)
@@ -345,7 +391,7 @@ def simulate(eq: Equilibrium, t_end: float, *, perturbation: float = 1e-3, mode:
         for c in ("x_tip", "y_tip", "z_tip"):
             tab[f"{c}_mm"] = tab[c] * specimen.L * 1e3
     worst = float(tab.orthonormality.max())
-    if not worst <= 1e-6:
+    if check and not worst <= 1e-6:
         raise SolveError(f"simulate: the frame left orthonormality by {worst:.1e}; refine the mesh (disc) of "
                          "the equilibrium or lower rtol.", stage=Stage.VERIFY, scene=eq.scene)
     return Simulation(tab, eq, dyn, sigma, tuple(states), st.pb, cauchy, stopped)
@@ -408,6 +454,14 @@ def _release(eq: Equilibrium, dyn: Dynamics, cauchy: float, coef):
     return st, w0, (q0, zero, a, a), sigma
 
 
+class _Stopped(Exception):
+    """The step limit was reached: the message, and the rows and states so far."""
+
+    def __init__(self, message: str, recs: list, states: list) -> None:
+        super().__init__(message)
+        self.recs, self.states = recs, states
+
+
 def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_state, max_steps, progress, omega,
                monitor=None):
     """The time loop: (rows of the table, states, stopped by the monitor)."""
@@ -419,8 +473,8 @@ def _integrate(st: "Stepper", w, hist, h, t_end, coef, rtol, adaptive, full_stat
         done_pct = 0
         while t < t_end * (1 - 1e-12):
             if len(recs) > max_steps:
-                raise SolveError(f"simulate: {max_steps} steps reached at t = {t:.6g} of {t_end:g}; raise "
-                                 "max_steps or rtol.", stage=Stage.CONTINUATION, scene=st.scene)
+                raise _Stopped(f"simulate: {max_steps} steps reached at t = {t:.6g} of {t_end:g}; raise "
+                               "max_steps or rtol (the error's `partial` holds the motion so far).", recs, states)
             h = min(h, t_end - t)
             guess = w if w_prev is None else w + (w - w_prev) * min(1.0, h / max(recs[-1]["dt"], 1e-300))
             res = _step(st, guess, hist, h, st.tol, coef)
