@@ -400,18 +400,21 @@ def _parquet(df, meta) -> bytes:
 def _netcdf(df, meta) -> bytes:
     import tempfile
     import xarray as xr
+    # the dimension: the swept variable (a specimen's speed U, else C_Y), so that ds.R.plot()
+    # draws R against it; the diagnostics' own row index where it has one
+    dim = "row" if "row" in df else "U" if "U" in df else "cauchy" if "cauchy" in df else "row"
     data = {}
     for c in df.columns:
-        if c == "row":             # the diagnostics' own row index is the coordinate
+        if c == dim:
             continue
         v = df[c]
         if v.dtype == object:
             v = v.astype(str)
-        data[str(c)] = ("row", v.to_numpy())
-    ds = xr.Dataset(data, coords={"row": df["row"].to_numpy() if "row" in df else range(len(df))})
+        data[str(c)] = (dim, v.to_numpy())
+    ds = xr.Dataset(data, coords={dim: df[dim].to_numpy() if dim in df else range(len(df))})
     if meta is not None:
         for c, d in meta["columns"].items():
-            if c == "row":
+            if c == "row" and dim == "row":
                 continue
             if d["unit"]:
                 ds[c].attrs["units"] = d["unit"]

@@ -344,8 +344,9 @@ class _Sweep:
     """The state of one sweep: its follower, rows, writer and what it has located."""
 
     def __init__(self, spec, pts, base, first, *, disc, method, error_estimate, tol, side, dyn, stability,
-                 omega_1, options, out) -> None:
+                 omega_1, options, out, speeds=None) -> None:
         self.spec, self.pts, self.method = spec, pts, method
+        self.speeds = speeds          # the speeds asked for (m/s), kept exactly in the U column
         self.error_estimate, self.tol, self.stability, self.omega_1 = error_estimate, tol, stability, omega_1
         self.options, self.warm = options, Warm()
         every = (1 if omega_1 else options.stability.check_every) if stability else 0
@@ -383,7 +384,7 @@ class _Sweep:
             if self.omega_1:
                 row["omega_1"] = fol.last_check.stability.omega_1
         if self.spec is not None:
-            row.update(self.spec.dimensional(eq.values, c))
+            row.update(self.spec.dimensional(eq.values, c, U=None if self.speeds is None else float(self.speeds[i])))
             if self.stability and self.omega_1:
                 row["f1_hz"] = row["omega_1"] / (2 * math.pi * self.spec.time_unit)
         self.rows.append(row)
@@ -491,19 +492,20 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     if callback is not None and not callable(callback):
         raise InputError(f"`callback` must be callable (called with each Equilibrium), got "
                          f"{type(callback).__name__}.", argument="callback")
+    speeds = _points("speed", speed) if spec is not None and speed is not None else None
     with OutputLock([out], "out"):
         return _run_sweep(spec, pts, base, disc=disc, method=method, error_estimate=error_estimate, tol=tol, side=side,
                           dyn=dyn, stability=stability, omega_1=omega_1, opts=opts, out=out, progress=progress,
-                          callback=callback)
+                          callback=callback, speeds=speeds)
 
 
 def _run_sweep(spec, pts, base, *, disc, method, error_estimate, tol, side, dyn, stability, omega_1, opts, out,
-               progress, callback):
+               progress, callback, speeds=None):
     first = solve(base, disc=disc, method=method, error_estimate=False, tol=DEFAULT_TOL if tol is not None else None,
                   side=side, dynamics=dyn, check_stability=False, follow="stable" if stability else "connected",
                   options=opts)
     run = _Sweep(spec, pts, base, first, disc=disc, method=method, error_estimate=error_estimate, tol=tol,
-                 side=side, dyn=dyn, stability=stability, omega_1=omega_1, options=opts, out=out)
+                 side=side, dyn=dyn, stability=stability, omega_1=omega_1, options=opts, out=out, speeds=speeds)
     bar = progress_bar(len(pts), progress, "rodnlp sweep")
     try:
         for i, c in enumerate(pts):

@@ -131,7 +131,15 @@ def sweep_text(df: pd.DataFrame, seconds: float, out: str | None = None) -> str:
     est = f", largest estimated error {np.nanmax(err):.1e}" if err.size else ""
     lines.append(f"{len(df)} points in {seconds:.2f} s (model {df['model'][0]}{est})")
     if out:
-        lines.append(f"table written to {out} (diagnostics apart, metadata in {os.path.basename(out)}.meta.json)")
+        from ..output import TABLE_FORMATS, diagnostics_path, is_regular_target
+        if not is_regular_target(out):
+            where = "written through, whole; no diagnostics or metadata beside it"
+        elif os.path.splitext(out)[1].lower() in TABLE_FORMATS:
+            where = f"diagnostics in {os.path.basename(diagnostics_path(out))}, metadata inside the file"
+        else:
+            where = (f"diagnostics in {os.path.basename(diagnostics_path(out))}, metadata in "
+                     f"{os.path.basename(out)}.meta.json")
+        lines.append(f"table written to {out} ({where})")
     return "\n".join(lines)
 
 

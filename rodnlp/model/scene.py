@@ -557,11 +557,12 @@ class Specimen:
         """A length in units of L, converted to mm."""
         return value * self.L * 1e3
 
-    def dimensional(self, values, cauchy: float) -> dict:
+    def dimensional(self, values, cauchy: float, U: float | None = None) -> dict:
         """The SI columns of an equilibrium's outputs ``values`` (R, tips, root torque) at
         Cauchy number ``cauchy``: specimen, U (m/s), drag_N, torque_Nm, x_tip_mm, y_tip_mm,
-        z_tip_mm."""
-        U = self.speed(cauchy)
+        z_tip_mm.  ``U``: the speed asked for, whose Cauchy number ``cauchy`` is (kept exactly:
+        ``speed(cauchy(U))`` can differ from U in its last bits)."""
+        U = self.speed(cauchy) if U is None else U
         return {"specimen": self.name, "U": U, "drag_N": self.drag(values["R"], U),
                 "torque_Nm": self.torque(values["root_torque"]),
                 "x_tip_mm": self.length_mm(values["x_tip"]), "y_tip_mm": self.length_mm(values["y_tip"]),
