@@ -50,7 +50,8 @@ from .analysis.calibration import CalibrationResult, calibrate
 from .analysis.cycles import Cycles, flutter
 from .analysis.design import DesignResult, design
 from .analysis.dynamics import Simulation, simulate
-from .analysis.forward import continue_in, solve, sweep
+from .analysis.forward import solve, sweep
+from .analysis.natural import continue_in
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
 from .analysis.stability import Modes, modes, stability
 from .errors import (AccuracyWarning, ContinuationWarning, InputError, PerformanceWarning, RodnlpError,

@@ -415,6 +415,20 @@ def _run_command(cmd, args, ap) -> int:
         INPUTS.reset(token)
 
 
+def _given_once(argv: list[str], ap: argparse.ArgumentParser) -> None:
+    """An option given twice is refused, not the last one silently kept (``--table a.csv --table
+    b.csv``: which did the user want?); no option of rodnlp's may be repeated."""
+    seen = set()
+    for tok in argv:
+        if tok == "--":
+            break
+        if tok.startswith("--"):
+            name = tok.split("=", 1)[0]
+            if name in seen:
+                ap.error(f"{name} given twice; give it once")
+            seen.add(name)
+
+
 def _subparser(ap: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
     """The parser of the command being run (``study run`` included), so that an error found
     after parsing prints that command's usage, not the top-level one."""
@@ -432,6 +446,7 @@ def main(argv: list[str] | None = None) -> int:
     from .output import COMMAND
     ap = parser()
     args = ap.parse_args(argv)
+    _given_once(sys.argv[1:] if argv is None else argv, _subparser(ap, args))
     COMMAND.set("rodnlp " + shlex.join(sys.argv[1:] if argv is None else argv))
     try:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity, "modes": _cmd_modes,

@@ -203,30 +203,8 @@ def parser() -> argparse.ArgumentParser:
     _progress(pz)
     _more_parsers(sub)
     _know_parsers(sub)
-    _once(ap)
     return ap
 
-
-class _Once(argparse._StoreAction):
-    """A single-valued option given twice is an error, not the last one silently kept
-    (``--table a.csv --table b.csv``: which table did the user want?)."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        seen = namespace.__dict__.setdefault("_given", set())
-        if self.dest in seen:
-            parser.error(f"{option_string or self.dest} given twice; give it once")
-        seen.add(self.dest)
-        super().__call__(parser, namespace, values, option_string)
-
-
-def _once(ap: argparse.ArgumentParser) -> None:
-    """Every plain single-valued option of every (sub)command refuses to be repeated."""
-    for action in ap._actions:
-        if type(action) is argparse._StoreAction and action.option_strings:
-            action.__class__ = _Once
-        if isinstance(action, argparse._SubParsersAction):
-            for sp in set(action.choices.values()):
-                _once(sp)
 
 
 def _know_parsers(sub) -> None:

@@ -1,5 +1,5 @@
-"""The forward solves: one equilibrium (:func:`solve`) and sweeps (:func:`sweep`,
-:func:`continue_in`).
+"""The forward solves: one equilibrium (:func:`solve`) and sweeps (:func:`sweep`; in another
+parameter: :func:`rodnlp.analysis.natural.continue_in`).
 
 A returned :class:`~rodnlp.results.Equilibrium` has always been verified (finite,
 collocation residual small, material frame orthonormal); any failure raises
@@ -24,19 +24,17 @@ from ..limits import MAX_POINTS
 from ..model import equations as M
 from ..model.scene import Dynamics, Scene, Specimen
 from ..numerics.collocation import Discretisation
-from ..numerics.point import (CONTINUABLE, DEFAULT_TOL, Warm, check_disc, check_method, check_tol, full_variant,
-                              lift, refine, solve_from, solve_verified, straight_guess, to_variant)
+from ..numerics.point import (DEFAULT_TOL, Warm, check_disc, check_method, check_tol, refine, solve_from, solve_verified, straight_guess, to_variant)
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
 from ..output import RowWriter, check_table_target, progress_bar, table_meta
 from ..output_lock import OutputLock
-from ..results import Branch, BranchInfo, Equilibrium, SpecialKind, SpecialPoint
-from .continuation import Path
-from .follow import with_stability, Follower
+from ..results import BranchInfo, Equilibrium, SpecialKind, SpecialPoint
+from .follow import Follower
 from .snap import MAX_SNAPS, after_fold
 from .stability import check_dynamics, stability_at
 
-__all__ = ["solve", "sweep", "continue_in", "ramp", "finish"]
+__all__ = ["solve", "sweep", "ramp", "finish", "sweep_target"]
 
 
 def finish(pb: Problem, scene: Scene, w: np.ndarray, stats, *, method: str, error_estimate: bool,
@@ -292,7 +290,8 @@ def solve(scene: Scene, *, disc: Discretisation | None = None, method: str = "au
     return _with_stability(eq, dyn, opts, context) if check_stability else eq
 
 
-def _points(name: str, values: Iterable[float] | None) -> np.ndarray:
+def checked_points(name: str, values: Iterable[float] | None) -> np.ndarray:
+    """The points of a sweep or continuation, checked (a 1-D list of real numbers)."""
     if values is None:
         raise InputError(f"`{name}` must be given: the points of the sweep.", argument=name)
     if isinstance(values, np.ndarray) and values.ndim != 1:
@@ -311,14 +310,14 @@ def sweep_target(target, cauchy, speed, psi0):
         if (cauchy is None) == (speed is None):
             raise InputError("for a specimen give exactly one of `speed` (m/s) and `cauchy`.",
                              argument="speed")
-        pts = (np.array([target.cauchy(u) for u in _points("speed", speed)]) if speed is not None
-               else _points("cauchy", cauchy))
+        pts = (np.array([target.cauchy(u) for u in checked_points("speed", speed)]) if speed is not None
+               else checked_points("cauchy", cauchy))
         return target, pts, target.scene(cauchy=float(pts[0]), psi0=0.0 if psi0 is None else psi0)
     if isinstance(target, Scene):
         if speed is not None or psi0 is not None:
             raise InputError("`speed` and `psi0` are for a Specimen; for a Scene give `cauchy` "
                              "(and set psi0 on the scene).", argument="speed")
-        pts = _points("cauchy", cauchy)
+        pts = checked_points("cauchy", cauchy)
         return None, pts, target.replace(cauchy=float(pts[0]))
     raise InputError(f"`target` must be a rodnlp.Scene or rodnlp.Specimen, got {type(target).__name__}.",
                      argument="target")
@@ -492,7 +491,7 @@ def sweep(target: Scene | Specimen, cauchy: Iterable[float] | None = None, *,
     if callback is not None and not callable(callback):
         raise InputError(f"`callback` must be callable (called with each Equilibrium), got "
                          f"{type(callback).__name__}.", argument="callback")
-    speeds = _points("speed", speed) if spec is not None and speed is not None else None
+    speeds = checked_points("speed", speed) if spec is not None and speed is not None else None
     with OutputLock([out], "out"):
         return _run_sweep(spec, pts, base, disc=disc, method=method, error_estimate=error_estimate, tol=tol, side=side,
                           dyn=dyn, stability=stability, omega_1=omega_1, opts=opts, out=out, progress=progress,
@@ -522,69 +521,3 @@ def _run_sweep(spec, pts, base, *, disc, method, error_estimate, tol, side, dyn,
     return run.table()
 
 
-@blas_limited
-def continue_in(scene: Scene, param: str, values, *, disc: Discretisation | None = None,
-                method: str = "auto", error_estimate: bool = True, tol: float | None = DEFAULT_TOL,
-                stability: bool = True, dynamics: Dynamics | None = None,
-                options: Options | None = None) -> Branch:
-    """Natural-parameter continuation in any scene parameter, one row per value.
-
-    Like :func:`sweep`, but the varied field is ``param`` (one of cauchy, lam, eta, weight,
-    psi0, root_stiffness, or lam[i] / eta[i] of a graded rod), e.g. psi0 from 0 to 90 at fixed
-    C_Y.  The 3-D model with weight terms is used when the path leaves what the first scene's
-    reduced model can represent.  Returns a :class:`rodnlp.Branch` (``.table``: one row per
-    value, the columns of a sweep row and, with ``stability``, ``stable``, ``n_unstable`` and
-    ``growth`` from an eigenvalue solve at every row under ``dynamics`` (default: the scene's
-    own, else ``Dynamics()``, the small-damping limit); ``.states``; ``.special``: branch points
-    crossed and changes of stability located between rows).
-    """
-    if not isinstance(scene, Scene):
-        raise InputError(f"`scene` must be a rodnlp.Scene, got {type(scene).__name__}.", argument="scene")
-    opts = check_options(options)
-    segment = isinstance(param, str) and "[" in param and scene.breaks
-    if param not in CONTINUABLE and not segment:
-        raise InputError(f"`param` must be one of {', '.join(CONTINUABLE)} (or lam[i] / eta[i] of "
-                         f"a graded rod), got {param!r}.", argument="param")
-    if scene.breaks and param in ("lam", "eta"):
-        raise InputError(f"a graded rod has one `{param}` per segment: continue in {param}[i] "
-                         "(segment i of its breaks).", argument="param")
-    if segment:
-        scene.with_value(param, 0.5)          # checks the name and the segment index
-    vals = _points(param.split("[")[0], values)
-    if param == "root_stiffness" and scene.rigid_root:
-        raise InputError("continuing in `root_stiffness` needs a spring root to start from.", argument="param")
-    disc, method, tol = check_disc(disc), check_method(method), check_tol(tol)
-    error_estimate, stability = flag("error_estimate", error_estimate), flag("stability", stability)
-    dyn = check_dynamics(dynamics, scene=scene)
-    base = scene.with_value(param, float(vals[0]))
-    first = solve(base, disc=disc, method=method, error_estimate=False, tol=tol, check_stability=False,
-                  options=opts)
-    pb, w = first.problem, first.w
-    if param.split("[")[0] in ("lam", "psi0", "weight") and first.variant != full_variant(first.variant):
-        pb, w = lift(first, options=opts)
-    path = Path(pb, base, param, method=method, refine=tol is not None, options=opts)
-    path.start(float(vals[0]), w)
-    rows, states, problems, warm = [], [], [], Warm()
-    for i, v in enumerate(vals):
-        sc = base.with_value(param, float(v))
-        w, stats = (path.last.w, first.stats) if i == 0 else path.natural_to(float(v))
-        eq = finish(path.pb, sc, w, stats, method=method, error_estimate=error_estimate, tol=tol, options=opts,
-                    warm=warm)
-        path.rebase(eq.problem, eq.w)
-        rows.append(eq.row())
-        states.append(np.array(eq.w))
-        problems.append(eq.problem)
-    table = pd.DataFrame(rows)
-    table.attrs["halvings"] = path.halvings
-    br = Branch(param, table, tuple(path.special), tuple(states), path.pb)
-    if not stability:
-        return br
-    if all(pb_ is path.pb for pb_ in problems):      # one mesh: changes between rows are located too
-        out = with_stability(br, base, dyn, options=opts, values=vals)
-        out.table.attrs.update(table.attrs)
-        return out
-    sts = [stability_at(pb_, base.with_value(param, float(v)), w_, dyn, opts.stability)
-           for pb_, v, w_ in zip(problems, vals, states)]      # the mesh was refined on the way
-    for col in ("stable", "n_unstable", "growth"):
-        table[col] = [getattr(st, col) for st in sts]
-    return br
