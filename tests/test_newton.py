@@ -31,3 +31,23 @@ def test_every_fresh_step_solves_with_the_residual_at_its_own_iterate(monkeypatc
                  stability=False, error_estimate=False)
     rodnlp.clear_caches()
     assert checked[0] >= 30 and not wrong, f"{len(wrong)} of {checked[0]} fresh steps: {wrong[:3]}"
+
+
+def test_a_sweep_rows_cost_counts_every_corrector_solve(monkeypatch):
+    """A row's ``iterations`` is every Newton iteration spent reaching it, its halved and rejected
+    substeps included: on this sweep the rows used to report 89 of the 384 iterations made (only
+    each point's last substep, measured before the fix); now all of them."""
+    made = []
+    call = CondensedNewton.__call__
+
+    def spy(self, *a, **k):
+        r = call(self, *a, **k)
+        made.append(r.iterations)
+        return r
+
+    monkeypatch.setattr(CondensedNewton, "__call__", spy)
+    rodnlp.clear_caches()
+    df = rodnlp.sweep(rodnlp.Scene(psi0=60.0, lam=0.21, eta=1.2, weight=3.716), cauchy=np.geomspace(10, 2000, 6),
+                      stability=False, error_estimate=False, method="newton")
+    rodnlp.clear_caches()
+    assert len(made) > len(df) and int(df.iterations.sum()) == sum(made)

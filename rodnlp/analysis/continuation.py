@@ -25,6 +25,7 @@ folds (the parameter turns back) -- are located apart from the stepping
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,6 +81,9 @@ class Path:
         Special points located so far.
     halvings, rejected : int
         Failed steps halved, and corrector results rejected (jumps).
+    spent : list
+        [Newton iterations, CPU seconds] of every corrector solve of natural steps so far, the
+        rejected and failed ones included (what a sweep row reports as its cost).
     """
 
     def __init__(self, pb: Problem, base: Scene, param: str = "cauchy", *, method: str = "auto",
@@ -92,6 +96,7 @@ class Path:
         self._exact: dict[float, float] = {}
         self.halvings = 0
         self.rejected = 0
+        self.spent = [0, 0.0]
         self.last_error: SolveError | None = None
 
     # -- coordinates and scenes ----------------------------------------------
@@ -230,8 +235,11 @@ class Path:
         ``refine``) and the path goes on on the finer one.
         """
         control = _TargetControl(self, value)
+        before = list(self.spent)
         self._run(Natural(), control)
-        return self.last.w, control.stats
+        # the point's cost: every corrector solve that reaching it took, halved and rejected ones included
+        return self.last.w, control.stats.replace(iterations=self.spent[0] - before[0],
+                                                  cpu_s=self.spent[1] - before[1])
 
     def arclength_to(self, stop: float, *, ds: float = 0.05, ds_max: float = 0.5,
                      max_steps: int = 2000, first_step: float | None = None) -> list[PathPoint]:
@@ -337,13 +345,18 @@ class Natural:
         sc = path.scene_at(x)
         method = corrector_method(path.pb, path.method)
         for w0 in self.predict(path, x):
+            t0 = time.process_time()
             try:
                 w, stats = solve_from(path.pb, sc, w0, method, options=path.options)
             except SolveError as e:
+                path.spent[0] += int(e.details.get("iterations", 0) or 0)
+                path.spent[1] += time.process_time() - t0
                 if e.stage == Stage.VERIFICATION:
                     raise
                 path.last_error = e
                 continue
+            path.spent[0] += stats.iterations
+            path.spent[1] += time.process_time() - t0
             if not path.close(w, w0, prev.w, stats.iterations):
                 path.rejected += 1
                 continue
