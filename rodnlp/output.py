@@ -35,7 +35,7 @@ __all__ = ["check_file_target", "check_table_target", "check_figure_target", "ch
            "FIGURE_SUFFIXES", "write_bytes", "write_text", "write_table", "write_json", "save_figure",
            "is_regular_target", "TEMP_MARK", "table_meta", "split_diagnostics", "diagnostics_path",
            "write_split_table", "COMMAND", "TABLE_FORMATS", "Progress", "INPUTS", "check_apart",
-           "check_twins", "twin_paths", "file_id", "CSV_SUFFIXES"]
+           "check_twins", "twin_paths", "file_id", "CSV_SUFFIXES", "special_path"]
 
 TEMP_MARK = ".rodnlp-tmp-"
 """The mark of rodnlp's temporary files (``.<name>.rodnlp-tmp-<pid>-<thread>``): a study folder's
@@ -106,7 +106,8 @@ def check_table_target(path, argument: str, twins: tuple[str, ...] = ("meta",)) 
     suffix), or Parquet (``.parquet``) or netCDF (``.nc``) by the suffix when their package is
     installed; any other suffix (``x.xlsx``, ``x.png``, ``study.toml``) is refused rather than
     given CSV text.  ``twins``: the files written beside it ("meta": ``<path>.meta.json``,
-    "diagnostics": :func:`diagnostics_path`), checked like it (:func:`check_twins`)."""
+    "diagnostics": :func:`diagnostics_path`, "special": :func:`special_path`), checked like it
+    (:func:`check_twins`)."""
     p = check_file_target(path, argument)
     suffix = os.path.splitext(p)[1].lower()
     if suffix in TABLE_FORMATS:
@@ -135,9 +136,9 @@ def _check_format_package(p: str, argument: str, name: str, package: str) -> Non
 def twin_paths(path: str, twins: tuple[str, ...]) -> list[str]:
     """The files rodnlp writes beside the table ``path`` (a plain file's only)."""
     out = []
-    if "diagnostics" in twins:
-        d = diagnostics_path(path)
-        out += [d] + ([d + ".meta.json"] if not d.lower().endswith(tuple(TABLE_FORMATS)) else [])
+    for kind, name in (("diagnostics", diagnostics_path(path)), ("special", special_path(path))):
+        if kind in twins:
+            out += [name] + ([name + ".meta.json"] if not name.lower().endswith(tuple(TABLE_FORMATS)) else [])
     if "meta" in twins and not path.lower().endswith(tuple(TABLE_FORMATS)):
         out.append(path + ".meta.json")
     return out
@@ -439,6 +440,12 @@ def split_diagnostics(df) -> tuple["pd.DataFrame", "pd.DataFrame"]:
     d = df[keys + diag].copy()
     d.insert(0, "row", range(len(df)))
     return phys, d
+
+
+def special_path(path) -> str:
+    """``study.csv`` -> ``study.special.csv``: the special points beside a joined table."""
+    stem, suffix = os.path.splitext(os.fspath(path))
+    return f"{stem}.special{suffix or '.csv'}"
 
 
 def diagnostics_path(path) -> str:

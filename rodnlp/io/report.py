@@ -208,18 +208,25 @@ def critical_report(m: pd.DataFrame, outdir: str, cauchy_max: float, seconds: fl
 
 def collect_report(df: pd.DataFrame, folder: str, out: str | None) -> str:
     """Write the joined table of a study folder (default ``folder/study.csv``)."""
-    path = check_table_target(out or os.path.join(folder, "study.csv"), "--table")
+    from ..output import is_regular_target, special_path
+    path = check_table_target(out or os.path.join(folder, "study.csv"), "--table", twins=("meta", "special"))
     real, own = os.path.realpath(path), os.path.realpath(folder)
     if real in {os.path.join(own, f) for f in ("manifest.json", "done.jsonl", ".lock")} or \
             os.path.dirname(real) in {os.path.join(own, "parts"), os.path.join(own, "failed")}:
         raise InputError(f"`--table` {path!r} is one of the study folder's own files; give another name "
                          "(the default is DIR/study.csv).", argument="--table")
-    write_table(path, df, table_meta(study=os.path.abspath(folder)))
+    meta = table_meta(study=os.path.abspath(folder))
+    write_table(path, df, meta)
+    special = df.attrs.get("special")
     fdir = os.path.join(folder, "failed")
     nf = len([f for f in os.listdir(fdir) if f.endswith(".json")]) if os.path.isdir(fdir) else 0
     joined = df['task'].nunique() if len(df) else 0
     lines = [f"{joined} of {df.attrs.get('tasks', joined)} tasks, {len(df)} rows joined into {path}"
              + (f"; {nf} failed task(s) in {folder}/failed/" if nf else "")]
+    if special is not None and len(special) and is_regular_target(path):
+        write_table(special_path(path), special, meta)
+        kinds = ", ".join(f"{n} {k}" for k, n in special.kind.value_counts().items())
+        lines.append(f"{len(special)} special points ({kinds}) in {special_path(path)}")
     for tid, why in df.attrs.get("left_out", []):
         lines.append(f"  left out task {tid}: {why} (run the study again to repair it)")
     return "\n".join(lines)

@@ -65,6 +65,14 @@ def task_spec(study: Study, fields: dict) -> str:
     return _sha256(json.dumps(what, sort_keys=True, default=str).encode())
 
 
+def _special_row(sp) -> dict:
+    """A sweep's special point as a JSON record (its kind, where, bracket, status, note)."""
+    import math
+    return {"kind": str(sp.kind), "param": sp.param, "value": sp.value, "lo": sp.lo, "hi": sp.hi,
+            "branch": sp.branch, "status": str(sp.status),
+            "precision": sp.precision if math.isfinite(sp.precision) else None, "note": sp.note}
+
+
 def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc: dict,
              outdir: str, snap_time: float | None = None) -> dict:
     """Run one sweep and write its part atomically; return a small status record (with the
@@ -90,6 +98,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
                 df = sweep(sp, **{kind: list(points)}, psi0=fields["psi0"], disc=d, progress=False, options=opts)
             else:
                 df = sweep(task_scene(fields), cauchy=list(points), disc=d, progress=False, options=opts)
+        special = [_special_row(sp) for sp in df.attrs.get("special", ())]
         df.attrs = {}
         df.insert(0, "task", task_id)
         df.insert(1, "point", np.arange(len(df)))
@@ -103,7 +112,7 @@ def run_task(task_id: str, fields: dict, kind: str, points: tuple, columns, disc
         with contextlib.suppress(OSError):
             os.remove(failed)
         return {"task": task_id, "ok": True, "rows": len(df), "columns": list(df.columns),
-                "sha256": _sha256(data), "cpu_s": time.process_time() - t0}
+                "sha256": _sha256(data), "cpu_s": time.process_time() - t0, "special": special}
     except (RodnlpError, OSError) as e:
         msg = str(e) if isinstance(e, RodnlpError) else f"cannot write the result: {e.strerror or e}"
         rec = {"task": task_id, "ok": False, "fields": fields, "error": type(e).__name__,
@@ -272,7 +281,8 @@ class _Folder:
         return out
 
     def record(self, rec: dict) -> None:
-        line = json.dumps({k: rec[k] for k in ("task", "spec", "rows", "columns", "sha256", "cpu_s")}) + "\n"
+        line = json.dumps({k: rec[k] for k in ("task", "spec", "rows", "columns", "sha256", "cpu_s", "special")
+                           if k in rec}) + "\n"
         try:
             if os.path.exists(self.log) and os.path.getsize(self.log):
                 with open(self.log, "rb") as fh:            # a torn last line (a crash mid-write)
@@ -485,7 +495,8 @@ def collect(outdir: str) -> pd.DataFrame:
     (the task that made it, row count, columns, SHA-256); a task whose part is missing, damaged
     or made by something else is left out, as is any part that is no task of this study, and
     each is listed in ``attrs["left_out"]`` as (task, reason) pairs (re-running the study
-    repairs them).  A folder that a run is using is refused (its parts are still coming).
+    repairs them).  ``attrs["special"]``: the special points every joined task's sweep located
+    (branch points, folds, changes of stability), a table with its task.  A folder that a run is using is refused (its parts are still coming).
     """
     if not os.path.isdir(os.path.join(outdir, "parts")):
         raise InputError(f"{outdir!r} is not a study result folder (no parts/ inside).", argument="folder")
@@ -518,6 +529,10 @@ def collect(outdir: str) -> pd.DataFrame:
             left_out.append((m.group(1), "the part is no task of this study"))
     df = (pd.concat(frames, ignore_index=True).sort_values(["task", "point"]).reset_index(drop=True)
           if frames else pd.DataFrame())
+    joined = set(df["task"]) if len(df) else set()
+    df.attrs["special"] = pd.DataFrame(
+        [dict(task=tid, **sp) for tid in tids if tid in joined for sp in records[tid].get("special", [])],
+        columns=["task", "kind", "param", "value", "lo", "hi", "branch", "status", "precision", "note"])
     df.attrs["left_out"] = left_out
     df.attrs["tasks"] = len(tids)
     return df
