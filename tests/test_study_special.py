@@ -2,6 +2,8 @@
 changes of stability its sweep located, `collect` returns them (``attrs["special"]``) and the
 command line writes them beside the joined table (they used to be dropped with the attrs)."""
 
+import re
+
 import pandas as pd
 import pytest
 
@@ -41,3 +43,22 @@ def test_the_special_points_of_every_task_are_kept(tmp_path, capsys):
     assert "special points (1 branch point" in capsys.readouterr().out
     written = pd.read_csv(out / "study.special.csv", dtype={"task": str})
     assert list(written.task) == list(sp.task) and list(written.kind) == list(sp.kind)
+
+
+def test_a_study_resumed_by_another_version_is_refused(tmp_path, monkeypatch):
+    """The fingerprint of every task includes rodnlp's version, and so does the manifest: a
+    folder made by another version is refused, never resumed into a mix of two versions."""
+    import rodnlp.version
+    from rodnlp import InputError
+    from rodnlp.io.study import task_spec
+    f = tmp_path / "s.toml"
+    f.write_text(STUDY)
+    study, out = load_study(str(f)), tmp_path / "o"
+    _Folder(str(out)).prepare(study)
+    spec = task_spec(study, study.tasks[0][1])
+    _Folder(str(out)).check_study(study)                      # the same version: the same study
+    made = rodnlp.version.VERSION
+    monkeypatch.setattr(rodnlp.version, "VERSION", "9.9.9")
+    assert task_spec(study, study.tasks[0][1]) != spec
+    with pytest.raises(InputError, match=rf"made by rodnlp {re.escape(made)}; this is rodnlp 9\.9\.9.*never mixed"):
+        _Folder(str(out)).check_study(study)

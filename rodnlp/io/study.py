@@ -54,12 +54,14 @@ def _sha256(data: bytes) -> str:
 
 
 def task_spec(study: Study, fields: dict) -> str:
-    """What produces a task's part -- its scene, the sweep, the kept columns, the mesh -- as a
-    SHA-256 of canonical JSON.  Each finished part's record carries it, so a folder knows which
+    """What produces a task's part -- its scene, the sweep, the kept columns, the mesh, the
+    version of rodnlp -- as a SHA-256 of canonical JSON.  Each finished part's record carries it, so a folder knows which
     study made every part even when its manifest is lost, and a study file changed only in its
     comments or layout is still the same study."""
+    from .. import version
     what = {"fields": fields, "kind": study.kind, "points": [float(x) for x in study.points],
-            "columns": list(study.columns) if study.columns else None, "disc": study.disc}
+            "columns": list(study.columns) if study.columns else None, "disc": study.disc,
+            "rodnlp_version": version.VERSION}        # another version's parts are never mixed in
     if study.snap_time is not None:            # (absent otherwise: the fingerprints of older folders hold)
         what["snap_time"] = study.snap_time
     return _sha256(json.dumps(what, sort_keys=True, default=str).encode())
@@ -218,7 +220,14 @@ class _Folder:
                 "kind": study.kind, "points": list(study.points), "columns": study.columns,
                 "source": study.source}
         old = self._read_manifest()
+        from .. import version
+        want["rodnlp_version"] = version.VERSION
         if old is not None:
+            if old.get("format") in (2, 3) and old.get("rodnlp_version") != version.VERSION:
+                made = old.get("rodnlp_version") or "an older version"
+                raise InputError(f"{self.dir} holds results made by rodnlp {made}; this is rodnlp {version.VERSION}, "
+                                 "and parts of two versions are never mixed: use another --out (or delete the "
+                                 "folder to compute the study again).", argument="out")
             if old.get("format") == 3 and old.get("specs") != specs:
                 raise InputError(f"{self.dir} holds results of a different study ({self._differs(old, specs)}); "
                                  "use another --out.", argument="out")
