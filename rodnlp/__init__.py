@@ -14,6 +14,7 @@ Public names::
     SpecialPoint, SpecialKind, PointStatus    special points, their kind and how well located
     BranchInfo                                how an equilibrium past a pitchfork was reached
     sensitivities, sensitivity_sweep          exact derivatives (implicit-function theorem)
+    vogel, Vogel                              the Vogel exponent of a sweep over a range, with its interval
     Sensitivity                               their result
     modes, stability, Modes, Stability        vibration modes and stability of an equilibrium
     simulate, Simulation                      the nonlinear motion in time from a perturbed equilibrium
@@ -54,6 +55,7 @@ from .analysis.forward import solve, sweep
 from .analysis.natural import continue_in
 from .analysis.sensitivity import Sensitivity, sensitivities, sensitivity_sweep
 from .analysis.stability import Modes, modes, stability
+from .analysis.vogel import Vogel, vogel
 from .errors import (AccuracyWarning, ContinuationWarning, InputError, PerformanceWarning, RodnlpError,
                      SolveError, SolverStatus, StabilityWarning, Stage)
 from .model.equations import Variant
@@ -77,5 +79,5 @@ __all__ = [
     "SolveStats", "SolverStatus", "SpecialKind", "SpecialPoint", "Specimen", "Stability", "StabilityOptions",
     "StabilityWarning", "Stage", "Variant", "__version__", "arclength", "bifurcation_diagram", "branch_points",
     "calibrate", "clear_caches", "continue_in", "critical_map", "design", "flutter", "kernel_status", "modes", "sensitivities", "sensitivity_sweep",
-    "simulate", "solve", "specimen", "stability", "sweep",
+    "simulate", "solve", "specimen", "stability", "sweep", "vogel", "Vogel",
 ]

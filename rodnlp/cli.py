@@ -328,6 +328,12 @@ def _sweep_targets(args, ap) -> tuple[str | None, str | None]:
     return table, plot
 
 
+def _cmd_vogel(args, ap) -> int:
+    from .analysis.vogel import vogel
+    print(vogel(args.vogel_table, above=args.above, below=args.below, level=args.level))
+    return 0
+
+
 def _bounds(items, ap) -> dict:
     out = {}
     for item in items:
@@ -367,7 +373,8 @@ OUT_FILES = {
 }
 """The files each command writes in its ``--out`` folder (tables also get ``.meta.json``
 beside them): checked against the command's inputs before any work."""
-INPUT_ARGS = (("data", "--data"), ("specimen_file", "--specimen-file"), ("config", "--config"), ("file", "file"))
+INPUT_ARGS = (("data", "--data"), ("specimen_file", "--specimen-file"), ("config", "--config"), ("file", "file"),
+              ("vogel_table", "TABLE"))
 
 
 def _files(args) -> tuple[list, list, list]:
@@ -452,7 +459,7 @@ def main(argv: list[str] | None = None) -> int:
         cmds = {"solve": _cmd_solve, "sweep": _cmd_sweep, "sensitivity": _cmd_sensitivity, "modes": _cmd_modes,
                 "design": _cmd_design, "reproduce": _cmd_reproduce, "branch": _cmd_branch,
                 "critical": _cmd_critical, "study": _cmd_study, "calibrate": _cmd_calibrate,
-                "simulate": _cmd_simulate, "flutter": _cmd_flutter}
+                "simulate": _cmd_simulate, "flutter": _cmd_flutter, "vogel": _cmd_vogel}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", StabilityWarning)
             warnings.simplefilter("always", AccuracyWarning)

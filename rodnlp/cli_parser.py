@@ -229,7 +229,17 @@ def _progress(p) -> None:
 
 
 def _more_parsers(sub) -> None:
-    """The parsers of design, branch, critical, study, reproduce and calibrate."""
+    """The parsers of design, branch, critical, study, reproduce, calibrate and vogel."""
+    pv = sub.add_parser("vogel", help="the Vogel exponent of a sweep's table over a range of C_Y",
+                        description="The Vogel exponent theta = 2 d ln R / d ln C_Y (drag ~ U^(2 + theta)) of a "
+                                    "sweep's table, fitted over a range with its interval, and the range of the "
+                                    "local exponent.",
+                        formatter_class=_Formatter,
+                        epilog="example:\n  rodnlp vogel r3.csv --above 100")
+    pv.add_argument("vogel_table", metavar="TABLE", help="a sweep's table (.csv, .parquet or .nc; columns cauchy and R)")
+    pv.add_argument("--above", type=_float, help="the lowest C_Y of the range (default: the table's)")
+    pv.add_argument("--below", type=_float, help="the highest C_Y of the range (default: the table's)")
+    pv.add_argument("--level", type=_float, default=0.95, help="confidence level of the interval (default 0.95)")
     pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=_Formatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
