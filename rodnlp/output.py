@@ -520,15 +520,28 @@ class RowWriter:
             write_table(self.path, pd.DataFrame(self.rows))
 
 
+def in_notebook() -> bool:
+    """Whether this process is a Jupyter kernel (its stderr is no terminal, yet a person watches)."""
+    return "ipykernel" in sys.modules
+
+
 def progress_bar(total: int, show: bool | None, desc: str, unit: str = "pt"):
-    """A tqdm progress bar on stderr, or None: ``show`` None shows it on a terminal for 20 steps
-    or more."""
+    """A tqdm progress bar, or None: ``show`` None shows it on a terminal or in a Jupyter
+    notebook (a widget where ipywidgets is installed, else text) for 20 steps or more."""
+    watched = sys.stderr.isatty() or in_notebook()
     if show is None:
-        show = total >= 20 and sys.stderr.isatty() if unit == "pt" else sys.stderr.isatty()
+        show = total >= 20 and watched if unit == "pt" else watched
     if not show:
         return None
     try:
-        from tqdm import tqdm
+        if in_notebook():
+            try:
+                import ipywidgets  # noqa: F401  (tqdm.auto's widget needs it; text otherwise)
+                from tqdm.auto import tqdm
+            except ImportError:
+                from tqdm import tqdm
+        else:
+            from tqdm import tqdm
     except ImportError:  # tqdm is a dependency; stay usable without it
         return None
     return tqdm(total=total, unit=unit, desc=desc, leave=False)

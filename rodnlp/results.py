@@ -436,6 +436,20 @@ class Equilibrium:
         return (f"Equilibrium(R={v['R']:.6g}, x_tip={v['x_tip']:.6g}, y_tip={v['y_tip']:.6g}, "
                 f"z_tip={v['z_tip']:.6g}, model={self.variant.name!r})")
 
+    def _repr_html_(self) -> str:
+        """The key numbers and the verdict, for Jupyter."""
+        from .htmlrepr import card
+        sc, v = self.scene, self.values
+        rows = [("C_Y", sc.cauchy), ("lambda", sc.lam), ("eta", sc.eta), ("W", sc.weight), ("psi0 (deg)", sc.psi0)]
+        rows += [(k, v[k]) for k in ("R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist") if k in v]
+        if sc.specimen is not None:
+            rows += list(sc.specimen.dimensional(v, sc.cauchy).items())[1:]
+        if self.error:
+            rows.append(("largest est. error", max(self.error.values())))
+        rows.append(("model", f"{self.variant.name}, degree {self.disc.degree}, {self.disc.intervals} intervals"))
+        note = self.stability.verdict if self.stability is not None else ""
+        return card("rodnlp Equilibrium" + (f" of {sc.specimen.name}" if sc.specimen else ""), rows, note)
+
 
 def dimensional_line(eq: "Equilibrium", specimen) -> str:
     """``specimen R3 at U = 20 m/s: drag 0.525 N, root torque -0.0152 N m, tip (...) mm``."""
@@ -476,6 +490,12 @@ class Branch:
     def special_table(self) -> pd.DataFrame:
         """The special points as a table: kind, <param>, lo, hi, branch, status, precision."""
         return special_table(self.special, self.param)
+
+    def _repr_html_(self) -> str:
+        from .htmlrepr import card
+        rows = [("parameter", self.param), ("rows", len(self.table))]
+        rows += [(f"{sp.kind}", sp.value) for sp in self.special]
+        return card("rodnlp Branch", rows, "", self.table)
 
     def plot(self, y: str = "y_tip", axes=None, **kw):
         """``y`` and R along the branch, stable solid, unstable dashed, special points marked

@@ -13,7 +13,8 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "checks", "limits", "lazy", "options", "output", "output_lock", "private", "version", "columns"},
+    {"errors", "checks", "limits", "lazy", "options", "output", "output_lock", "private", "version", "columns",
+     "htmlrepr"},
     {"model"},
     {"numerics"},
     {"results"},

@@ -101,6 +101,12 @@ class Cycles:
         return (f"Cycles({len(self.table)} cycles from a {h['kind']} flutter onset at C_Y = {h['cauchy']:.6g}, "
                 f"period {h['period']:.4g} T; .table, .branch, .plot())")
 
+    def _repr_html_(self) -> str:
+        from ..htmlrepr import card
+        h = self.hopf
+        rows = [("onset", h["kind"]), ("onset C_Y", h["cauchy"]), ("period (T)", h["period"]), ("cycles", len(self.table))]
+        return card("rodnlp Cycles", rows, "", self.table)
+
     def plot(self, kind: str = "bifurcation", axes=None):
         """``"bifurcation"``: the static branch with the cycles' tip excursions;
         ``"drag"``: the mean drag in flutter beside the static drag (:mod:`rodnlp.plot`)."""

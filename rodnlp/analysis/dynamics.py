@@ -105,6 +105,13 @@ class Simulation:
                f"started along sigma = {self.sigma.real:.4g}{self.sigma.imag:+.4g}i")
         return f"Simulation({len(t)} steps to t = {t.t.iloc[-1]:.4g}, {how}; .table, .plot())"
 
+    def _repr_html_(self) -> str:
+        from ..htmlrepr import card
+        t = self.table
+        rows = [("steps", len(t) - 1), ("t_end (T)", t.t.iloc[-1]), ("sigma", f"{self.sigma:.6g}")]
+        rows += [(f"{c} range", f"{t[c].min():.4g} .. {t[c].max():.4g}") for c in ("y_tip", "R") if c in t]
+        return card("rodnlp Simulation", rows, "stopped early" if self.stopped else "")
+
     def plot(self, axes=None):
         """The tip and the drag against time (:func:`rodnlp.plot.simulation`)."""
         from .. import plot

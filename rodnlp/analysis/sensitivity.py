@@ -157,6 +157,24 @@ class Sensitivity:
         from .ranking import ranked
         return ranked(self, output)
 
+    def __repr__(self) -> str:
+        sc = self.eq.scene
+        state = "singular: derivatives withheld" if self.singular else f"Vogel exponent {self.vogel:.4g}"
+        return (f"Sensitivity({self.jacobian.shape[0]} outputs x {self.jacobian.shape[1]} inputs at C_Y = "
+                f"{sc.cauchy:.6g}, psi0 = {sc.psi0:g}; {state}; rcond {self.rcond:.1e}; .report(), .table, "
+                ".jacobian)")
+
+    def _repr_html_(self) -> str:
+        from ..htmlrepr import card
+        sc = self.eq.scene
+        rows = [("C_Y", sc.cauchy), ("psi0 (deg)", sc.psi0), ("Vogel exponent", self.vogel), ("rcond", self.rcond)]
+        note = "singular (a fold or branch point): the derivatives are withheld" if self.singular else ""
+        t = self.table
+        if "elasticity" in t and len(t):
+            t = t.reindex(t.elasticity.abs().sort_values(ascending=False).index)
+        return card("rodnlp Sensitivity" + (f" of {self.specimen.name}" if self.specimen else ""), rows, note, t,
+                    max_rows=10)
+
     def report(self, top: int = 4) -> str:
         """Each output with the ``top`` inputs that move it most (signed elasticities)."""
         from .ranking import report_text
@@ -264,6 +282,8 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
     specimen : Specimen, optional
         Chain-rule the derivatives to the specimen's physical inputs (U, L, d, EI_y, EI_x,
         GJ, mass, rho, C_D, psi0) and add the SI outputs (drag_N, torque_Nm, *_tip_mm).
+        Default: the specimen whose scene ``eq`` solved (``specimen.scene(...)``), if any, so a
+        specimen's equilibrium gets its SI report without passing the specimen again.
     options : Options, optional
         Of the Newton step that lifts a reduced model's solution to the 3-D one.
 
@@ -296,6 +316,8 @@ def sensitivities(eq: Equilibrium, specimen: Specimen | None = None, *,
                          argument="specimen")
     if specimen is not None:
         specimen.check_solved(eq.scene)
+    else:
+        specimen = eq.scene.specimen
     pb, w = lift(eq, options=check_options(options))
     p = pb.params(eq.scene)
     Gp, yw, yp = (a.T.copy() for a in pb.derivatives(w, p))      # (n_w, n_p), (7, n_w), (7, n_p)

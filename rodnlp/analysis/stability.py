@@ -229,6 +229,11 @@ class Modes:
         return (f"Modes({len(t)} modes at C_Y = {self.eq.scene.cauchy:.6g}, lowest {low}; "
                 f"{self.stability.verdict}; .table, .mode_shape(k), .plot())")
 
+    def _repr_html_(self) -> str:
+        from ..htmlrepr import card
+        rows = [("C_Y", self.eq.scene.cauchy), ("modes", len(self.table))]
+        return card("rodnlp Modes", rows, self.stability.verdict, self.table)
+
     def shape(self, mode: int = 0, s: np.ndarray | int = 101) -> pd.DataFrame:
         """Deprecated (it read like pandas' ``.shape``): ``shape(i)`` is ``mode_shape(i + 1)``,
         the mode in row ``i``."""

@@ -57,6 +57,10 @@ class Vogel:
     speed_min: float = math.nan
     speed_max: float = math.nan
 
+    def _repr_html_(self) -> str:
+        import html
+        return f"<p>{html.escape(str(self))}</p>"
+
     def __str__(self) -> str:
         where = f"C_Y {self.cauchy_min:.4g}-{self.cauchy_max:.4g}"
         if math.isfinite(self.speed_min):

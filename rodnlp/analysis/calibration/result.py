@@ -110,6 +110,12 @@ class CalibrationResult:
         from ... import plot
         return plot.calibration(self, axes=axes)
 
+    def _repr_html_(self) -> str:
+        from ...htmlrepr import card
+        rows = [("measurements", len(self.residuals)), ("chi^2 / dof", self.reduced_chi2)]
+        return card(f"rodnlp calibration of {self.initial.name}", rows, "; ".join(self.identifiability),
+                    self.estimates)
+
     def summary(self) -> str:
         """A readable report of the fit."""
         lines = [f"calibration of {self.initial.name} against {len(self.residuals)} measurements "

@@ -83,6 +83,10 @@ class DesignResult:
         """The equilibria at the optimum, one row per operating point (as sweep rows)."""
         return pd.DataFrame([dict(eq.row(), point=i) for i, eq in enumerate(self.equilibria)])
 
+    def _repr_html_(self) -> str:
+        import html
+        return f"<pre>{html.escape(self.summary())}</pre>"
+
     def summary(self) -> str:
         """A readable multi-line summary."""
         st = self.stats
