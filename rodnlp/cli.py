@@ -422,6 +422,16 @@ def _run_command(cmd, args, ap) -> int:
         INPUTS.reset(token)
 
 
+def _unknown(extra: list[str], ap: argparse.ArgumentParser) -> None:
+    """Refuse unknown arguments with the command's usage and the nearest option it has."""
+    import difflib
+    import re
+    known = sorted(set(re.findall(r"--[a-z0-9][a-z0-9-]*", ap.format_help())))
+    first = next((x for x in extra if x.startswith("-")), None)
+    near = difflib.get_close_matches(first.split("=", 1)[0], known, n=1, cutoff=0.6) if first else []
+    ap.error(f"unrecognized arguments: {' '.join(extra)}" + (f" (did you mean {near[0]}?)" if near else ""))
+
+
 def _given_once(argv: list[str], ap: argparse.ArgumentParser) -> None:
     """An option given twice is refused, not the last one silently kept (``--table a.csv --table
     b.csv``: which did the user want?); no option of rodnlp's may be repeated."""
@@ -452,7 +462,9 @@ def main(argv: list[str] | None = None) -> int:
     import shlex
     from .output import COMMAND
     ap = parser()
-    args = ap.parse_args(argv)
+    args, extra = ap.parse_known_args(argv)
+    if extra:                             # a typo: said by the command's own parser, with a guess
+        _unknown(extra, _subparser(ap, args))
     _given_once(sys.argv[1:] if argv is None else argv, _subparser(ap, args))
     COMMAND.set("rodnlp " + shlex.join(sys.argv[1:] if argv is None else argv))
     try:

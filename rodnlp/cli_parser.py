@@ -120,19 +120,25 @@ def _snap_arg(p) -> None:
                    "to rest (units T; 0 refuses at the fold)")
 
 
+def _sub(sub, name: str, help: str, **kw) -> argparse.ArgumentParser:
+    """A subcommand whose help page opens with what it does (its one-line help as a sentence)."""
+    kw.setdefault("description", help[0].upper() + help[1:] + ("" if help.endswith(".") else "."))
+    return sub.add_parser(name, help=help, **kw)
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rodnlp", epilog=EXAMPLES,
                                  formatter_class=_Formatter,
                                  description="Equilibria of an anisotropic rod bending and twisting in a flow.")
     ap.add_argument("--version", action="version", version=f"rodnlp {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
-    ps = sub.add_parser("solve", help="one equilibrium, printed as a summary",
+    ps = _sub(sub, "solve", help="one equilibrium, printed as a summary",
                         formatter_class=_Formatter, epilog=EXAMPLES)
     _scene_args(ps, 1)
     ps.add_argument("--profile", metavar="FILE", help="also write the profile along s to this table (.csv, "
                     ".parquet or .nc, with its metadata)")
     _snap_arg(ps)
-    pw = sub.add_parser("sweep", help="continuation in C_Y or U: a table and a figure",
+    pw = _sub(sub, "sweep", help="continuation in C_Y or U: a table and a figure",
                         formatter_class=_Formatter, epilog=EXAMPLES)
     _scene_args(pw, 2)
     pw.add_argument("--points", type=_posint, default=40, help="number of points")
@@ -149,7 +155,7 @@ def parser() -> argparse.ArgumentParser:
     pw.add_argument("--side", type=int, choices=(1, -1), default=1,
                     help="branch taken past a pitchfork (+1: tip to y > 0)")
     _snap_arg(pw)
-    pm = sub.add_parser("modes", help="modes of vibration and stability of one equilibrium",
+    pm = _sub(sub, "modes", help="modes of vibration and stability of one equilibrium",
                         formatter_class=_Formatter,
                         epilog="examples:\n  rodnlp modes --specimen R3 --speed 20 --psi0 45\n"
                                "  rodnlp modes --lam 0.21 --eta 1.2 --weight 3.716 --psi0 90 --cauchy 40 --out out/m/")
@@ -160,7 +166,7 @@ def parser() -> argparse.ArgumentParser:
     _dynamics_args(pm)
     pm.add_argument("--out", metavar="DIR", help="folder for modes.csv, shapes.csv, modes.png and modes.html "
                     "(without it the table is only printed)")
-    psim = sub.add_parser("simulate", help="the nonlinear motion in time from an equilibrium perturbed along a mode",
+    psim = _sub(sub, "simulate", help="the nonlinear motion in time from an equilibrium perturbed along a mode",
                           formatter_class=_Formatter,
                           epilog="examples:\n  rodnlp simulate --specimen R3 --psi0 0 --cauchy 490 --t-end 1 --out out/sim/\n"
                                  "  rodnlp simulate --lam 0.5 --psi0 30 --cauchy 30 --t-end 5 --mass-number 0.03 "
@@ -178,7 +184,7 @@ def parser() -> argparse.ArgumentParser:
     _dynamics_args(psim)
     psim.add_argument("--out", metavar="DIR", required=True, help="folder for simulation.csv and simulation.png")
     _progress(psim)
-    pf = sub.add_parser("flutter", help="limit cycles past a flutter onset: amplitude, period, mean drag, "
+    pf = _sub(sub, "flutter", help="limit cycles past a flutter onset: amplitude, period, mean drag, "
                         "stability", formatter_class=_Formatter,
                         epilog="examples:\n  rodnlp flutter --specimen R3 --psi0 0 --cauchy 470 700 --points 12 "
                                "--out out/flutter/\n  rodnlp flutter --specimen R3 --psi0 85 --speed 57 65 --out out/f85/")
@@ -193,7 +199,7 @@ def parser() -> argparse.ArgumentParser:
     pf.add_argument("--out", metavar="DIR", required=True, help="folder for cycles.csv, branch.csv, "
                     "bifurcation.png and drag.png")
     _progress(pf)
-    pz = sub.add_parser("sensitivity", help="exact derivatives and elasticities of every output",
+    pz = _sub(sub, "sensitivity", help="exact derivatives and elasticities of every output",
                         formatter_class=_Formatter, epilog=SENS_EXAMPLES)
     _scene_args(pz, "+")
     pz.add_argument("--points", type=_posint, default=40, help="points of a sweep")
@@ -230,7 +236,7 @@ def _progress(p) -> None:
 
 def _more_parsers(sub) -> None:
     """The parsers of design, branch, critical, study, reproduce, calibrate and vogel."""
-    pv = sub.add_parser("vogel", help="the Vogel exponent of a sweep's table over a range of C_Y",
+    pv = _sub(sub, "vogel", help="the Vogel exponent of a sweep's table over a range of C_Y",
                         description="The Vogel exponent theta = 2 d ln R / d ln C_Y (drag ~ U^(2 + theta)) of a "
                                     "sweep's table, fitted over a range with its interval, and the range of the "
                                     "local exponent.",
@@ -240,14 +246,14 @@ def _more_parsers(sub) -> None:
     pv.add_argument("--above", type=_float, help="the lowest C_Y of the range (default: the table's)")
     pv.add_argument("--below", type=_float, help="the highest C_Y of the range (default: the table's)")
     pv.add_argument("--level", type=_float, default=0.95, help="confidence level of the interval (default 0.95)")
-    pd_ = sub.add_parser("design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
+    pd_ = _sub(sub, "design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=_Formatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"
                                 "the file format is documented in rodnlp/io/design_file.py and docs/guide/design.md")
     pd_.add_argument("--config", metavar="TOML", required=True, help="the design problem")
     pd_.add_argument("--out", metavar="DIR", required=True, help="folder for the result files")
     _progress(pd_)
-    pb = sub.add_parser("branch", help="branch points on the C_Y branch and the branches leaving the first",
+    pb = _sub(sub, "branch", help="branch points on the C_Y branch and the branches leaving the first",
                         formatter_class=_Formatter,
                         epilog="example:\n  rodnlp branch --specimen R3 --psi0 90 --cauchy 0.1 1000 --out out/r3_90/")
     _scene_args(pb, 2)
@@ -255,7 +261,7 @@ def _more_parsers(sub) -> None:
     pb.add_argument("--out", metavar="DIR", required=True, help="folder for branches.csv, special_points.csv and "
                     "bifurcation.png")
     _progress(pb)
-    pc = sub.add_parser("critical", help="critical Cauchy number of the first branch point over (lam, eta)",
+    pc = _sub(sub, "critical", help="critical Cauchy number of the first branch point over (lam, eta)",
                         formatter_class=_Formatter,
                         epilog="example:\n  rodnlp critical --psi0 90 --lam 0.05 0.5 --eta 0.5 10 --out out/map/\n"
                                "  rodnlp critical --specimen R3 --psi0 90 --lam 0.05 0.5 --eta 0.5 10 --out out/map/")
@@ -273,29 +279,29 @@ def _more_parsers(sub) -> None:
     pc.add_argument("--cauchy-max", type=_float, default=1000.0, help="search up to this C_Y (dimensionless)")
     pc.add_argument("--out", metavar="DIR", required=True, help="folder for critical.csv and critical.png")
     _progress(pc)
-    pst = sub.add_parser("study", help="parameter studies: many sweeps in parallel on Dask, resumable",
+    pst = _sub(sub, "study", help="parameter studies: many sweeps in parallel on Dask, resumable",
                          formatter_class=_Formatter)
     ssub = pst.add_subparsers(dest="study_command", required=True)
-    prun = ssub.add_parser("run", help="run (or resume) a study file", formatter_class=_Formatter)
+    prun = _sub(ssub, "run", help="run (or resume) a study file", formatter_class=_Formatter)
     prun.add_argument("file", metavar="STUDY.toml")
     prun.add_argument("--out", metavar="DIR", required=True, help="results folder (resumed if it exists)")
     prun.add_argument("--scheduler", metavar="ADDRESS", help="existing Dask scheduler, e.g. tcp://host:8786")
     prun.add_argument("--workers", type=_posint, help="local worker processes (default: CPUs)")
     _progress(prun)
-    pcol = ssub.add_parser("collect", help="join the finished parts of a results folder", formatter_class=_Formatter)
+    pcol = _sub(ssub, "collect", help="join the finished parts of a results folder", formatter_class=_Formatter)
     pcol.add_argument("folder", metavar="DIR", help="the results folder of `rodnlp study run`")
     pcol.add_argument("--table", metavar="FILE", help="write the joined table here, .csv, .parquet or .nc "
                       "(default DIR/study.csv)")
     pcol.add_argument("--out", dest="table_out", help=argparse.SUPPRESS)     # the old spelling of --table
     for p in (prun, pcol):
         p.set_defaults(command_parser=p)
-    pr = sub.add_parser("reproduce", help="regenerate the paper's model figures and Table 3",
+    pr = _sub(sub, "reproduce", help="regenerate the paper's model figures and Table 3",
                         formatter_class=_Formatter)
     pr.add_argument("--out", metavar="DIR", default="report", help="output folder")
     pr.add_argument("--data", metavar="CSV", help="measured points to overlay (format in rodnlp/paper/reproduce.py)")
     pr.add_argument("--quick", action="store_true",
                     help="about a third of the points per curve (to check a data file fast)")
-    pk = sub.add_parser("calibrate", help="a specimen's rigidities and C_D fitted to measurements",
+    pk = _sub(sub, "calibrate", help="a specimen's rigidities and C_D fitted to measurements",
                         formatter_class=_Formatter,
                         epilog="example:\n  rodnlp calibrate --specimen R3 --data measured.csv --fit EI_x,GJ,C_D "
                                "--out out/cal/\n\nthe data format: columns psi0 (deg), U (m/s), quantity "
