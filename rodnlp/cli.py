@@ -353,7 +353,7 @@ def _cmd_calibrate(args, ap) -> int:
     data = read_measurements(args.data)
     res = calibrate(spec, data, fit=args.fit, bounds=_bounds(args.bounds, ap), level=args.level, loss=args.loss,
                     profile=args.profile, progress=args.progress)
-    print(report.calibration_report(res, args.out))
+    print(report.calibration_report(res, args.out, args.data))
     return 0
 
 

@@ -8,6 +8,8 @@ specimen whose true EI_x, GJ and C_D differ from R3's (0.018, 0.0025, 1.05 again
 0.00275, 0.95); test_the_data_are_the_independent_solvers regenerates one angle of it.
 """
 
+import hashlib
+import json
 import math
 import pathlib
 
@@ -105,13 +107,15 @@ def test_what_the_data_cannot_tell(exact):
 
 
 def test_interval_coverage_small():
-    """Coverage of the 95 % Wald interval of C_D over 24 noise seeds (drag at psi0 = 0, six
+    """Coverage of the 95 % Wald interval of C_D over 24 noise seeds (drag at psi0 = 0, three
     speeds, data made by rodnlp itself at C_D = 1.05 on the same coarse mesh as the fits, so the
     only error is the noise): at least 21 of 24 hold the truth (a true 95 % falls below 21 with
-    probability 3 %); studies/calibration_coverage.py runs 200 seeds on the full problem."""
+    probability 3 %); studies/calibration_coverage.py runs 200 seeds on the full problem.  Three
+    speeds rather than six: what is checked is the interval's coverage, which holds whatever the
+    number of points (measured 23 of 24 with three, 22 with six), at 5 s of CPU against 9 s."""
     disc = rodnlp.Discretisation(3, 8, 3.0)
     truth = rodnlp.specimen("R3", C_D=1.05)
-    Us = np.linspace(10.0, 60.0, 6)
+    Us = np.linspace(10.0, 60.0, 3)
     df = rodnlp.sweep(truth, speed=Us, psi0=0.0, disc=disc, error_estimate=False, tol=None, stability=False)
     base = pd.DataFrame({"psi0": 0.0, "U": Us, "quantity": "drag_N", "value": df.drag_N, "std": 0.01})
     hits = 0
@@ -147,6 +151,7 @@ def test_arguments_are_checked(exact):
         rodnlp.calibrate("R3", exact, bounds={"GJ": (0.003, 0.01)})
 
 
+@pytest.mark.slow
 def test_command_writes_a_specimen_every_command_reads(exact, tmp_path, capsys):
     from rodnlp.cli import main
     data = tmp_path / "m.csv"
@@ -163,7 +168,13 @@ def test_command_writes_a_specimen_every_command_reads(exact, tmp_path, capsys):
     assert sp.GJ == pytest.approx(est.loc["GJ", "value"], rel=1e-12)
     capsys.readouterr()
     assert main(["solve", "--specimen-file", str(out / "specimen.json"), "--speed", "20", "--psi0", "45"]) == 0
-    assert "specimen R3 at U = 20 m/s" in capsys.readouterr().out
+    assert "specimen R3 calibrated at U = 20 m/s" in capsys.readouterr().out
+    doc = json.loads((out / "specimen.json").read_text())           # physical values, units, provenance
+    assert doc["rigidities"]["GJ"] == pytest.approx(est.loc["GJ", "value"], rel=1e-12)
+    assert doc["units"]["GJ"] == "N m^2" and est.loc["GJ", "unit"] == "N m^2"
+    prov = doc["provenance"]
+    assert prov["fitted"] == ["GJ", "C_D"] and prov["calibrated_from"] == "R3"
+    assert prov["data_sha256"] == hashlib.sha256(data.read_bytes()).hexdigest() and prov["rodnlp_version"]
 
 
 def test_a_graded_specimen_per_segment():

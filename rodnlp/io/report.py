@@ -330,7 +330,22 @@ def _table_text(df: pd.DataFrame) -> str:
     return df.to_string(index=False, float_format=lambda v: _FMT(0.0 if v == 0 else v))
 
 
-def calibration_report(res, outdir: str) -> str:
+def _provenance(res, data_path: str | None) -> dict:
+    """Where a calibrated specimen came from: the data (file and SHA-256), what was fitted, when,
+    by which rodnlp, from which specimen."""
+    import datetime
+    import hashlib
+    from ..version import VERSION
+    out = {"calibrated_from": res.initial.name, "fitted": list(res.estimates.parameter),
+           "measurements": len(res.residuals), "rodnlp_version": VERSION,
+           "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+    if data_path is not None and os.path.isfile(data_path):
+        with open(data_path, "rb") as fh:
+            out.update(data=os.path.abspath(data_path), data_sha256=hashlib.sha256(fh.read()).hexdigest())
+    return out
+
+
+def calibration_report(res, outdir: str, data_path: str | None = None) -> str:
     """Write estimates.csv, residuals.csv, curves.csv, calibration.png/.svg, report.md and the
     calibrated specimen (specimen.json, readable with --specimen-file); return the summary."""
     from .. import plot
@@ -342,7 +357,7 @@ def calibration_report(res, outdir: str) -> str:
     axes = plot.calibration(res)
     save_figure(axes[0].figure, os.path.join(outdir, "calibration.svg"))
     _save(axes, os.path.join(outdir, "calibration.png"), dpi=130)
-    write_specimen(res.specimen, os.path.join(outdir, "specimen.json"))
+    write_specimen(res.specimen, os.path.join(outdir, "specimen.json"), _provenance(res, data_path))
     worst = res.residuals.reindex(res.residuals.normalised.abs().sort_values(ascending=False).index).head(5)
     md = ["# Calibration report\n", f"Specimen {res.initial.name}, {len(res.residuals)} measurements at psi0 = "
           f"{', '.join(f'{a:g}' for a in sorted(set(res.residuals.psi0)))} deg.\n",

@@ -14,9 +14,22 @@ from ..output import write_json
 __all__ = ["write_specimen", "read_specimen"]
 
 
-def write_specimen(sp: Specimen, path: str) -> None:
-    """Write a specimen's fields (:meth:`rodnlp.Specimen.to_dict`) as JSON."""
-    write_json(path, {"specimen": sp.to_dict()})
+UNITS = {"L": "m", "d": "m", "EI_y": "N m^2", "EI_x": "N m^2", "GJ": "N m^2", "mass": "kg", "rho": "kg/m^3",
+         "g": "m/s^2", "C_D": "1", "root_stiffness": "N m/rad", "lam": "1", "eta": "1"}
+"""The units of a specimen file's quantities (written into the file)."""
+
+
+def write_specimen(sp: Specimen, path: str, provenance: dict | None = None) -> None:
+    """Write a specimen's fields (:meth:`rodnlp.Specimen.to_dict`, read back by
+    :func:`read_specimen`) as JSON, with its physical rigidities (EI_x, GJ beside the ratios
+    lam, eta), the units of every quantity and, for a calibrated one, its ``provenance`` (the
+    data file's SHA-256, the fitted names, the date, rodnlp's version)."""
+    doc = {"specimen": sp.to_dict(),
+           "rigidities": {k: v for k, v in sp.rigidities().items()},
+           "units": {k: u for k, u in UNITS.items()}}
+    if provenance:
+        doc["provenance"] = provenance
+    write_json(path, doc)
 
 
 def read_specimen(path: str) -> Specimen:

@@ -11,6 +11,7 @@ optionally profile-likelihood intervals (the other parameters re-fitted along ea
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -231,6 +232,8 @@ def _covariance(Jw: np.ndarray, fit: tuple, data: pd.DataFrame, sigma: float):
     return s, notes, cov, var
 
 
+UNITS = {"EI_x": "N m^2", "EI_y": "N m^2", "GJ": "N m^2", "C_D": "1", "root_stiffness": "N m/rad"}
+"""The unit of each fittable parameter (of its value, std_error and interval)."""
 AT_BOUND = 1e-6
 """A fitted ln(parameter) within this of a bound is at the bound: the data pull it further."""
 
@@ -245,7 +248,7 @@ def _estimates(specimen: Specimen, fit: tuple, x: np.ndarray, var: np.ndarray, q
         side = "lower" if x[j] - lo[j] <= AT_BOUND else "upper" if hi[j] - x[j] <= AT_BOUND else ""
         fin = math.isfinite(sd) and not side
         b_lo, b_hi = math.exp(lo[j]), math.exp(hi[j])
-        est.append(dict(parameter=k, value=v, std_error=v * sd,
+        est.append(dict(parameter=k, unit=UNITS.get(k.split("[")[0], ""), value=v, std_error=v * sd,
                         ci_low=max(v * math.exp(-q * sd), b_lo) if math.isfinite(sd) else 0.0,
                         ci_high=min(v * math.exp(q * sd), b_hi) if math.isfinite(sd) else math.inf,
                         initial=specimen.rigidities()[k], determined=fin, at_bound=side))
@@ -328,7 +331,7 @@ def calibrate(specimen, data, fit=("EI_x", "GJ", "C_D"), *, bounds: dict | None 
     sigma = 1.0 if weighted else math.sqrt(chi2 / dof)
     s, notes, cov, var = _covariance(obj.jacobian(sol.x), fit, data, sigma)
     q = float(stats.norm.ppf(0.5 + level / 2) if weighted else stats.t.ppf(0.5 + level / 2, dof))
-    cal = model.specimen(sol.x)
+    cal = dataclasses.replace(model.specimen(sol.x), name=f"{specimen.name} calibrated")
     estimates, bound_notes = _estimates(specimen, fit, sol.x, var, q, lo, hi)
     notes = tuple(bound_notes) + tuple(notes)
     if profile:
