@@ -116,9 +116,12 @@ def test_sweeps_from_and_down_to_zero_load():
 
 
 def test_weights_are_scaled_before_they_are_summed():
-    """[1e308, 1e308] overflowed to inf and gave objective 0 and 'success'."""
-    a = design(SC, {"lam": (0.05, 1.0)}, operating_points=TWO, weights=[1e308, 1e308], constraints=["z_tip >= 0.5"])
-    b = design(SC, {"lam": (0.05, 1.0)}, operating_points=TWO, constraints=["z_tip >= 0.5"])
+    """[1e308, 1e308] overflowed to inf and gave objective 0 and 'success'.  (8 intervals, not
+    24: the weights' scaling is what is checked, not the mesh; 1 s of CPU against 1.9 s.)"""
+    small = rodnlp.Discretisation(5, 8, 3.0)
+    a = design(SC, {"lam": (0.05, 1.0)}, operating_points=TWO, weights=[1e308, 1e308],
+               constraints=["z_tip >= 0.5"], disc=small)
+    b = design(SC, {"lam": (0.05, 1.0)}, operating_points=TWO, constraints=["z_tip >= 0.5"], disc=small)
     assert a.objective == pytest.approx(b.objective, rel=1e-10) and a.objective > 0.1
 
 
@@ -156,10 +159,11 @@ def test_design_expressions_fail_with_their_file_line_or_their_name(tmp_path):
 
 def test_a_constraint_that_is_not_finite_is_named_not_called_infeasible():
     sc = rodnlp.Scene(cauchy=30.0, psi0=45.0)
+    small = rodnlp.Discretisation(5, 8, 3.0)                 # the messages do not depend on the mesh
     with pytest.raises(rodnlp.SolveError, match=r"constraint 'exp\(1000\*lam\) <= 1e300' evaluates to NaN or inf"):
-        design(sc, {"lam": (0.1, 1.0)}, constraints=["exp(1000*lam) <= 1e300"], method="reduced")
+        design(sc, {"lam": (0.1, 1.0)}, constraints=["exp(1000*lam) <= 1e300"], method="reduced", disc=small)
     with pytest.raises(rodnlp.SolveError, match="Invalid_Number_Detected: .* evaluated to NaN or infinity"):
-        design(sc, {"lam": (0.1, 1.0)}, constraints=["1/(lam - lam) >= 1"], method="simultaneous")
+        design(sc, {"lam": (0.1, 1.0)}, constraints=["1/(lam - lam) >= 1"], method="simultaneous", disc=small)
 
 
 def test_a_one_interval_mesh_has_a_stability_verdict_and_says_how_many_modes_it_has():

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 import rodnlp
-from rodnlp.analysis.bifurcation import arclength, bifurcation_diagram, branch_points
+from rodnlp.analysis.bifurcation import arclength, branch_points
 
 from conftest import R3
 
 
 @pytest.fixture(scope="module")
-def r3_90():
-    d = bifurcation_diagram(rodnlp.Scene(psi0=90.0, **R3), 0.1, 1000.0, 80, dynamics=rodnlp.Dynamics(mass_number=0.0))
-    return d.table, d.special_table
+def r3_90(r3_90_diagram):
+    """R3's psi0 = 90 diagram, undamped (conftest.py: computed once per session)."""
+    return r3_90_diagram.table, r3_90_diagram.special_table
 
 
 def test_r3_pitchfork_and_higher_branch_points(r3_90):
@@ -67,12 +67,11 @@ def test_no_branch_point_when_planar(scene):
 
 
 @pytest.mark.parametrize("eta", [1.0, 4.0])
-def test_lateral_torsional_buckling_limit(eta):
+def test_lateral_torsional_buckling_limit(eta, ltb_branch_points):
     """W = 0, lam = 0.001: the pitchfork tends to the cantilever's lateral-torsional buckling
     under a uniform load at the centroid, C_Y,crit = 12.85 / sqrt(eta) (docs/model.md); measured
-    0.19% and 0.11% above it (lam is not exactly 0)."""
-    sp = branch_points(rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0),
-                       np.geomspace(1.0, 30.0, 25)).special
+    0.19% and 0.11% above it (lam is not exactly 0).  (The sweep over C_Y 1-30: conftest.py.)"""
+    sp = ltb_branch_points(eta)
     assert sp[0].value == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
 
 
@@ -83,7 +82,9 @@ def test_arclength_passes_folds_and_finds_them_again():
     again (golden-section location of the parameter's extremum, to 1e-8)."""
     from rodnlp.analysis.bifurcation import arclength
     sc = rodnlp.Scene(lam=0.01, eta=0.1, weight=0.0, psi0=85.0)
-    branch = arclength(sc, "cauchy", 10.0, 130.0)
+    # from C_Y = 40 (2.7 s of CPU against 4.6 s from 10): the branch rises monotonically to the
+    # first fold; measured, the same folds to every digit from either start
+    branch = arclength(sc, "cauchy", 40.0, 130.0)
     br, sp = branch.table, branch.special_table
     folds = sp[sp.kind == "fold"].cauchy.to_numpy()
     assert len(folds) == 2 and folds[0] == pytest.approx(120.88296, rel=1e-6) and folds[1] < folds[0]
@@ -105,14 +106,18 @@ def test_arclength_locates_the_r3_pitchfork(r3_90):
 
 def test_critical_map_tracks_the_first_branch_point():
     """Tracked values equal independent sweeps to 1e-8; lam -> 0 gives the buckling limit;
-    NaN where no branch point exists below the search limit."""
+    NaN where no branch point exists below the search limit.  On 8 intervals instead of the
+    default 24 (2.3 s of CPU against 5 s), the map and the sweeps alike: measured, tracked and
+    swept agree to 3e-11 on it (1e-10 on the default mesh) and the buckling ratios are the
+    default mesh's to 4e-10 (1.00302, 1.00190, 1.00135)."""
     from rodnlp.analysis.bifurcation import critical_map
+    small = rodnlp.Discretisation(5, 8, 3.0)
     etas = [0.5, 1.0, 2.0]
-    m = critical_map([0.001, 0.2], etas, cauchy_max=100.0)
+    m = critical_map([0.001, 0.2], etas, cauchy_max=100.0, disc=small)
     assert (m[m.lam == 0.001].how.tolist()) == ["swept", "tracked", "tracked"]
     for r in m[m.how == "tracked"].itertuples():
         sp = branch_points(rodnlp.Scene(lam=r.lam, eta=r.eta, weight=0.0, psi0=90.0),
-                           np.geomspace(0.1, 100.0, 24)).special
+                           np.geomspace(0.1, 100.0, 24), disc=small).special
         assert r.cauchy_crit == pytest.approx(sp[0].value, rel=1e-8)
     ltb = m[m.lam == 0.001]
     assert np.allclose(ltb.cauchy_crit * np.sqrt(ltb.eta) / 12.85, 1.0, atol=5e-3)

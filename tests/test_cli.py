@@ -1,4 +1,6 @@
-"""The rodnlp command line."""
+"""The rodnlp command line.  The round trips through full solves (sweeps, reports, branches, a
+fresh interpreter) are the slow tier (pytest -m slow, CI's second step); the argument checks are
+quick."""
 
 import subprocess
 import sys
@@ -22,6 +24,7 @@ def test_solve_specimen_prints_si(capsys):
     assert "specimen R3 at U = 20 m/s" in out and " N, root torque" in out
 
 
+@pytest.mark.slow
 def test_sweep_writes_csv_and_plot(tmp_path, capsys):
     csv, png = tmp_path / "r3.csv", tmp_path / "r3.png"
     assert main(["sweep", "--specimen", "R3", "--psi0", "45", "--speed", "5", "65", "--points", "7",
@@ -32,6 +35,7 @@ def test_sweep_writes_csv_and_plot(tmp_path, capsys):
     assert "7 points in" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_sweep_dimensionless(tmp_path):
     csv = tmp_path / "w.csv"
     assert main(["sweep", "--lam", "0.21", "--eta", "1.2", "--weight", "3.716", "--psi0", "45",
@@ -71,6 +75,7 @@ def test_malformed_arguments(argv, msg, capsys):
     assert msg in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_console_script_runs():
     r = subprocess.run([sys.executable, "-m", "rodnlp.cli", "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("rodnlp ")
@@ -137,6 +142,7 @@ def test_critical_command(tmp_path, capsys):
     assert "--lam needs 0 < LO < HI" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env, expect", [({}, "1"), ({"RODNLP_BLAS_THREADS": "2"}, "2"),
                                          ({"OPENBLAS_NUM_THREADS": "3"}, "3"),
                                          ({"RODNLP_BLAS_THREADS": "two"}, "1")])
@@ -160,6 +166,7 @@ def test_command_runs_with_one_blas_thread_unless_told(env, expect):
         assert lib == "None"
 
 
+@pytest.mark.slow
 def test_a_one_point_solve_imports_no_pandas():
     """Start-up: a one-point solve (the stability check included) never needs pandas, whose
     import is 40 % of importing rodnlp; sweeps and tables load it on first use

@@ -32,6 +32,8 @@ points = 4
 """
 COLS = ("cauchy", "R", "x_tip", "y_tip", "z_tip", "root_torque", "root_twist", "drag_N")
 
+pytestmark = pytest.mark.slow      # real Dask clusters: CI's second step (pytest -m slow)
+
 
 def _start(args, log):
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED="False")

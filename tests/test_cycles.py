@@ -22,9 +22,21 @@ HERE = os.path.dirname(__file__)
 SETTLED = os.path.join(HERE, "..", "studies", "results", "flutter", "settled_vs_cycle.csv")
 
 
+SMALL = rodnlp.Discretisation(5, 8, 3.0)
+"""The default mesh's degree and grading on 8 intervals instead of 24 (the compiled kernels are
+the default mesh's: a kernel is one interval's), in space; the checks here are in time.  The
+cycle at C_Y = 490 costs 6 s of CPU on it against 13.4 s, and measured against the default
+mesh every quantity checked is far inside its tolerance: the onset 470.31609 against
+470.31610 (1e-3 allowed), the amplitudes to 6e-7 relative (1e-3), mean_R to 2e-9 (3e-5), the
+period to 1e-8 (1.5e-4), the largest Floquet exponent -0.0170418 either way.  At 480 the
+errors in the harmonics are 4.913e-3, 4.861e-6, 4.23e-8 on it (4.913e-3, 4.864e-6, 4.16e-8 on
+the default mesh) and the slowest Floquet exponents the same to 1e-5 omega (5 s against 13 s)."""
+
+
 @pytest.fixture(scope="module")
 def r3_cycles():
-    return rodnlp.flutter(rodnlp.specimen("R3"), cauchy=(490.0, 490.0), points=1, psi0=0.0, progress=False)
+    return rodnlp.flutter(rodnlp.specimen("R3"), cauchy=(490.0, 490.0), points=1, psi0=0.0, progress=False,
+                          disc=SMALL)
 
 
 def test_onset_and_normal_form(r3_cycles):
@@ -60,7 +72,7 @@ def test_cycle_is_the_settled_motion(r3_cycles):
 
 def test_spectral_convergence_and_floquet():
     r3 = rodnlp.specimen("R3")
-    eq = rodnlp.solve(r3.scene(cauchy=480.0, psi0=0.0), check_stability=False)
+    eq = rodnlp.solve(r3.scene(cauchy=480.0, psi0=0.0), check_stability=False, disc=SMALL)
     fam = C._Family(eq, r3.dynamics(), 6)
     fam.adaptive = False
     pts = C._continue(fam, 470.316, 480.0, 480.0, C.Progress(1, False, ""))
@@ -133,6 +145,7 @@ def test_the_onset_of_the_range_is_taken():
         C._pick_onset([SpecialPoint("divergence", "cauchy", 50.0, 50.0, 50.0)], 60.0, 80.0, sc)
 
 
+@pytest.mark.slow
 def test_cli(tmp_path):
     out = tmp_path / "f"
     p = subprocess.run([sys.executable, "-m", "rodnlp.cli", "flutter", "--specimen", "R3", "--psi0", "0", "--cauchy",

@@ -155,8 +155,10 @@ def test_stability_constraint_on_the_psi0_free_design():
                       disc=SMALL, starts=2)
     assert free.design["psi0"] == pytest.approx(90.0, abs=1e-3)
     assert not free.equilibria[0].stable and free.equilibria[0].stability.kind == "divergence"
+    # one start (the scene's own lam and psi0): 3.4 s of CPU against 7.4 s for two, and measured
+    # the same optimum (lam 0.152085, psi0 86.4121, drag 1.329372 N) as the best of two
     safe = design(sc, box, specimen=r3, objective="drag", constraints=["z_tip >= 0.85", "stable"],
-                  disc=SMALL, starts=2)
+                  disc=SMALL, starts=1)
     eq = safe.equilibria[0]
     assert eq.stable and rodnlp.stability(eq, specimen=r3).stable
     assert safe.design["psi0"] < 89.0 and safe.objective > free.objective * 1.01

@@ -1,6 +1,7 @@
 """The documentation site: built in strict mode (broken links, bad references and failing
 examples fail it), then opened in headless Chromium: the home page, a guide page and the API
-page of ``solve`` render without console errors and show what they should."""
+page of ``solve`` render without console errors and show what they should.  The build and the
+browser, and the README's Quickstart run, are the slow tier (pytest -m slow, CI's second step)."""
 
 from __future__ import annotations
 
@@ -51,6 +52,7 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+@pytest.mark.slow
 def test_site_builds_with_every_page_and_example(site):
     for page in ("index.html", "getting-started/index.html", "guide/stability/index.html", "api/solve/index.html",
                  "model/index.html", "changelog/index.html", "examples/index.html"):
@@ -65,6 +67,7 @@ def test_site_builds_with_every_page_and_example(site):
     assert "Unreleased" in (site / "changelog/index.html").read_text()       # the changelog is included
 
 
+@pytest.mark.slow
 def test_pages_render_in_chromium_without_console_errors(served, tmp_path):
     _need_chromium()
     with Browser() as b:
@@ -82,12 +85,19 @@ def test_pages_render_in_chromium_without_console_errors(served, tmp_path):
             assert os.path.getsize(shot) > 20_000            # a rendered page, not a blank one
 
 
-def test_readme_is_short_cites_the_article_and_its_quickstart_runs():
+def test_readme_is_short_and_cites_the_article():
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 200
     assert "M. Hassani, N. W. Mureithi and F. P. Gosselin" in text and "62 (2016) 367-383" in text
     assert text.count("```bash") >= 3                       # the two commands and the docs build
     assert "mkdocs build --strict" in text and "(LICENSE)" in text and "CITATION.cff" in text
+
+
+@pytest.mark.slow
+def test_readme_quickstart_runs():
+    """The README's Quickstart as a reader runs it, in a fresh interpreter (end to end: the slow
+    tier, with the site's examples)."""
+    text = (ROOT / "README.md").read_text()
     code = text[text.index("## Quickstart"):]
     code = code[code.index("```python") + 9:]
     code = code[:code.index("```")]

@@ -23,8 +23,13 @@ R3 = rodnlp.specimen("R3")
 def test_growth_rate_and_frequency_are_the_eigenvalues(cauchy, grows):
     """Perturbed by 1e-4 L along the flutter pair (omega ~ 25, the in-plane pair that merges
     at 470.3), the tip's motion fitted to Re(c exp(sigma t)) over 2.3 periods: growth rate and
-    frequency within 1 % of the eigenvalue's (measured: 0.4 % and 0.06 %; rtol 1e-4)."""
-    eq = rodnlp.solve(R3.scene(cauchy=cauchy, psi0=0.0), check_stability=False)
+    frequency within 1 % of the eigenvalue's (measured: 0.4 % and 0.06 %; rtol 1e-4).  On 8
+    intervals instead of the default 24 (2.3 s of CPU for both against 5-6 s), the equilibrium,
+    its modes and the motion alike, as the check is of the motion against its own
+    linearisation: measured, sigma is the default mesh's to 7e-7 and the fit as close to it
+    (0.21 % and 0.48 % in the growth rate, 2.5e-5 and 9.5e-5 in the frequency)."""
+    eq = rodnlp.solve(R3.scene(cauchy=cauchy, psi0=0.0), check_stability=False,
+                      disc=rodnlp.Discretisation(5, 8, 3.0))
     m = rodnlp.modes(eq)
     k = int(m.table.iloc[np.argmin(np.abs(m.table.omega - 24.5))]["mode"])
     sim = rodnlp.simulate(eq, 0.6, perturbation=1e-4, mode=k)
@@ -72,6 +77,7 @@ def test_bad_input_is_refused():
         rodnlp.simulate("x", 1.0)
 
 
+@pytest.mark.slow
 def test_simulate_command_writes_the_series_and_its_figure(tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(["simulate", "--lam", "0.5", "--psi0", "30", "--cauchy", "30", "--mass-number", "0.03",

@@ -1,12 +1,14 @@
 """Hard cases of issue #7 and imperfect bifurcations: each reaches the end of its path."""
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
 
 import rodnlp
 
-from conftest import R3
+from conftest import FOLDING, R3
 
 
 @pytest.mark.parametrize("psi0, changes", [(85.0, [135.986]), (89.0, [130.6575, 685.5217, 911.4536]),
@@ -73,11 +75,13 @@ def test_continue_in_rejects():
         rodnlp.continue_in(rodnlp.Scene(), "root_stiffness", [1, 2])
 
 
-FOLDING = dict(cauchy=7742.718744486046, lam=0.03279009819808509, eta=0.3629637879424604,
-               weight=5.2630945453873395, psi0=89.0)
+SMALL = rodnlp.Discretisation(5, 8, 3.0)
+"""8 intervals instead of the default 24 (the same degree: the default mesh's compiled kernels),
+for the snap's machinery, whose checks compare the rod at rest with solve's answer on the
+same mesh (about 1-2 s of CPU less per test)."""
 
 
-def test_a_folding_branch_is_refused_with_its_fold_located():
+def test_a_folding_branch_is_refused_with_its_fold_located(folding_refusal):
     """A fuzz scene (issue 20) whose branch from the unloaded rod folds at C_Y = 89.195 (an S:
     back to 64.41, then on, unstable): solve and sweep say where it folds, located by
     pseudo-arclength.  With snap_time 0 they refuse there; with a (short) simulation the rod,
@@ -86,9 +90,9 @@ def test_a_folding_branch_is_refused_with_its_fold_located():
     damping 10 it swings from y_tip -0.37 to 0.38 and back for 120 T), and that is said."""
     sc = rodnlp.Scene(**FOLDING)
     never = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.0))
-    with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*snap_time") as e:
-        rodnlp.solve(sc, options=never)
-    assert e.value.stage == "continuation" and e.value.scene.cauchy == pytest.approx(89.1952, abs=1e-4)
+    e = folding_refusal             # solve(sc, options=never)'s SolveError, once per session (conftest.py)
+    assert re.search(r"folds at C_Y = 89\.195.*snap_time", str(e)), str(e)
+    assert e.stage == "continuation" and e.scene.cauchy == pytest.approx(89.1952, abs=1e-4)
     with pytest.raises(rodnlp.SolveError, match=r"folds at C_Y = 89\.195.*snap_time"):
         rodnlp.sweep(sc, cauchy=[60.0, 100.0], stability=False, options=never)
     short = rodnlp.Options(continuation=rodnlp.ContinuationOptions(snap_time=0.15))
@@ -102,18 +106,19 @@ def test_a_release_comes_to_rest_on_the_new_equilibrium():
     """The snap's machinery on a case where the answer is known: R3 at psi0 = 45 in its
     equilibrium at C_Y = 20, released at rest under 25 (its own dynamics), comes to rest on
     the equilibrium that solve finds at 25 (Newton from the moving rod's state, verified
-    stable, at the first check after t = 1 T)."""
+    stable, at the first check after t = 1 T).  On SMALL, the motion and solve alike (measured:
+    at rest at t = 1.005 and 1.001 T, within 6e-15 of solve's tip, as on the default mesh)."""
     from rodnlp.analysis.snap import SNAP_PAST, after_fold
     r3 = rodnlp.specimen("R3")
-    eq = rodnlp.solve(r3.scene(cauchy=20.0, psi0=45.0))
+    eq = rodnlp.solve(r3.scene(cauchy=20.0, psi0=45.0), disc=SMALL)
     pb, w, snap = after_fold(eq, 25.0 / (1 + SNAP_PAST), r3.dynamics(), rodnlp.Options(), progress=False)
-    ref = rodnlp.solve(r3.scene(cauchy=25.0, psi0=45.0))
+    ref = rodnlp.solve(r3.scene(cauchy=25.0, psi0=45.0), disc=SMALL)
     assert snap.cauchy == pytest.approx(25.0, rel=1e-12) and 1.0 <= snap.t < 3.0
     tip = np.array(snap.tip_to)
     assert np.max(np.abs(tip - [ref.values[k] for k in ("x_tip", "y_tip", "z_tip")])) < 1e-8
     assert snap.tip_from == tuple(eq.values[k] for k in ("x_tip", "y_tip", "z_tip"))
     # a branch followed downwards (from 26): released 1 % below its "fold", at 25 again
-    eq26 = rodnlp.solve(r3.scene(cauchy=26.0, psi0=45.0))
+    eq26 = rodnlp.solve(r3.scene(cauchy=26.0, psi0=45.0), disc=SMALL)
     _, _, down = after_fold(eq26, 25.0 / (1 - SNAP_PAST), r3.dynamics(), rodnlp.Options(), progress=False)
     assert down.cauchy == pytest.approx(25.0, rel=1e-12)
     assert np.max(np.abs(np.array(down.tip_to) - tip)) < 1e-8
@@ -124,12 +129,12 @@ def test_a_snap_is_reported_where_the_rod_goes_on(monkeypatch):
     to stall once at 30 and to find a 'fold' at 24.75 there, so the rod is released at 25
     (the equilibrium it comes to rest on is the one of the branch, as above).  The result is
     the plain solve's, on a branch labelled as snapped, with the snap in the summary, a
-    warning, the sweep's rows after it and its special points."""
+    warning, the sweep's rows after it and its special points.  (On SMALL throughout.)"""
     from rodnlp.analysis import forward
     from rodnlp.analysis.follow import Follower
     from rodnlp.results import SpecialPoint
     r3 = rodnlp.specimen("R3")
-    ref = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0))
+    ref = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0), disc=SMALL)
     real_to, stalled = Follower.to, []
 
     def to(self, value):
@@ -141,13 +146,13 @@ def test_a_snap_is_reported_where_the_rod_goes_on(monkeypatch):
     monkeypatch.setattr(forward, "_locate_fold", lambda path, target: SpecialPoint(
         "fold", "cauchy", 24.75, 24.75, 24.75))
     with pytest.warns(rodnlp.StabilityWarning, match=r"folds at C_Y = 24\.75 .*snaps.*came to rest"):
-        eq = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0))
+        eq = rodnlp.solve(r3.scene(cauchy=40.0, psi0=45.0), disc=SMALL)
     assert eq.branch.snapped and eq.branch.label == "snapped at C_Y = 24.75"
     assert "snapped: the branch folds at C_Y = 24.75" in eq.summary()
     assert eq.values["y_tip"] == pytest.approx(ref.values["y_tip"], abs=1e-9)
     stalled.clear()
     with pytest.warns(rodnlp.StabilityWarning, match="snaps"):
-        df = rodnlp.sweep(r3.scene(cauchy=1.0, psi0=45.0), cauchy=[10.0, 20.0, 30.0, 40.0])
+        df = rodnlp.sweep(r3.scene(cauchy=1.0, psi0=45.0), cauchy=[10.0, 20.0, 30.0, 40.0], disc=SMALL)
     assert list(df.branch) == ["connected", "connected", "snapped at C_Y = 24.75", "snapped at C_Y = 24.75"]
     assert [s.kind for s in df.attrs["special"]] == ["snap"]
     assert df.y_tip.iloc[-1] == pytest.approx(ref.values["y_tip"], abs=1e-8)

@@ -105,6 +105,7 @@ def test_no_compiler_falls_back_and_says_so_once(monkeypatch):
 
 
 @pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler")
+@pytest.mark.slow
 def test_the_disk_cache_is_loaded_by_the_next_process(tmp_path):
     """A new kernel directory: the first process compiles the kernels of a solve (at once:
     ``RODNLP_COMPILE=now``), the second loads them all and compiles none, with the same answer."""

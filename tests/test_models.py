@@ -55,12 +55,15 @@ def test_positions_by_quadrature_equal_position_states():
 ])
 def test_newton_rootfinder_and_ipopt_identical(scene):
     """The condensed Newton, CasADi's rootfinder and IPOPT solve the same equations: from the
-    same cold start they reach the same solution to rounding (1e-11 on outputs of size 1-10)."""
+    same cold start they reach the same solution to rounding (1e-11 on outputs of size 1-10).
+    The same discrete equations on 8 intervals rather than the default 24 (2.4 s of CPU for the
+    three scenes against 6.4 s; measured, the methods agree to 2e-14 on either mesh)."""
     sc = rodnlp.Scene(**scene)
-    a = rodnlp.solve(sc, method="newton", error_estimate=False)
-    b = rodnlp.solve(sc, method="ipopt", guess=a, error_estimate=False)
-    c = rodnlp.solve(sc, method="ipopt", error_estimate=False)
-    d = rodnlp.solve(sc, method="rootfinder", error_estimate=False)
+    small = rodnlp.Discretisation(5, 8, 3.0)
+    a = rodnlp.solve(sc, method="newton", error_estimate=False, disc=small)
+    b = rodnlp.solve(sc, method="ipopt", guess=a, error_estimate=False, disc=small)
+    c = rodnlp.solve(sc, method="ipopt", error_estimate=False, disc=small)
+    d = rodnlp.solve(sc, method="rootfinder", error_estimate=False, disc=small)
     assert a.stats.method == "newton" and b.stats.method == c.stats.method == "ipopt"
     assert d.stats.method == "rootfinder"
     assert _max_diff(a, b) < 1e-11

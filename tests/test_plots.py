@@ -41,10 +41,9 @@ def test_sweep_figure_has_both_panels_against_U_with_the_unstable_part_dashed(fl
     plt.close("all")
 
 
-def test_branch_figure_marks_the_pitchfork_and_the_side_branches():
-    sc = rodnlp.Scene(cauchy=1.0, lam=0.21, eta=1.2, weight=3.716, psi0=90.0)
-    d = rodnlp.bifurcation_diagram(sc, 10.0, 60.0, points=12, stability=False)
-    a, b = d.plot()
+def test_branch_figure_marks_the_pitchfork_and_the_side_branches(r3_90_diagram):
+    """R3's psi0 = 90 diagram (conftest.py, once per session; it drew its own over C_Y 10-60)."""
+    a, b = r3_90_diagram.plot()
     names = [t.get_text() for t in a.get_legend().get_texts()]
     assert {"primary", "side +1", "side -1", "branch point"} <= set(names)
     # the branch point is drawn where it was located (32.557)
@@ -91,6 +90,7 @@ def test_tornado_ranks_inputs_and_groups_those_acting_only_through_cauchy():
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_interactive_shapes_render_in_chromium(tmp_path):
     if chromium_paths() is None:
         pytest.skip("headless Chromium is not installed")

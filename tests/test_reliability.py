@@ -81,6 +81,7 @@ def test_folder_outputs_refuse_files(tmp_path, capsys, cmd):
     assert "is a file; give a folder" in _err(capsys)
 
 
+@pytest.mark.slow
 def test_study_outputs(tmp_path, capsys):
     study = tmp_path / "s.toml"
     study.write_text('[grid]\nlam = [0.5]\n[sweep]\ncauchy = [0.1, 1]\npoints = 2\n')
@@ -243,6 +244,7 @@ def test_constraint_messages_are_short():
 # ---------------------------------------------------------------------------
 # Ctrl-C of a study run: one line, resumable
 # ---------------------------------------------------------------------------
+@pytest.mark.slow
 def test_ctrl_c_of_a_study_run(tmp_path):
     study = tmp_path / "s.toml"
     study.write_text('[grid]\nlam = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\npsi0 = [30]\n'

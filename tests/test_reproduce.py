@@ -3,7 +3,10 @@ beside ours, psi0 = 90 drawn on its stable branches, and measured data compared 
 
 One quick run (module fixture: a third of the points per curve, about 15 s CPU against 27 s for
 the full report) serves every check; it carries a data file so the overlay and the
-model-minus-data table are exercised in the same run."""
+model-minus-data table are exercised in the same run.  That run is end to end: its tests are in the
+slow tier (pytest -m slow, CI's second step); the numbers it shows are checked in the default tier
+(the pitchfork, the excursion and the stability of the psi0 = 90 branches by test_bifurcation.py,
+Table 3's Vogel exponents by test_sensitivity.py)."""
 
 import re
 
@@ -43,6 +46,7 @@ def run(tmp_path_factory):
     return out, (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_every_figure_written_as_png_and_svg_with_its_data(run):
     out, report = run
     for f in FIGURES:
@@ -55,6 +59,7 @@ def test_every_figure_written_as_png_and_svg_with_its_data(run):
     assert {"stable", "U", "y_tip_mm"} <= set(d.columns)
 
 
+@pytest.mark.slow
 def test_pitchfork_and_excursion_against_the_paper(run):
     out, report = run
     row = next(line for line in report.splitlines() if line.startswith("| pitchfork"))
@@ -70,6 +75,7 @@ def test_pitchfork_and_excursion_against_the_paper(run):
     assert len(side) > 5 and side.stable.all() and (side.y_tip_mm > 0).all()
 
 
+@pytest.mark.slow
 def test_table3_within_the_papers_rounding(run):
     out, report = run
     t3 = pd.read_csv(out / "table3_vogel.csv")
@@ -80,6 +86,7 @@ def test_table3_within_the_papers_rounding(run):
     assert "| paper, experiment (C_Y > 100) | -0.70 |" in report
 
 
+@pytest.mark.slow
 def test_model_minus_data(run):
     out, report = run
     cmp = pd.read_csv(out / "model_minus_data.csv")

@@ -8,7 +8,6 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import rodnlp
-from rodnlp.analysis.bifurcation import branch_points
 from rodnlp.analysis.stability import modes, stability
 
 from conftest import R3
@@ -23,10 +22,10 @@ def _beam_roots(n):
                      for k in range(1, n + 1)])
 
 
-def _connected(scene):
+def _connected(scene, disc=None):
     """The equilibrium on the branch connected to the unloaded rod, stable or not (the
     symmetric branch at psi0 = 90), without the stability check of solve."""
-    return rodnlp.solve(scene, follow="connected", check_stability=False, error_estimate=False)
+    return rodnlp.solve(scene, follow="connected", check_stability=False, error_estimate=False, disc=disc)
 
 
 def _sigma2(row):
@@ -97,29 +96,34 @@ def test_heavy_hanging_rod(W):
 
 
 @pytest.fixture(scope="module")
-def r3_90_points():
-    return branch_points(rodnlp.Scene(psi0=90.0, **R3), np.geomspace(10.0, 300.0, 40)).special
+def r3_90_points(r3_90_diagram):
+    """The branch points of R3's symmetric psi0 = 90 branch below C_Y = 300, from the session's
+    diagram (conftest.py; det J's sign changes do not depend on the dynamics)."""
+    return [s for s in r3_90_diagram.primary.special if s.kind == "branch point" and s.value < 300.0]
 
 
 def test_lowest_eigenvalue_crosses_zero_at_the_branch_points(r3_90_points):
     """At both branch points of R3's symmetric psi0 = 90 branch (C_Y = 32.557, 179.13) the
-    smallest |sigma^2| changes sign and vanishes linearly (sigma^2 ~ C_Y - C*)."""
+    smallest |sigma^2| changes sign and vanishes linearly (sigma^2 ~ C_Y - C*).  The probes on 8
+    intervals rather than 24 (1 s of CPU less): the branch points move by 3e-9 with the mesh,
+    nothing against the probes' 5e-4."""
     assert [bp.value for bp in r3_90_points] == pytest.approx([32.5572, 179.1356], rel=1e-5)
+    small = rodnlp.Discretisation(5, 8, 3.0)
     for bp in r3_90_points:
         s2 = []
         for f in (1 - 1e-3, 1 - 5e-4, 1 + 5e-4, 1 + 1e-3):
-            t = modes(_connected(rodnlp.Scene(cauchy=bp.value * f, psi0=90.0, **R3)), n=6).table
+            t = modes(_connected(rodnlp.Scene(cauchy=bp.value * f, psi0=90.0, **R3), small), n=6).table
             s2.append(min((_sigma2(r) for r in t.itertuples()), key=abs))
         assert s2[0] < 0 < s2[3] and s2[1] < 0 < s2[2]
         assert s2[0] / s2[1] == pytest.approx(2.0, rel=2e-2) and s2[3] / s2[2] == pytest.approx(2.0, rel=2e-2)
 
 
 @pytest.mark.parametrize("eta", [1.0, 4.0])
-def test_zero_crossing_at_lateral_torsional_buckling(eta):
+def test_zero_crossing_at_lateral_torsional_buckling(eta, ltb_branch_points):
     """lam = 0.001, W = 0: the divergence appears at the buckling load 12.85/sqrt(eta) (the det J
-    branch point, 0.1-0.2 % above the lam -> 0 limit)."""
+    branch point, 0.1-0.2 % above the lam -> 0 limit; swept once per session, conftest.py)."""
     sc = rodnlp.Scene(lam=0.001, eta=eta, weight=0.0, psi0=90.0)
-    bp = branch_points(sc, np.geomspace(1.0, 30.0, 25)).special[0].value
+    bp = ltb_branch_points(eta)[0].value
     assert bp == pytest.approx(12.85 / math.sqrt(eta), rel=5e-3)
     below = stability(_connected(sc.replace(cauchy=bp * 0.999)))
     above = stability(_connected(sc.replace(cauchy=bp * 1.001)))
@@ -127,11 +131,14 @@ def test_zero_crossing_at_lateral_torsional_buckling(eta):
 
 
 def test_r3_symmetric_branch_stable_below_the_pitchfork_only(r3_90_points):
+    """(On 8 intervals rather than 24, 1.4 s of CPU against 2.6 s: the verdicts are 0.2 % and more
+    from the branch points, which move by 3e-9 with the mesh; measured, the same verdicts.)"""
     c1, c2 = (bp.value for bp in r3_90_points)
+    small = rodnlp.Discretisation(5, 8, 3.0)
     for c in (1.0, 10.0, 30.0, 32.5):
-        assert stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3))).stable
+        assert stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), small)).stable
     for c in (32.6, 40.0, 60.0, 100.0, 178.0, 180.0, 300.0):
-        st = stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3)))
+        st = stability(_connected(rodnlp.Scene(cauchy=c, psi0=90.0, **R3), small))
         assert not st.stable and st.kind in ("divergence", "quasi-static torsion"), c
         assert st.n_unstable == (1 if c < c2 else 2), c
 
@@ -171,7 +178,9 @@ def test_solve_returns_the_stable_equilibrium_of_a_slowly_increasing_load():
     sc = rodnlp.Scene(cauchy=103.10993053517309, lam=0.06919397295277702, eta=35.12929982348864,
                       weight=2.806148171228186, psi0=89.0)
     eq = rodnlp.solve(sc)
-    ref = rodnlp.sweep(sc, cauchy=np.geomspace(0.1, sc.cauchy, 400), error_estimate=False, tol=None,
+    # the slowly increasing load: 100 steps (a factor 1.07 apart; 0.5 s of CPU against 1.7 s for
+    # 400) follow the same branch, measured: R and y_tip the 400-step sweep's to 2e-15
+    ref = rodnlp.sweep(sc, cauchy=np.geomspace(0.1, sc.cauchy, 100), error_estimate=False, tol=None,
                        stability=False).iloc[-1]
     assert eq.R == pytest.approx(ref.R, abs=1e-10) and eq.y_tip == pytest.approx(ref.y_tip, abs=1e-10)
     assert eq.R == pytest.approx(0.22872, abs=1e-5) and eq.y_tip == pytest.approx(0.06652, abs=1e-5)

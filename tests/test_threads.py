@@ -24,23 +24,27 @@ def _run(sc: rodnlp.Scene):
             df[["R", "y_tip", "iterations"]].to_numpy().tolist())
 
 
-def test_same_call_same_answer_whatever_ran_before():
+@pytest.fixture(scope="module")
+def serial():
+    """Each scene's results, one after the other in this process (SCENES[0] first): shared by
+    the two tests below, which computed the same serial runs each."""
+    return [_run(sc) for sc in SCENES]
+
+
+def test_same_call_same_answer_whatever_ran_before(serial):
     """A solve's values, error estimate and iteration counts do not depend on what was solved
     before it (no factorisation is kept between calls), nor on a cleared cache."""
-    first = _run(SCENES[0])
-    for sc in SCENES[1:]:
-        _run(sc)
-    assert _run(SCENES[0]) == first
+    first = serial[0]                                  # solved before the other three scenes
+    assert _run(SCENES[0]) == first                    # and after them
     rodnlp.clear_caches()
     assert all(n == 0 for n, _ in cache_info().values())
     assert _run(SCENES[0]) == first
     assert cache_info()["problems"][0] >= 2          # the d and d + 1 problems were rebuilt
 
 
-def test_four_threads_give_the_serial_answers():
+def test_four_threads_give_the_serial_answers(serial):
     """Four threads solving different scenes at once (each builds its own solvers) return
     exactly the serial results, iteration counts included."""
-    serial = [_run(sc) for sc in SCENES]
     with ThreadPoolExecutor(max_workers=4) as pool:
         threaded = list(pool.map(_run, SCENES))
     assert threaded == serial
