@@ -234,8 +234,8 @@ def _progress(p) -> None:
                    help="progress bar on stderr (default: on a terminal)")
 
 
-def _more_parsers(sub) -> None:
-    """The parsers of design, branch, critical, study, reproduce, calibrate and vogel."""
+def _vogel_parser(sub) -> None:
+    """The parser of vogel."""
     pv = _sub(sub, "vogel", help="the Vogel exponent of a sweep's table over a range of C_Y",
                         description="The Vogel exponent theta = 2 d ln R / d ln C_Y (drag ~ U^(2 + theta)) of a "
                                     "sweep's table, fitted over a range with its interval, and the range of the "
@@ -246,6 +246,11 @@ def _more_parsers(sub) -> None:
     pv.add_argument("--above", type=_float, help="the lowest C_Y of the range (default: the table's)")
     pv.add_argument("--below", type=_float, help="the highest C_Y of the range (default: the table's)")
     pv.add_argument("--level", type=_float, default=0.95, help="confidence level of the interval (default 0.95)")
+
+
+def _more_parsers(sub) -> None:
+    """The parsers of design, branch, critical, study, reproduce, calibrate and vogel."""
+    _vogel_parser(sub)
     pd_ = _sub(sub, "design", help="optimal stiffness ratios (lam, eta, ...) from a TOML file",
                          formatter_class=_Formatter,
                          epilog="example:\n  rodnlp design --config design.toml --out out/design/\n\n"

@@ -13,7 +13,7 @@ import rodnlp
 PKG = pathlib.Path(rodnlp.__file__).parent
 
 LAYERS = [
-    {"errors", "checks", "limits", "lazy", "options", "output", "output_lock", "private", "version", "columns",
+    {"errors", "checks", "limits", "lazy", "options", "output", "output_lock", "private", "targets", "version", "columns",
      "htmlrepr"},
     {"model"},
     {"numerics"},
@@ -21,7 +21,7 @@ LAYERS = [
     {"analysis"},
     {"io", "testing", "plot"},
     {"paper"},
-    {"cli", "cli_parser"},
+    {"cli", "cli_parser", "cli_checks"},
     {"__init__"},
 ]
 """From the bottom up: the top-level unit (a package or a module of ``rodnlp/``) a module

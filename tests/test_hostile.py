@@ -18,7 +18,8 @@ import pytest
 
 import rodnlp
 from rodnlp.cli import main
-from rodnlp.output import INPUTS, check_table_target, write_text
+from rodnlp.output import INPUTS, write_text
+from rodnlp.targets import check_table_target
 
 SWEEP = ["sweep", "--cauchy", "1", "5", "--points", "3", "--psi0", "30"]
 MEASURED = pd.DataFrame({"psi0": [45.0] * 4, "U": [10.0, 20.0, 30.0, 40.0], "quantity": ["drag_N"] * 4,

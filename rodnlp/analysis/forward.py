@@ -27,7 +27,8 @@ from ..numerics.collocation import Discretisation
 from ..numerics.point import (DEFAULT_TOL, Warm, check_disc, check_method, check_tol, refine, solve_from, solve_verified, straight_guess, to_variant)
 from ..numerics.problem import Problem, get_problem
 from ..options import DEFAULT, Options, check_options
-from ..output import RowWriter, check_table_target, progress_bar, table_meta
+from ..output import RowWriter, progress_bar, table_meta
+from ..targets import check_table_target
 from ..output_lock import OutputLock
 from ..results import BranchInfo, Equilibrium, SpecialKind, SpecialPoint
 from .follow import Follower

@@ -10,7 +10,7 @@ import numpy as np
 from ..lazy import pandas as pd
 
 from ..errors import InputError
-from ..output import check_figure_target, check_file_target, check_folder_target, check_table_target
+from ..targets import check_figure_target, check_file_target, check_folder_target, check_table_target
 from ..model.scene import Specimen
 from ..analysis.sensitivity import loglog_vogel
 from ..results import Equilibrium, dimensional_line

@@ -36,7 +36,8 @@ from ..lazy import pandas as pd
 from ..model.scene import specimen
 from ..numerics.collocation import Discretisation
 from ..options import ContinuationOptions, Options
-from ..output import TEMP_MARK, check_folder_target, write_bytes
+from ..output import TEMP_MARK, write_bytes
+from ..targets import check_folder_target
 from .study_file import Study, task_scene
 
 __all__ = ["run_study", "local_cluster", "WORKER_CONFIG", "collect", "run_task", "SCHEDULER_PATTERN"]

@@ -559,7 +559,8 @@ def shapes_html(obj, path: str | os.PathLike, amplitude: float = 0.15, title: st
         from ..errors import InputError
         raise InputError("the interactive view needs plotly: pip install 'rodnlp[plotly]' (or plotly).",
                          argument="path") from None
-    from ..output import check_file_target, write_text
+    from ..output import write_text
+    from ..targets import check_file_target
     path = check_file_target(path, "path", (".html", ".htm"))
     fig = go.Figure()
     if hasattr(obj, "vectors") and hasattr(obj, "mode_shape"):          # Modes
